@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.18)
+project(OpenMMLB VERSION 0.1.0 LANGUAGES CXX)
+
+# openmm-lb: lattice-Boltzmann fluid and fibres for OpenMM.
+# Built against the PyPI openmm wheel found through the Python interpreter.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+option(OPENMMLB_BUILD_TESTS "Build the C++ tests (run with ctest)" OFF)
+set(OPENMMLB_OPENMM_VERSION "8.6.1" CACHE STRING "The exact openmm wheel version this plugin is built for")
+
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+
+# Locate the openmm wheel: headers and libraries live in site-packages/OpenMM.libs.
+execute_process(
+  COMMAND "${Python3_EXECUTABLE}" -c "import os, openmm.version as v; print(v.short_version); print(os.path.dirname(v.openmm_library_path))"
+  OUTPUT_VARIABLE _omm_out RESULT_VARIABLE _omm_rc OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(NOT _omm_rc EQUAL 0)
+  message(FATAL_ERROR "Could not import openmm with ${Python3_EXECUTABLE}; install openmm==${OPENMMLB_OPENMM_VERSION} first")
+endif()
+string(REPLACE "\n" ";" _omm_out "${_omm_out}")
+list(GET _omm_out 0 OPENMM_FOUND_VERSION)
+list(GET _omm_out 1 OPENMM_LIBS_DIR)
+if(NOT OPENMM_FOUND_VERSION VERSION_EQUAL OPENMMLB_OPENMM_VERSION)
+  message(FATAL_ERROR "openmm ${OPENMM_FOUND_VERSION} found, but this plugin is pinned to ${OPENMMLB_OPENMM_VERSION}")
+endif()
+set(OPENMM_INCLUDE_DIR "${OPENMM_LIBS_DIR}/include")
+find_library(OPENMM_LIBRARY OpenMM PATHS "${OPENMM_LIBS_DIR}/lib" NO_DEFAULT_PATH REQUIRED)
+message(STATUS "openmm ${OPENMM_FOUND_VERSION}: ${OPENMM_LIBS_DIR}")
+
+set(API_INCLUDE_DIRS "${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include"
+                     "${CMAKE_CURRENT_SOURCE_DIR}/serialization/include")
+
+# The API library: forces, integrator, kernel interfaces, serialization proxies.
+file(GLOB API_SOURCES openmmapi/src/*.cpp serialization/src/*.cpp)
+add_library(OpenMMLB SHARED ${API_SOURCES})
+target_include_directories(OpenMMLB PUBLIC ${API_INCLUDE_DIRS} "${OPENMM_INCLUDE_DIR}")
+target_link_libraries(OpenMMLB PUBLIC "${OPENMM_LIBRARY}")
+set_target_properties(OpenMMLB PROPERTIES INSTALL_RPATH "$ORIGIN;$ORIGIN/../OpenMM.libs/lib")
+
+# The Reference kernels: the readable specification of every formula.
+file(GLOB REFERENCE_SOURCES platforms/reference/src/*.cpp)
+add_library(OpenMMLBReference SHARED ${REFERENCE_SOURCES})
+target_include_directories(OpenMMLBReference PRIVATE platforms/reference/include
+                           "${OPENMM_INCLUDE_DIR}/openmm/reference")
+target_link_libraries(OpenMMLBReference PRIVATE OpenMMLB)
+set_target_properties(OpenMMLBReference PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
+  INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
+
+# The Python module (SWIG >= 4.4 from PyPI: its runtime must match openmm's).
+get_filename_component(_py_bin_dir "${Python3_EXECUTABLE}" DIRECTORY)
+find_program(SWIG_EXECUTABLE swig HINTS "${_py_bin_dir}" REQUIRED)
+execute_process(COMMAND "${SWIG_EXECUTABLE}" -version OUTPUT_VARIABLE _swig_ver)
+string(REGEX MATCH "SWIG Version ([0-9.]+)" _m "${_swig_ver}")
+if(CMAKE_MATCH_1 VERSION_LESS 4.4)
+  message(FATAL_ERROR "SWIG ${CMAKE_MATCH_1} at ${SWIG_EXECUTABLE} is too old: need >= 4.4 (pip install swig==4.5.1)")
+endif()
+set(SWIG_INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}/python/openmmlb.i")
+set(SWIG_WRAPPER "${CMAKE_BINARY_DIR}/python/OpenMMLBWrapper.cpp")
+file(GLOB API_HEADERS openmmapi/include/*.h)
+add_custom_command(
+  OUTPUT "${SWIG_WRAPPER}" "${CMAKE_BINARY_DIR}/python/core.py"
+  COMMAND ${CMAKE_COMMAND} -E make_directory "${CMAKE_BINARY_DIR}/python"
+  COMMAND "${SWIG_EXECUTABLE}" -python -c++ -w325,314,453,401,503
+          -I${OPENMM_INCLUDE_DIR} -I${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include
+          -outdir "${CMAKE_BINARY_DIR}/python" -o "${SWIG_WRAPPER}" "${SWIG_INTERFACE}"
+  DEPENDS "${SWIG_INTERFACE}" ${API_HEADERS}
+  COMMENT "SWIG: python/openmmlb.i")
+python3_add_library(_core MODULE WITH_SOABI "${SWIG_WRAPPER}")
+target_link_libraries(_core PRIVATE OpenMMLB)
+set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN;$ORIGIN/../OpenMM.libs/lib")
+
+install(TARGETS OpenMMLB _core LIBRARY DESTINATION openmmlb)
+install(TARGETS OpenMMLBReference LIBRARY DESTINATION openmmlb/plugins)
+install(FILES "${CMAKE_BINARY_DIR}/python/core.py" DESTINATION openmmlb)
+if(NOT SKBUILD)
+  install(DIRECTORY python/openmmlb/ DESTINATION openmmlb)
+endif()
+
+if(OPENMMLB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

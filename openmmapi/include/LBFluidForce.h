@@ -1,0 +1,168 @@
+#ifndef OPENMMLB_LBFLUIDFORCE_H_
+#define OPENMMLB_LBFLUIDFORCE_H_
+
+#include "openmm/Context.h"
+#include "openmm/Force.h"
+#include "openmm/Vec3.h"
+#include <vector>
+
+namespace OpenMMLB {
+
+class CalcLBFluidForceKernel;
+
+/**
+ * A lattice-Boltzmann fluid (D3Q15, single-relaxation-time BGK; Qi 2007, eqs. 7-12) that fills the
+ * periodic box of the System.
+ *
+ * The fluid lives on a grid of nx*ny*nz nodes with spacing dx. Node (i, j, k) sits at
+ * ((i+1/2)dx, (j+1/2)dx, (k+1/2)dx), so the fluid box is [0, n dx) on each axis. Every axis is
+ * periodic unless walls are set on it with setWalls(). The System's default periodic box must equal
+ * the fluid box.
+ *
+ * The fluid advances by exactly one LB step per step of a FibreIntegrator, whose step size is the LB
+ * step dt. The relaxation time follows at Context creation from tau = 1/2 + 3 nu dt/dx^2.
+ * Computing forces outside of stepping (State queries, reporters) never advances the fluid.
+ *
+ * Units at this interface are OpenMM's: nm, ps, amu (forces in kJ/mol/nm). The fluid's populations
+ * are part of the Context's state and are kept by Context::createCheckpoint() and loadCheckpoint().
+ *
+ * What updateParametersInContext() copies into an existing Context: the viscosity, the equilibrium
+ * form, the wall velocities and the body acceleration. The grid, the spacing, the density and which
+ * axes have walls are fixed when the Context is created.
+ */
+class LBFluidForce : public OpenMM::Force {
+public:
+    /** The form of the equilibrium distribution. */
+    enum EquilibriumType {
+        /** eq. 8 with its quadratic terms: Navier-Stokes (finite Reynolds number) */
+        Quadratic = 0,
+        /** only the part linear in u: unsteady Stokes flow (Reynolds number R = 0) */
+        Linear = 1
+    };
+    /**
+     * Create a fluid grid.
+     *
+     * @param nx       number of nodes along x (at least 1)
+     * @param ny       number of nodes along y (at least 1)
+     * @param nz       number of nodes along z (at least 1)
+     * @param spacing  the lattice spacing dx, measured in nm
+     */
+    LBFluidForce(int nx, int ny, int nz, double spacing);
+    /**
+     * Get the number of nodes along each axis.
+     *
+     * @param[out] nx  number of nodes along x
+     * @param[out] ny  number of nodes along y
+     * @param[out] nz  number of nodes along z
+     */
+    void getGridSize(int& nx, int& ny, int& nz) const;
+    /** Get the total number of nodes nx*ny*nz. */
+    long long getNumNodes() const;
+    /** Get the lattice spacing dx, measured in nm. */
+    double getSpacing() const;
+    /** Get the kinematic viscosity, measured in nm^2/ps. */
+    double getViscosity() const;
+    /**
+     * Set the kinematic viscosity nu (default 0.893 nm^2/ps, water at 25 C).
+     *
+     * @param viscosity  the kinematic viscosity, measured in nm^2/ps (positive)
+     */
+    void setViscosity(double viscosity);
+    /** Get the fluid density, measured in amu/nm^3. */
+    double getDensity() const;
+    /**
+     * Set the fluid density rho (default 602.2 amu/nm^3, water). It is the density the fluid starts
+     * with and the density unit of the lattice.
+     *
+     * @param density  the density, measured in amu/nm^3 (positive)
+     */
+    void setDensity(double density);
+    /** Get the form of the equilibrium distribution. */
+    EquilibriumType getEquilibrium() const;
+    /**
+     * Choose the equilibrium distribution: Quadratic (default; eq. 8) or Linear (Stokes runs, R = 0).
+     */
+    void setEquilibrium(EquilibriumType type);
+    /**
+     * Put no-slip planar walls at 0 and n dx on an axis (half-way bounce-back), each moving
+     * tangentially with its own velocity (e.g. opposite velocities give Couette flow).
+     *
+     * @param axis          0 (x), 1 (y) or 2 (z)
+     * @param lowVelocity   velocity of the wall at 0, measured in nm/ps; its component along axis must be 0
+     * @param highVelocity  velocity of the wall at n dx, measured in nm/ps; its component along axis must be 0
+     */
+    void setWalls(int axis, const OpenMM::Vec3& lowVelocity, const OpenMM::Vec3& highVelocity);
+    /**
+     * Make an axis periodic again (remove its walls).
+     *
+     * @param axis  0 (x), 1 (y) or 2 (z)
+     */
+    void removeWalls(int axis);
+    /**
+     * Get whether an axis has walls.
+     *
+     * @param axis  0 (x), 1 (y) or 2 (z)
+     */
+    bool hasWalls(int axis) const;
+    /**
+     * Get the wall velocities on an axis (zero if it has no walls).
+     *
+     * @param axis               0 (x), 1 (y) or 2 (z)
+     * @param[out] lowVelocity   velocity of the wall at 0, measured in nm/ps
+     * @param[out] highVelocity  velocity of the wall at n dx, measured in nm/ps
+     */
+    void getWallVelocities(int axis, OpenMM::Vec3& lowVelocity, OpenMM::Vec3& highVelocity) const;
+    /** Get the uniform acceleration of the fluid, measured in nm/ps^2. */
+    OpenMM::Vec3 getBodyAcceleration() const;
+    /**
+     * Set a uniform acceleration of the fluid (a pressure gradient, grad p = -rho a). It enters with
+     * Guo's second-order forcing scheme, and the fluid velocity is defined to match,
+     * u = (sum_q f_q c_q + rho a dt/2)/rho.
+     *
+     * @param acceleration  the acceleration, measured in nm/ps^2
+     */
+    void setBodyAcceleration(const OpenMM::Vec3& acceleration);
+    /**
+     * Get the fluid velocity at every node, measured in nm/ps. Node (i, j, k) is element
+     * (i*ny + j)*nz + k.
+     */
+    void getVelocityField(OpenMM::Context& context, std::vector<OpenMM::Vec3>& velocities) const;
+    /**
+     * Get the fluid density at every node, measured in amu/nm^3, ordered as in getVelocityField().
+     */
+    void getDensityField(OpenMM::Context& context, std::vector<double>& densities) const;
+    /**
+     * Set every node to the equilibrium populations at the fluid's density and the given velocities,
+     * measured in nm/ps and ordered as in getVelocityField() (for example, a Couette cell on its
+     * linear profile).
+     */
+    void setVelocityField(OpenMM::Context& context, const std::vector<OpenMM::Vec3>& velocities);
+    /** Get the total mass of the fluid, measured in amu. */
+    double getTotalMass(OpenMM::Context& context) const;
+    /** Get the total momentum of the fluid, measured in amu nm/ps. */
+    OpenMM::Vec3 getTotalMomentum(OpenMM::Context& context) const;
+    /**
+     * Copy the viscosity, equilibrium form, wall velocities and body acceleration into a Context.
+     * Changing the grid, the spacing, the density or which axes have walls needs a new Context.
+     */
+    void updateParametersInContext(OpenMM::Context& context);
+    /** The fluid is periodic on every axis without walls. */
+    bool usesPeriodicBoundaryConditions() const {
+        return true;
+    }
+protected:
+    OpenMM::ForceImpl* createImpl() const;
+private:
+    static void checkAxis(const char* method, int axis);
+    CalcLBFluidForceKernel& fluidKernel(OpenMM::Context& context) const;
+    int nx, ny, nz;
+    double spacing, viscosity, density;
+    EquilibriumType equilibrium;
+    bool walls[3];
+    OpenMM::Vec3 wallLow[3], wallHigh[3];
+    OpenMM::Vec3 bodyAcceleration;
+};
+
+} // namespace OpenMMLB
+
+#endif

@@ -1,0 +1,70 @@
+#ifndef OPENMMLB_KERNELS_H_
+#define OPENMMLB_KERNELS_H_
+
+#include "FibreIntegrator.h"
+#include "LBFluidForce.h"
+#include "openmm/KernelImpl.h"
+#include "openmm/Platform.h"
+#include "openmm/System.h"
+#include "openmm/Vec3.h"
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace OpenMMLB {
+
+/**
+ * The fluid of one LBFluidForce. It owns the populations. execute() reports forces and never
+ * advances the fluid; advanceFluid() takes one LB step and is called only by the integrator kernel.
+ */
+class CalcLBFluidForceKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() {
+        return "CalcLBFluidForce";
+    }
+    CalcLBFluidForceKernel(std::string name, const OpenMM::Platform& platform) : OpenMM::KernelImpl(name, platform) {
+    }
+    /**
+     * @param system    the System
+     * @param force     the LBFluidForce
+     * @param stepSize  the LB step dt, in ps (the integrator's step size)
+     * @param tau       the relaxation time derived from it
+     */
+    virtual void initialize(const OpenMM::System& system, const LBFluidForce& force, double stepSize, double tau) = 0;
+    /** Add the fluid's forces on particles; returns the energy (always 0: the fluid has no potential). */
+    virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
+    /** Take one LB step: collision, streaming and boundaries. */
+    virtual void advanceFluid(OpenMM::ContextImpl& context) = 0;
+    /** The step size (ps) the relaxation time was derived from. */
+    virtual double getStepSize() const = 0;
+    virtual void getVelocityField(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& velocities) = 0;
+    virtual void getDensityField(OpenMM::ContextImpl& context, std::vector<double>& densities) = 0;
+    virtual void setVelocityField(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& velocities) = 0;
+    /** Total fluid mass (amu) and momentum (amu nm/ps). */
+    virtual void getTotals(OpenMM::ContextImpl& context, double& mass, OpenMM::Vec3& momentum) = 0;
+    virtual void copyParametersToContext(OpenMM::ContextImpl& context, const LBFluidForce& force, double tau) = 0;
+    virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) = 0;
+    virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
+};
+
+/**
+ * One step of FibreIntegrator: particles, then every fluid.
+ */
+class IntegrateFibreStepKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() {
+        return "IntegrateFibreStep";
+    }
+    IntegrateFibreStepKernel(std::string name, const OpenMM::Platform& platform) : OpenMM::KernelImpl(name, platform) {
+    }
+    virtual void initialize(OpenMM::ContextImpl& context, const OpenMM::System& system, const FibreIntegrator& integrator) = 0;
+    virtual void execute(OpenMM::ContextImpl& context, const FibreIntegrator& integrator) = 0;
+    /** Particle kinetic energy at the full step, in kJ/mol (the fluid's is not included). */
+    virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const FibreIntegrator& integrator) = 0;
+    virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) = 0;
+    virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
+};
+
+} // namespace OpenMMLB
+
+#endif

@@ -1,0 +1,35 @@
+#include "ReferenceLBKernelFactory.h"
+#include "ReferenceLBKernels.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/Platform.h"
+
+using namespace OpenMMLB;
+using namespace OpenMM;
+
+extern "C" OPENMM_EXPORT void registerPlatforms() {
+}
+
+/*
+ * Register the Reference kernels by platform name, never by dynamic_cast<ReferencePlatform*>
+ * (CpuPlatform derives from ReferencePlatform, and the last registration of a name wins).
+ * Until the CPU kernels exist the CPU platform runs these kernels too, registered here on purpose;
+ * a CPU kernel library loaded after this one replaces them.
+ */
+extern "C" OPENMM_EXPORT void registerKernelFactories() {
+    for (int i = 0; i < Platform::getNumPlatforms(); i++) {
+        Platform& platform = Platform::getPlatform(i);
+        if (platform.getName() == "Reference" || platform.getName() == "CPU") {
+            ReferenceLBKernelFactory* factory = new ReferenceLBKernelFactory();
+            platform.registerKernelFactory(CalcLBFluidForceKernel::Name(), factory);
+            platform.registerKernelFactory(IntegrateFibreStepKernel::Name(), factory);
+        }
+    }
+}
+
+KernelImpl* ReferenceLBKernelFactory::createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const {
+    if (name == CalcLBFluidForceKernel::Name())
+        return new ReferenceCalcLBFluidForceKernel(name, platform);
+    if (name == IntegrateFibreStepKernel::Name())
+        return new ReferenceIntegrateFibreStepKernel(name, platform);
+    throw OpenMMException((std::string("openmm-lb: tried to create kernel with illegal kernel name '")+name+"'").c_str());
+}

@@ -1,0 +1,159 @@
+%module(package="openmmlb") core
+
+%import(module="openmm") "swig/OpenMMSwigHeaders.i"
+%include "swig/typemaps.i"
+%include "std_string.i"
+%include "std_vector.i"
+
+%{
+#include "OpenMMLB.h"
+#include "OpenMM.h"
+#include "openmm/RPMDIntegrator.h"
+#include "openmm/RPMDMonteCarloBarostat.h"
+#include "openmm/DrudeForce.h"
+#include "openmm/DrudeLangevinIntegrator.h"
+#include "openmm/DrudeNoseHooverIntegrator.h"
+#include "openmm/DrudeSCFIntegrator.h"
+#include "openmm/amoebaKernels.h"
+#include <cstring>
+%}
+
+/* Every C++ exception becomes openmm.OpenMMException, as in OpenMM's own wrappers. */
+%exception {
+    try {
+        $action
+    } catch (std::exception& e) {
+        PyObject* mm = PyImport_AddModule("openmm");
+        PyObject* openmm_exception = PyObject_GetAttrString(mm, "OpenMMException");
+        PyErr_SetString(openmm_exception, const_cast<char*>(e.what()));
+        Py_DECREF(openmm_exception);
+        return NULL;
+    }
+}
+
+namespace OpenMMLB {
+
+class LBFluidForce : public OpenMM::Force {
+public:
+    enum EquilibriumType {Quadratic = 0, Linear = 1};
+    LBFluidForce(int nx, int ny, int nz, double spacing);
+    %apply int& OUTPUT {int& nx};
+    %apply int& OUTPUT {int& ny};
+    %apply int& OUTPUT {int& nz};
+    void getGridSize(int& nx, int& ny, int& nz) const;
+    %clear int& nx;
+    %clear int& ny;
+    %clear int& nz;
+    long long getNumNodes() const;
+    double getSpacing() const;
+    double getViscosity() const;
+    void setViscosity(double viscosity);
+    double getDensity() const;
+    void setDensity(double density);
+    EquilibriumType getEquilibrium() const;
+    void setEquilibrium(EquilibriumType type);
+    void setWalls(int axis, const OpenMM::Vec3& lowVelocity, const OpenMM::Vec3& highVelocity);
+    void removeWalls(int axis);
+    bool hasWalls(int axis) const;
+    %apply OpenMM::Vec3& OUTPUT {OpenMM::Vec3& lowVelocity};
+    %apply OpenMM::Vec3& OUTPUT {OpenMM::Vec3& highVelocity};
+    void getWallVelocities(int axis, OpenMM::Vec3& lowVelocity, OpenMM::Vec3& highVelocity) const;
+    %clear OpenMM::Vec3& lowVelocity;
+    %clear OpenMM::Vec3& highVelocity;
+    OpenMM::Vec3 getBodyAcceleration() const;
+    void setBodyAcceleration(const OpenMM::Vec3& acceleration);
+    double getTotalMass(OpenMM::Context& context) const;
+    OpenMM::Vec3 getTotalMomentum(OpenMM::Context& context) const;
+    void updateParametersInContext(OpenMM::Context& context);
+    bool usesPeriodicBoundaryConditions() const;
+
+    %extend {
+        static OpenMMLB::LBFluidForce& cast(OpenMM::Force& force) {
+            OpenMMLB::LBFluidForce* f = dynamic_cast<OpenMMLB::LBFluidForce*>(&force);
+            if (f == NULL)
+                throw OpenMM::OpenMMException("LBFluidForce.cast: the Force is not an LBFluidForce");
+            return *f;
+        }
+        static bool isinstance(OpenMM::Force& force) {
+            return (dynamic_cast<OpenMMLB::LBFluidForce*>(&force) != NULL);
+        }
+        /* Raw fields as bytes of float64; the Python methods below turn them into numpy arrays. */
+        PyObject* _velocityFieldBytes(OpenMM::Context& context) const {
+            std::vector<OpenMM::Vec3> v;
+            self->getVelocityField(context, v);
+            return PyBytes_FromStringAndSize((const char*) v.data(), (Py_ssize_t) (v.size()*sizeof(OpenMM::Vec3)));
+        }
+        PyObject* _densityFieldBytes(OpenMM::Context& context) const {
+            std::vector<double> rho;
+            self->getDensityField(context, rho);
+            return PyBytes_FromStringAndSize((const char*) rho.data(), (Py_ssize_t) (rho.size()*sizeof(double)));
+        }
+        void _setVelocityFieldBytes(OpenMM::Context& context, PyObject* data) {
+            char* buffer;
+            Py_ssize_t length;
+            if (PyBytes_AsStringAndSize(data, &buffer, &length) != 0)
+                throw OpenMM::OpenMMException("LBFluidForce.setVelocityField: expected bytes");
+            std::vector<OpenMM::Vec3> v(length/sizeof(OpenMM::Vec3));
+            std::memcpy((void*) v.data(), buffer, v.size()*sizeof(OpenMM::Vec3));
+            self->setVelocityField(context, v);
+        }
+        %pythoncode %{
+            def getVelocityField(self, context):
+                """Fluid velocity at every node, nm/ps, as a numpy array of shape (nx, ny, nz, 3)."""
+                import numpy
+                nx, ny, nz = self.getGridSize()
+                return numpy.frombuffer(self._velocityFieldBytes(context), dtype=numpy.float64).reshape(nx, ny, nz, 3).copy()
+
+            def getDensityField(self, context):
+                """Fluid density at every node, amu/nm^3, as a numpy array of shape (nx, ny, nz)."""
+                import numpy
+                nx, ny, nz = self.getGridSize()
+                return numpy.frombuffer(self._densityFieldBytes(context), dtype=numpy.float64).reshape(nx, ny, nz).copy()
+
+            def setVelocityField(self, context, velocities):
+                """Set every node to equilibrium at the fluid's density and these velocities (nm/ps;
+                array-like of shape (nx, ny, nz, 3), or an openmm.unit Quantity)."""
+                import numpy
+                from openmm import unit
+                if unit.is_quantity(velocities):
+                    velocities = velocities.value_in_unit(unit.nanometer/unit.picosecond)
+                nx, ny, nz = self.getGridSize()
+                u = numpy.asarray(velocities, dtype=numpy.float64)
+                if u.shape != (nx, ny, nz, 3):
+                    raise ValueError("LBFluidForce.setVelocityField: velocities have shape %s; the grid needs (%d, %d, %d, 3)" % (u.shape, nx, ny, nz))
+                self._setVelocityFieldBytes(context, numpy.ascontiguousarray(u).tobytes())
+        %}
+    }
+};
+
+class FibreIntegrator : public OpenMM::Integrator {
+public:
+    explicit FibreIntegrator(double stepSize);
+    %exception step {
+        try {
+            Py_BEGIN_ALLOW_THREADS
+            $action
+            Py_END_ALLOW_THREADS
+        } catch (std::exception& e) {
+            PyObject* mm = PyImport_AddModule("openmm");
+            PyObject* openmm_exception = PyObject_GetAttrString(mm, "OpenMMException");
+            PyErr_SetString(openmm_exception, const_cast<char*>(e.what()));
+            Py_DECREF(openmm_exception);
+            return NULL;
+        }
+    }
+    void step(int steps);
+    %extend {
+        static OpenMMLB::FibreIntegrator& cast(OpenMM::Integrator& integrator) {
+            OpenMMLB::FibreIntegrator* i = dynamic_cast<OpenMMLB::FibreIntegrator*>(&integrator);
+            if (i == NULL)
+                throw OpenMM::OpenMMException("FibreIntegrator.cast: the Integrator is not a FibreIntegrator");
+            return *i;
+        }
+        static bool isinstance(OpenMM::Integrator& integrator) {
+            return (dynamic_cast<OpenMMLB::FibreIntegrator*>(&integrator) != NULL);
+        }
+    }
+};
+
+}

@@ -1,0 +1,100 @@
+#include "LBFluidForceProxy.h"
+#include "FibreIntegrator.h"
+#include "LBFluidForce.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/serialization/SerializationNode.h"
+#include <sstream>
+
+using namespace OpenMMLB;
+using namespace OpenMM;
+using namespace std;
+
+static void checkVersion(const char* type, const SerializationNode& node) {
+    const int version = node.getIntProperty("version");
+    if (version != 1) {
+        stringstream msg;
+        msg << type << ": unsupported serialization version " << version << " (this build reads version 1)";
+        throw OpenMMException(msg.str());
+    }
+}
+
+static void setVec3(SerializationNode& node, const Vec3& v) {
+    node.setDoubleProperty("x", v[0]).setDoubleProperty("y", v[1]).setDoubleProperty("z", v[2]);
+}
+
+static Vec3 getVec3(const SerializationNode& node) {
+    return Vec3(node.getDoubleProperty("x"), node.getDoubleProperty("y"), node.getDoubleProperty("z"));
+}
+
+LBFluidForceProxy::LBFluidForceProxy() : SerializationProxy("LBFluidForce") {
+}
+
+void LBFluidForceProxy::serialize(const void* object, SerializationNode& node) const {
+    node.setIntProperty("version", 1);
+    const LBFluidForce& force = *reinterpret_cast<const LBFluidForce*>(object);
+    int nx, ny, nz;
+    force.getGridSize(nx, ny, nz);
+    node.setIntProperty("nx", nx).setIntProperty("ny", ny).setIntProperty("nz", nz);
+    node.setDoubleProperty("spacing", force.getSpacing());
+    node.setDoubleProperty("viscosity", force.getViscosity());
+    node.setDoubleProperty("density", force.getDensity());
+    node.setIntProperty("equilibrium", (int) force.getEquilibrium());
+    node.setIntProperty("forceGroup", force.getForceGroup());
+    node.setStringProperty("name", force.getName());
+    setVec3(node.createChildNode("BodyAcceleration"), force.getBodyAcceleration());
+    SerializationNode& walls = node.createChildNode("Walls");
+    for (int axis = 0; axis < 3; axis++)
+        if (force.hasWalls(axis)) {
+            Vec3 low, high;
+            force.getWallVelocities(axis, low, high);
+            SerializationNode& wall = walls.createChildNode("Wall").setIntProperty("axis", axis);
+            setVec3(wall.createChildNode("Low"), low);
+            setVec3(wall.createChildNode("High"), high);
+        }
+}
+
+void* LBFluidForceProxy::deserialize(const SerializationNode& node) const {
+    checkVersion("LBFluidForce", node);
+    LBFluidForce* force = new LBFluidForce(node.getIntProperty("nx"), node.getIntProperty("ny"), node.getIntProperty("nz"),
+                                           node.getDoubleProperty("spacing"));
+    try {
+        force->setViscosity(node.getDoubleProperty("viscosity"));
+        force->setDensity(node.getDoubleProperty("density"));
+        force->setEquilibrium((LBFluidForce::EquilibriumType) node.getIntProperty("equilibrium"));
+        force->setForceGroup(node.getIntProperty("forceGroup", 0));
+        force->setName(node.getStringProperty("name", force->getName()));
+        force->setBodyAcceleration(getVec3(node.getChildNode("BodyAcceleration")));
+        for (const SerializationNode& wall : node.getChildNode("Walls").getChildren())
+            force->setWalls(wall.getIntProperty("axis"), getVec3(wall.getChildNode("Low")), getVec3(wall.getChildNode("High")));
+    }
+    catch (...) {
+        delete force;
+        throw;
+    }
+    return force;
+}
+
+FibreIntegratorProxy::FibreIntegratorProxy() : SerializationProxy("FibreIntegrator") {
+}
+
+void FibreIntegratorProxy::serialize(const void* object, SerializationNode& node) const {
+    node.setIntProperty("version", 1);
+    const FibreIntegrator& integrator = *reinterpret_cast<const FibreIntegrator*>(object);
+    node.setDoubleProperty("stepSize", integrator.getStepSize());
+    node.setDoubleProperty("constraintTolerance", integrator.getConstraintTolerance());
+    node.setIntProperty("integrationForceGroups", integrator.getIntegrationForceGroups());
+}
+
+void* FibreIntegratorProxy::deserialize(const SerializationNode& node) const {
+    checkVersion("FibreIntegrator", node);
+    FibreIntegrator* integrator = new FibreIntegrator(node.getDoubleProperty("stepSize"));
+    integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
+    integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
+    return integrator;
+}
+
+// Registered when the library is loaded, so XmlSerializer knows our types.
+extern "C" __attribute__((constructor)) void registerOpenMMLBSerializationProxies() {
+    SerializationProxy::registerProxy(typeid(LBFluidForce), new LBFluidForceProxy());
+    SerializationProxy::registerProxy(typeid(FibreIntegrator), new FibreIntegratorProxy());
+}

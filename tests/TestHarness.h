@@ -1,0 +1,48 @@
+#ifndef OPENMMLB_TESTHARNESS_H_
+#define OPENMMLB_TESTHARNESS_H_
+
+/*
+ * Shared main() for the C++ tests: loads OpenMM's plugins and ours, then runs the test bodies
+ * (runTests(platform), defined by each Test*.cpp) on the platform named on the command line.
+ */
+
+#include "OpenMMLB.h"
+#include "OpenMM.h"
+#include "openmm/internal/AssertionUtilities.h"
+#include <iostream>
+#include <string>
+
+void runTests(OpenMM::Platform& platform);
+
+/** Assert |found - expected| <= tol, absolutely (ASSERT_EQUAL_TOL scales by max(|expected|, 1)). */
+#define ASSERT_ABS_TOL(expected, found, tol) {double _e_ = (expected), _f_ = (found); if (!(std::abs(_e_-_f_) <= (tol))) {std::stringstream details; details << "Expected " << _e_ << ", found " << _f_ << " (|difference| " << std::abs(_e_-_f_) << " > " << (tol) << ")"; OpenMM::throwException(__FILE__, __LINE__, details.str());}};
+
+/** Run code that must throw an OpenMMException whose message contains every given fragment. */
+#define ASSERT_THROWS_WITH(code, ...) { \
+    bool _threw_ = false; std::string _what_; \
+    try { code; } catch (const OpenMM::OpenMMException& e) { _threw_ = true; _what_ = e.what(); } \
+    if (!_threw_) OpenMM::throwException(__FILE__, __LINE__, "expected an OpenMMException from: " #code); \
+    for (const char* _frag_ : {__VA_ARGS__}) \
+        if (_what_.find(_frag_) == std::string::npos) \
+            OpenMM::throwException(__FILE__, __LINE__, std::string("exception message lacks '") + _frag_ + "': " + _what_); \
+}
+
+int main(int argc, char* argv[]) {
+    try {
+        if (argc < 2) {
+            std::cerr << "usage: " << argv[0] << " PLATFORM" << std::endl;
+            return 2;
+        }
+        OpenMM::Platform::loadPluginsFromDirectory(OPENMM_PLUGIN_DIR);
+        OpenMM::Platform::loadPluginLibrary(std::string(OPENMMLB_PLUGIN_DIR) + "/libOpenMMLBReference.so");
+        runTests(OpenMM::Platform::getPlatformByName(argv[1]));
+    }
+    catch (const std::exception& e) {
+        std::cout << "exception: " << e.what() << std::endl;
+        return 1;
+    }
+    std::cout << "Done" << std::endl;
+    return 0;
+}
+
+#endif

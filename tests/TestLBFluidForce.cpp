@@ -1,0 +1,317 @@
+/*
+ * The D3Q15 fluid against independent numbers: lattice moments, the exact Couette profile,
+ * conservation laws, bit-identical checkpoints, XML round trip and input errors.
+ */
+
+#include "TestHarness.h"
+#include "internal/D3Q15.h"
+#include "openmm/serialization/XmlSerializer.h"
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+using namespace OpenMMLB;
+using namespace OpenMM;
+using namespace std;
+namespace lattice = OpenMMLB::D3Q15;
+
+static const double PI = 3.14159265358979323846;
+
+/** A System holding only the fluid (OpenMM needs one particle: a massless, fixed one). */
+static System* fluidSystem(LBFluidForce* fluid) {
+    System* system = new System();
+    system->addParticle(0.0);
+    int n[3];
+    fluid->getGridSize(n[0], n[1], n[2]);
+    const double dx = fluid->getSpacing();
+    system->setDefaultPeriodicBoxVectors(Vec3(n[0]*dx, 0, 0), Vec3(0, n[1]*dx, 0), Vec3(0, 0, n[2]*dx));
+    system->addForce(fluid);
+    return system;
+}
+
+static vector<Vec3> one(1, Vec3(1.0, 1.0, 1.0));
+
+void testLatticeMoments() {
+    double sumW = 0, first[3] = {0, 0, 0}, second[3][3] = {}, third[3][3][3] = {}, fourth[3][3][3][3] = {};
+    for (int q = 0; q < lattice::Q; q++) {
+        const int p = lattice::opposite(q);
+        for (int d = 0; d < 3; d++)
+            ASSERT_EQUAL(-lattice::c[q][d], lattice::c[p][d]);
+        ASSERT_EQUAL(q, lattice::opposite(p));
+        ASSERT_EQUAL(lattice::w[q], lattice::w[p]);
+        sumW += lattice::w[q];
+        for (int a = 0; a < 3; a++) {
+            first[a] += lattice::w[q]*lattice::c[q][a];
+            for (int b = 0; b < 3; b++) {
+                second[a][b] += lattice::w[q]*lattice::c[q][a]*lattice::c[q][b];
+                for (int g = 0; g < 3; g++) {
+                    third[a][b][g] += lattice::w[q]*lattice::c[q][a]*lattice::c[q][b]*lattice::c[q][g];
+                    for (int h = 0; h < 3; h++)
+                        fourth[a][b][g][h] += lattice::w[q]*lattice::c[q][a]*lattice::c[q][b]*lattice::c[q][g]*lattice::c[q][h];
+                }
+            }
+        }
+    }
+    const double eps = 1e-15;
+    ASSERT_ABS_TOL(1.0, sumW, eps);
+    for (int a = 0; a < 3; a++) {
+        ASSERT_ABS_TOL(0.0, first[a], eps);
+        for (int b = 0; b < 3; b++) {
+            // sum w c_a c_b = cs^2 delta_ab
+            ASSERT_ABS_TOL(a == b ? lattice::cs2 : 0.0, second[a][b], eps);
+            for (int g = 0; g < 3; g++) {
+                ASSERT_ABS_TOL(0.0, third[a][b][g], eps);
+                for (int h = 0; h < 3; h++) {
+                    // isotropy: sum w c_a c_b c_g c_h = cs^4 (d_ab d_gh + d_ag d_bh + d_ah d_bg)
+                    const double iso = lattice::cs2*lattice::cs2*((a == b)*(g == h) + (a == g)*(b == h) + (a == h)*(b == g));
+                    ASSERT_ABS_TOL(iso, fourth[a][b][g][h], eps);
+                }
+            }
+        }
+    }
+}
+
+/** Walls on x moving at -U and +U along y: the steady profile is exactly u_y = lambda (x - H/2). */
+void testCouetteIsExact(Platform& platform, double tau, LBFluidForce::EquilibriumType equilibrium) {
+    const int H = 24;
+    const double dx = 0.5, dt = 0.25, U = 0.05*dx/dt; // wall speed 0.05 in lattice units
+    LBFluidForce* fluid = new LBFluidForce(H, 2, 1, dx);
+    fluid->setViscosity(lattice::viscosityFromTau(tau)*dx*dx/dt);
+    fluid->setDensity(3.0);
+    fluid->setEquilibrium(equilibrium);
+    fluid->setWalls(0, Vec3(0, -U, 0), Vec3(0, U, 0));
+    System* system = fluidSystem(fluid);
+    FibreIntegrator integrator(dt);
+    Context context(*system, integrator, platform);
+    context.setPositions(one);
+    // Start on the linear profile; the slowest error mode decays as exp(-pi^2 nu t/H^2).
+    const double lambda = 2*U/(H*dx);
+    vector<Vec3> u(H*2);
+    for (int i = 0; i < H; i++)
+        for (int j = 0; j < 2; j++)
+            u[i*2+j] = Vec3(0, lambda*((i+0.5)*dx - 0.5*H*dx), 0);
+    fluid->setVelocityField(context, u);
+    const double nu = lattice::viscosityFromTau(tau);
+    const int steps = (int) (26.0*H*H/(PI*PI*nu));
+    integrator.step(steps);
+    fluid->getVelocityField(context, u);
+    double worst = 0;
+    for (int i = 0; i < H; i++)
+        for (int j = 0; j < 2; j++) {
+            const Vec3 exact(0, lambda*((i+0.5)*dx - 0.5*H*dx), 0);
+            for (int d = 0; d < 3; d++)
+                worst = max(worst, fabs(u[i*2+j][d] - exact[d]));
+        }
+    if (!(worst <= 1e-10*U)) {
+        stringstream msg;
+        msg << "Couette tau=" << tau << " eq=" << equilibrium << ": max |u - u_exact|/U = " << worst/U << " after " << steps << " steps";
+        throwException(__FILE__, __LINE__, msg.str());
+    }
+    delete system;
+}
+
+static double totalMomentumNorm(const Vec3& p) {
+    return sqrt(p.dot(p));
+}
+
+/** Periodic box: mass and momentum are conserved to round-off; with a body force dP/dt = M a. */
+void testConservation(Platform& platform, LBFluidForce::EquilibriumType equilibrium) {
+    const int nx = 8, ny = 6, nz = 5;
+    const double dx = 1.0, dt = 1.0;
+    LBFluidForce* fluid = new LBFluidForce(nx, ny, nz, dx);
+    fluid->setViscosity(lattice::viscosityFromTau(0.8));
+    fluid->setDensity(1.0);
+    fluid->setEquilibrium(equilibrium);
+    System* system = fluidSystem(fluid);
+    FibreIntegrator integrator(dt);
+    Context context(*system, integrator, platform);
+    context.setPositions(one);
+    vector<Vec3> u(nx*ny*nz);
+    for (int i = 0; i < nx; i++)
+        for (int j = 0; j < ny; j++)
+            for (int k = 0; k < nz; k++)
+                u[(i*ny+j)*nz+k] = Vec3(0.02*sin(2*PI*j/ny + 0.3), 0.015*cos(2*PI*(i+k)/nx), 0.01*sin(2*PI*(i*k)/nz))
+                                   + Vec3(0.003, -0.002, 0.001);
+    fluid->setVelocityField(context, u);
+    const double mass0 = fluid->getTotalMass(context);
+    const Vec3 p0 = fluid->getTotalMomentum(context);
+    ASSERT_ABS_TOL(nx*ny*nz*1.0, mass0, 1e-12);
+    integrator.step(300);
+    ASSERT_ABS_TOL(mass0, fluid->getTotalMass(context), 1e-13*mass0);
+    const Vec3 p1 = fluid->getTotalMomentum(context);
+    for (int d = 0; d < 3; d++)
+        ASSERT_ABS_TOL(p0[d], p1[d], 1e-14*mass0);
+
+    // A body acceleration a adds exactly M a dt of momentum per step.
+    const Vec3 a(2e-6, -1e-6, 3e-6);
+    fluid->setBodyAcceleration(a);
+    fluid->updateParametersInContext(context);
+    const Vec3 p2 = fluid->getTotalMomentum(context);
+    const int steps = 200;
+    integrator.step(steps);
+    const Vec3 p3 = fluid->getTotalMomentum(context);
+    for (int d = 0; d < 3; d++)
+        ASSERT_ABS_TOL(p2[d] + mass0*a[d]*steps*dt, p3[d], 1e-14*mass0);
+    ASSERT_ABS_TOL(mass0, fluid->getTotalMass(context), 1e-13*mass0);
+    delete system;
+}
+
+/** createCheckpoint/loadCheckpoint continue a run bit-identically, fluid and particles alike. */
+void testCheckpoint(Platform& platform) {
+    const int nx = 10, ny = 4, nz = 3;
+    LBFluidForce* fluid = new LBFluidForce(nx, ny, nz, 1.0);
+    fluid->setViscosity(0.1);
+    fluid->setDensity(1.0);
+    fluid->setWalls(0, Vec3(0, -0.02, 0.01), Vec3(0, 0.03, 0));
+    fluid->setBodyAcceleration(Vec3(0, 1e-5, 0));
+    System* system = fluidSystem(fluid);
+    system->addParticle(2.0);
+    CustomExternalForce* pull = new CustomExternalForce("0.3*x + 0.1*y*y");
+    pull->addParticle(1);
+    system->addForce(pull);
+    FibreIntegrator integrator(1.0);
+    Context context(*system, integrator, platform);
+    vector<Vec3> positions = {Vec3(1, 1, 1), Vec3(5, 2, 1.5)};
+    context.setPositions(positions);
+    context.setVelocities({Vec3(), Vec3(0.01, 0.02, 0)});
+    integrator.step(40);
+    stringstream checkpoint;
+    context.createCheckpoint(checkpoint);
+    integrator.step(60);
+    vector<Vec3> uA;
+    fluid->getVelocityField(context, uA);
+    State sA = context.getState(State::Positions | State::Velocities);
+    context.loadCheckpoint(checkpoint);
+    integrator.step(60);
+    vector<Vec3> uB;
+    fluid->getVelocityField(context, uB);
+    State sB = context.getState(State::Positions | State::Velocities);
+    for (size_t i = 0; i < uA.size(); i++)
+        for (int d = 0; d < 3; d++)
+            ASSERT(uA[i][d] == uB[i][d]);
+    ASSERT(sA.getPositions()[1] == sB.getPositions()[1]);
+    ASSERT(sA.getVelocities()[1] == sB.getVelocities()[1]);
+    ASSERT_EQUAL(sA.getStepCount(), sB.getStepCount());
+    delete system;
+}
+
+void testSerialization() {
+    LBFluidForce fluid(7, 5, 3, 0.4);
+    fluid.setViscosity(0.25);
+    fluid.setDensity(12.5);
+    fluid.setEquilibrium(LBFluidForce::Linear);
+    fluid.setWalls(2, Vec3(0.1, -0.2, 0), Vec3(0, 0.3, 0));
+    fluid.setBodyAcceleration(Vec3(1e-3, 0, -2e-3));
+    fluid.setForceGroup(3);
+    fluid.setName("solvent");
+    stringstream buffer;
+    XmlSerializer::serialize<LBFluidForce>(&fluid, "Force", buffer);
+    LBFluidForce* copy = XmlSerializer::deserialize<LBFluidForce>(buffer);
+    int n[3];
+    copy->getGridSize(n[0], n[1], n[2]);
+    ASSERT(n[0] == 7 && n[1] == 5 && n[2] == 3);
+    ASSERT_EQUAL(0.4, copy->getSpacing());
+    ASSERT_EQUAL(0.25, copy->getViscosity());
+    ASSERT_EQUAL(12.5, copy->getDensity());
+    ASSERT_EQUAL(LBFluidForce::Linear, copy->getEquilibrium());
+    ASSERT(!copy->hasWalls(0) && !copy->hasWalls(1) && copy->hasWalls(2));
+    Vec3 low, high;
+    copy->getWallVelocities(2, low, high);
+    ASSERT_EQUAL_VEC(Vec3(0.1, -0.2, 0), low, 0);
+    ASSERT_EQUAL_VEC(Vec3(0, 0.3, 0), high, 0);
+    ASSERT_EQUAL_VEC(Vec3(1e-3, 0, -2e-3), copy->getBodyAcceleration(), 0);
+    ASSERT_EQUAL(3, copy->getForceGroup());
+    ASSERT_EQUAL(string("solvent"), copy->getName());
+    delete copy;
+
+    FibreIntegrator integrator(0.125);
+    integrator.setIntegrationForceGroups(5);
+    stringstream buffer2;
+    XmlSerializer::serialize<Integrator>(&integrator, "Integrator", buffer2);
+    Integrator* copy2 = XmlSerializer::deserialize<Integrator>(buffer2);
+    ASSERT(dynamic_cast<FibreIntegrator*>(copy2) != NULL);
+    ASSERT_EQUAL(0.125, copy2->getStepSize());
+    ASSERT_EQUAL(5, copy2->getIntegrationForceGroups());
+    delete copy2;
+}
+
+void testBadInput(Platform& platform) {
+    ASSERT_THROWS_WITH(LBFluidForce(0, 4, 4, 1.0), "LBFluidForce", "nx = 0");
+    ASSERT_THROWS_WITH(LBFluidForce(4, 4, 4, -1.0), "LBFluidForce", "spacing = -1");
+    LBFluidForce f(4, 4, 4, 1.0);
+    ASSERT_THROWS_WITH(f.setViscosity(0.0), "LBFluidForce::setViscosity", "viscosity = 0");
+    ASSERT_THROWS_WITH(f.setDensity(-2.0), "LBFluidForce::setDensity", "density = -2");
+    ASSERT_THROWS_WITH(f.setWalls(3, Vec3(), Vec3()), "LBFluidForce::setWalls", "axis = 3");
+    ASSERT_THROWS_WITH(f.setWalls(1, Vec3(0, 0.1, 0), Vec3()), "LBFluidForce::setWalls", "tangentially");
+    ASSERT_THROWS_WITH(f.setEquilibrium((LBFluidForce::EquilibriumType) 7), "setEquilibrium", "type = 7");
+    ASSERT_THROWS_WITH(FibreIntegrator(0.0), "FibreIntegrator", "stepSize = 0");
+
+    // Context-time checks: wrong integrator, box mismatch, tau too close to 1/2, fast walls.
+    {
+        LBFluidForce* fluid = new LBFluidForce(4, 4, 4, 1.0);
+        fluid->setViscosity(0.1);
+        System* system = fluidSystem(fluid);
+        VerletIntegrator verlet(1.0);
+        ASSERT_THROWS_WITH(Context(*system, verlet, platform), "LBFluidForce", "FibreIntegrator");
+        system->setDefaultPeriodicBoxVectors(Vec3(5, 0, 0), Vec3(0, 4, 0), Vec3(0, 0, 4));
+        FibreIntegrator integrator(1.0);
+        ASSERT_THROWS_WITH(Context(*system, integrator, platform), "LBFluidForce", "5 x 4 x 4", "4 x 4 x 4 nm");
+        delete system;
+    }
+    {
+        LBFluidForce* fluid = new LBFluidForce(4, 4, 4, 1.0);
+        fluid->setViscosity(1e-3);
+        System* system = fluidSystem(fluid);
+        FibreIntegrator integrator(1.0);
+        ASSERT_THROWS_WITH(Context(*system, integrator, platform), "LBFluidForce", "tau", "0.503", "at least 0.51", "viscosity");
+        delete system;
+    }
+    {
+        LBFluidForce* fluid = new LBFluidForce(4, 4, 4, 1.0);
+        fluid->setViscosity(0.1);
+        fluid->setWalls(0, Vec3(0, 0.5, 0), Vec3());
+        System* system = fluidSystem(fluid);
+        FibreIntegrator integrator(1.0);
+        ASSERT_THROWS_WITH(Context(*system, integrator, platform), "LBFluidForce", "0.5 lattice units");
+        delete system;
+    }
+    {
+        // A changed step size is refused at the next step: tau was derived from the old one.
+        LBFluidForce* fluid = new LBFluidForce(4, 4, 4, 1.0);
+        fluid->setViscosity(0.1);
+        System* system = fluidSystem(fluid);
+        FibreIntegrator integrator(1.0);
+        Context context(*system, integrator, platform);
+        context.setPositions(one);
+        integrator.setStepSize(0.5);
+        ASSERT_THROWS_WITH(integrator.step(1), "FibreIntegrator", "step size");
+        delete system;
+    }
+}
+
+/** A fluid driven past Mach 1 stops with a message instead of producing NaN. */
+void testInstabilityIsReported(Platform& platform) {
+    LBFluidForce* fluid = new LBFluidForce(6, 4, 1, 1.0);
+    fluid->setViscosity(0.01);
+    fluid->setBodyAcceleration(Vec3(0, 0.05, 0));
+    System* system = fluidSystem(fluid);
+    FibreIntegrator integrator(1.0);
+    Context context(*system, integrator, platform);
+    context.setPositions(one);
+    ASSERT_THROWS_WITH(integrator.step(1000), "LBFluidForce", "unstable", "Mach", "body acceleration");
+    delete system;
+}
+
+void runTests(Platform& platform) {
+    testLatticeMoments();
+    for (double tau : {0.52, 0.6, 0.8, 1.0, 1.5})
+        testCouetteIsExact(platform, tau, LBFluidForce::Linear);
+    for (double tau : {0.6, 1.0})
+        testCouetteIsExact(platform, tau, LBFluidForce::Quadratic);
+    testConservation(platform, LBFluidForce::Quadratic);
+    testConservation(platform, LBFluidForce::Linear);
+    testCheckpoint(platform);
+    testSerialization();
+    testBadInput(platform);
+    testInstabilityIsReported(platform);
+}
