@@ -16,6 +16,8 @@
 #include "openmm/DrudeSCFIntegrator.h"
 #include "openmm/amoebaKernels.h"
 #include <cstring>
+// typemaps.i spells OpenMM types without their namespace, as OpenMM's own wrapper does.
+using namespace OpenMM;
 %}
 
 /* Every C++ exception becomes openmm.OpenMMException, as in OpenMM's own wrappers. */
@@ -31,7 +33,20 @@
     }
 }
 
+%pythoncode %{
+def _typed_clone(obj, cls):
+    """A copy through XmlSerializer that keeps our class (OpenMM's __copy__ would return a bare base wrapper)."""
+    import openmm
+    clone = openmm.XmlSerializer.clone(obj)
+    typed = cls.cast(clone)
+    clone.thisown = False  # the typed wrapper owns the new object from now on
+    typed.thisown = True
+    return typed
+%}
+
 namespace OpenMMLB {
+
+using OpenMM::Vec3;
 
 class LBFluidForce : public OpenMM::Force {
 public:
@@ -52,18 +67,18 @@ public:
     void setDensity(double density);
     EquilibriumType getEquilibrium() const;
     void setEquilibrium(EquilibriumType type);
-    void setWalls(int axis, const OpenMM::Vec3& lowVelocity, const OpenMM::Vec3& highVelocity);
+    void setWalls(int axis, const Vec3& lowVelocity, const Vec3& highVelocity);
     void removeWalls(int axis);
     bool hasWalls(int axis) const;
-    %apply OpenMM::Vec3& OUTPUT {OpenMM::Vec3& lowVelocity};
-    %apply OpenMM::Vec3& OUTPUT {OpenMM::Vec3& highVelocity};
-    void getWallVelocities(int axis, OpenMM::Vec3& lowVelocity, OpenMM::Vec3& highVelocity) const;
-    %clear OpenMM::Vec3& lowVelocity;
-    %clear OpenMM::Vec3& highVelocity;
-    OpenMM::Vec3 getBodyAcceleration() const;
-    void setBodyAcceleration(const OpenMM::Vec3& acceleration);
+    %apply Vec3& OUTPUT {Vec3& lowVelocity};
+    %apply Vec3& OUTPUT {Vec3& highVelocity};
+    void getWallVelocities(int axis, Vec3& lowVelocity, Vec3& highVelocity) const;
+    %clear Vec3& lowVelocity;
+    %clear Vec3& highVelocity;
+    Vec3 getBodyAcceleration() const;
+    void setBodyAcceleration(const Vec3& acceleration);
     double getTotalMass(OpenMM::Context& context) const;
-    OpenMM::Vec3 getTotalMomentum(OpenMM::Context& context) const;
+    Vec3 getTotalMomentum(OpenMM::Context& context) const;
     void updateParametersInContext(OpenMM::Context& context);
     bool usesPeriodicBoundaryConditions() const;
 
@@ -98,6 +113,12 @@ public:
             self->setVelocityField(context, v);
         }
         %pythoncode %{
+            def __copy__(self):
+                return _typed_clone(self, LBFluidForce)
+
+            def __deepcopy__(self, memo):
+                return self.__copy__()
+
             def getVelocityField(self, context):
                 """Fluid velocity at every node, nm/ps, as a numpy array of shape (nx, ny, nz, 3)."""
                 import numpy
@@ -129,15 +150,22 @@ public:
 class FibreIntegrator : public OpenMM::Integrator {
 public:
     explicit FibreIntegrator(double stepSize);
+    /* Release the GIL while stepping; errors are raised after it is taken back. */
     %exception step {
+        std::string error;
+        Py_BEGIN_ALLOW_THREADS
         try {
-            Py_BEGIN_ALLOW_THREADS
             $action
-            Py_END_ALLOW_THREADS
         } catch (std::exception& e) {
+            error = e.what();
+            if (error.empty())
+                error = "unknown error";
+        }
+        Py_END_ALLOW_THREADS
+        if (!error.empty()) {
             PyObject* mm = PyImport_AddModule("openmm");
             PyObject* openmm_exception = PyObject_GetAttrString(mm, "OpenMMException");
-            PyErr_SetString(openmm_exception, const_cast<char*>(e.what()));
+            PyErr_SetString(openmm_exception, error.c_str());
             Py_DECREF(openmm_exception);
             return NULL;
         }
@@ -153,6 +181,13 @@ public:
         static bool isinstance(OpenMM::Integrator& integrator) {
             return (dynamic_cast<OpenMMLB::FibreIntegrator*>(&integrator) != NULL);
         }
+        %pythoncode %{
+            def __copy__(self):
+                return _typed_clone(self, FibreIntegrator)
+
+            def __deepcopy__(self, memo):
+                return self.__copy__()
+        %}
     }
 };
 

@@ -1,0 +1,46 @@
+"""Shared fixtures: every test body runs on every platform that has openmm-lb's kernels."""
+
+import numpy as np
+import openmm as mm
+import pytest
+
+import openmmlb
+
+PLATFORMS = ["Reference", "CPU"]
+
+
+@pytest.fixture(params=PLATFORMS)
+def platform(request):
+    return mm.Platform.getPlatformByName(request.param)
+
+
+def fluid_system(fluid):
+    """A System holding only the fluid; OpenMM needs one particle, so it gets a massless (fixed) one."""
+    system = mm.System()
+    system.addParticle(0.0)
+    nx, ny, nz = fluid.getGridSize()
+    dx = fluid.getSpacing()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(nx * dx, 0, 0), mm.Vec3(0, ny * dx, 0), mm.Vec3(0, 0, nz * dx))
+    system.addForce(fluid)
+    return system
+
+
+def fluid_context(fluid, platform, dt=1.0, positions=None):
+    """A Context for a fluid-only System with FibreIntegrator(dt); returns (context, integrator)."""
+    system = fluid_system(fluid)
+    integrator = openmmlb.FibreIntegrator(dt)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(positions if positions is not None else [mm.Vec3(0, 0, 0)])
+    # keep the System alive as long as the Context
+    context._system = system
+    return context, integrator
+
+
+def node_coordinates(n, dx=1.0):
+    """Node centres (i + 1/2) dx along an axis."""
+    return (np.arange(n) + 0.5) * dx
+
+
+def tau_to_viscosity(tau, dx=1.0, dt=1.0):
+    """nu = (tau - 1/2)/3 in lattice units (eq. 12), converted to nm^2/ps."""
+    return (tau - 0.5) / 3.0 * dx * dx / dt

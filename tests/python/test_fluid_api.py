@@ -1,0 +1,200 @@
+"""The Python face of LBFluidForce and FibreIntegrator: fields, state, serialization, errors."""
+
+import copy
+
+import numpy as np
+import openmm as mm
+import pytest
+from openmm import unit
+
+import openmmlb
+from conftest import fluid_context, fluid_system, tau_to_viscosity
+
+
+def small_fluid(walls=True):
+    fluid = openmmlb.LBFluidForce(6, 4, 3, 0.5)
+    fluid.setViscosity(tau_to_viscosity(0.9, 0.5, 0.25))
+    fluid.setDensity(10.0)
+    if walls:
+        fluid.setWalls(0, mm.Vec3(0, -0.05, 0.02), mm.Vec3(0, 0.08, 0))
+    fluid.setBodyAcceleration(mm.Vec3(0, 1e-4, 0))
+    return fluid
+
+
+def test_fields_are_numpy_in_openmm_units(platform):
+    fluid = small_fluid()
+    context, integrator = fluid_context(fluid, platform, dt=0.25)
+    u = fluid.getVelocityField(context)
+    rho = fluid.getDensityField(context)
+    assert u.shape == (6, 4, 3, 3) and rho.shape == (6, 4, 3)
+    assert np.allclose(rho, 10.0, rtol=0, atol=1e-12)
+    # A fresh fluid is at rest at the set density: mass = rho * box volume.
+    assert fluid.getTotalMass(context) == pytest.approx(10.0 * 3.0 * 2.0 * 1.5, rel=1e-14)
+    # setVelocityField accepts a Quantity and reads back exactly what was set (nm/ps).
+    rng = np.random.default_rng(1)
+    target = rng.uniform(-0.01, 0.01, size=(6, 4, 3, 3))
+    fluid.setVelocityField(context, target * unit.nanometer / unit.picosecond)
+    assert np.allclose(fluid.getVelocityField(context), target, rtol=0, atol=1e-15)
+    p = fluid.getTotalMomentum(context)
+    expected = 10.0 * 0.5 ** 3 * target.sum(axis=(0, 1, 2))
+    assert np.allclose([p.x, p.y, p.z], expected, rtol=1e-12, atol=1e-15)
+    with pytest.raises(ValueError, match=r"\(6, 4, 3, 3\)"):
+        fluid.setVelocityField(context, np.zeros((6, 4, 3)))
+
+
+def run_with_state_queries(platform, query):
+    fluid = small_fluid()
+    context, integrator = fluid_context(fluid, platform, dt=0.25)
+    for _ in range(20):
+        if query:
+            context.getState(getForces=True, getEnergy=True, getVelocities=True)
+        integrator.step(1)
+    return fluid.getVelocityField(context)
+
+
+def test_force_queries_do_not_advance_the_fluid(platform):
+    quiet = run_with_state_queries(platform, False)
+    queried = run_with_state_queries(platform, True)
+    assert np.array_equal(quiet, queried)
+    assert np.abs(quiet).max() > 0.0  # the walls and body force did drive the fluid
+
+
+def test_checkpoint_and_reinitialize_keep_the_fluid(platform):
+    fluid = small_fluid()
+    context, integrator = fluid_context(fluid, platform, dt=0.25)
+    integrator.step(30)
+    checkpoint = context.createCheckpoint()
+    integrator.step(30)
+    first = fluid.getVelocityField(context)
+    context.loadCheckpoint(checkpoint)
+    assert context.getState().getStepCount() == 30
+    integrator.step(30)
+    assert np.array_equal(first, fluid.getVelocityField(context))
+    before = fluid.getVelocityField(context)
+    context.reinitialize(preserveState=True)
+    assert np.array_equal(before, fluid.getVelocityField(context))
+    context.reinitialize(preserveState=False)
+    assert np.abs(fluid.getVelocityField(context)).max() < 1e-15  # a new fluid, at rest
+
+
+def test_xml_round_trip_and_cast():
+    fluid = small_fluid()
+    fluid.setEquilibrium(openmmlb.LBFluidForce.Linear)
+    fluid.setForceGroup(2)
+    fluid.setName("water")
+    system = fluid_system(fluid)
+    system.addForce(mm.HarmonicBondForce())
+    clone = mm.XmlSerializer.deserialize(mm.XmlSerializer.serialize(system))
+    assert not openmmlb.LBFluidForce.isinstance(clone.getForce(1))
+    with pytest.raises(mm.OpenMMException, match="not an LBFluidForce"):
+        openmmlb.LBFluidForce.cast(clone.getForce(1))
+    copyForce = openmmlb.LBFluidForce.cast(clone.getForce(0))
+    assert copyForce.getGridSize() == [6, 4, 3]
+    assert copyForce.getSpacing() == 0.5 and copyForce.getDensity() == 10.0
+    assert copyForce.getViscosity() == fluid.getViscosity()
+    assert copyForce.getEquilibrium() == openmmlb.LBFluidForce.Linear
+    assert copyForce.getForceGroup() == 2 and copyForce.getName() == "water"
+    assert [copyForce.hasWalls(a) for a in range(3)] == [True, False, False]
+    assert copyForce.getWallVelocities(0) == fluid.getWallVelocities(0)
+    assert copyForce.getBodyAcceleration() == fluid.getBodyAcceleration()
+    deep = copy.deepcopy(fluid)
+    del fluid, system
+    assert deep.getViscosity() == tau_to_viscosity(0.9, 0.5, 0.25) and deep.getName() == "water"
+    assert openmmlb.FibreIntegrator.isinstance(copy.copy(openmmlb.FibreIntegrator(0.5)))
+    integrator = openmmlb.FibreIntegrator(0.02 * unit.picosecond)
+    restored = mm.XmlSerializer.deserialize(mm.XmlSerializer.serialize(integrator))
+    assert openmmlb.FibreIntegrator.isinstance(restored)
+    assert openmmlb.FibreIntegrator.cast(restored).getStepSize() == 0.02 * unit.picosecond
+
+
+def test_update_parameters_in_context(platform):
+    fluid = small_fluid()
+    context, integrator = fluid_context(fluid, platform, dt=0.25)
+    fluid.setWalls(0, mm.Vec3(0, 0.01, 0), mm.Vec3(0, 0.01, 0))
+    fluid.setBodyAcceleration(mm.Vec3(0, 0, 0))
+    fluid.updateParametersInContext(context)
+    integrator.step(3000)  # both walls at 0.01 along y and no body force: uniform flow
+    u = fluid.getVelocityField(context)
+    assert np.allclose(u[..., 1], 0.01, rtol=0, atol=1e-6)
+    fluid.setDensity(11.0)
+    with pytest.raises(mm.OpenMMException, match="density"):
+        fluid.updateParametersInContext(context)
+    fluid.setDensity(10.0)
+    fluid.removeWalls(0)
+    with pytest.raises(mm.OpenMMException, match="axis 0"):
+        fluid.updateParametersInContext(context)
+
+
+def test_free_particles_follow_leap_frog_exactly(platform):
+    # Constant force F on a particle: x_n = x_0 + n dt v_{-1/2} + dt^2 (F/m) n(n+1)/2; a massless one stays put.
+    fluid = openmmlb.LBFluidForce(4, 4, 4, 1.0)
+    fluid.setViscosity(0.2)
+    system = fluid_system(fluid)
+    system.addParticle(3.0)
+    push = mm.CustomExternalForce("-0.6*x + 0.3*z")
+    push.addParticle(1)
+    push.addParticle(0)
+    system.addForce(push)
+    dt = 0.1
+    integrator = openmmlb.FibreIntegrator(dt)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions([mm.Vec3(1, 1, 1), mm.Vec3(2, 2, 2)])
+    v0 = np.array([0.01, -0.02, 0.0])
+    context.setVelocities([mm.Vec3(0, 0, 0), mm.Vec3(*v0)])
+    n = 25
+    integrator.step(n)
+    state = context.getState(getPositions=True, getVelocities=True, getEnergy=True)
+    x = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    a = np.array([0.6, 0.0, -0.3]) / 3.0
+    assert np.allclose(x[1], np.array([2, 2, 2]) + n * dt * v0 + dt * dt * a * n * (n + 1) / 2, rtol=0, atol=1e-12)
+    assert np.array_equal(x[0], [1, 1, 1])
+    # kinetic energy at the full step: v(t) = v(t - dt/2) + (dt/2) a
+    v_full = v0 + (n + 0.5) * dt * a
+    ke = state.getKineticEnergy().value_in_unit(unit.kilojoule_per_mole)
+    assert ke == pytest.approx(0.5 * 3.0 * v_full.dot(v_full), rel=1e-12)
+    assert state.getTime().value_in_unit(unit.picosecond) == pytest.approx(n * dt)
+
+
+def test_errors_name_the_parameter_and_value(platform):
+    with pytest.raises(mm.OpenMMException, match=r"LBFluidForce.*ny = -1"):
+        openmmlb.LBFluidForce(4, -1, 4, 1.0)
+    fluid = openmmlb.LBFluidForce(4, 4, 4, 1.0)
+    with pytest.raises(mm.OpenMMException, match=r"setViscosity.*-0.5"):
+        fluid.setViscosity(-0.5)
+    with pytest.raises(mm.OpenMMException, match=r"setWalls.*axis = 5"):
+        fluid.setWalls(5, mm.Vec3(0, 0, 0), mm.Vec3(0, 0, 0))
+    with pytest.raises(mm.OpenMMException, match=r"tangentially"):
+        fluid.setWalls(2, mm.Vec3(0, 0, 0), mm.Vec3(0, 0, 0.1))
+    with pytest.raises(mm.OpenMMException, match=r"FibreIntegrator.*stepSize = -1"):
+        openmmlb.FibreIntegrator(-1.0)
+    fluid.setViscosity(0.1)
+    system = fluid_system(fluid)
+    with pytest.raises(mm.OpenMMException, match="FibreIntegrator"):
+        mm.Context(system, mm.VerletIntegrator(1.0), platform)
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(4, 0, 0), mm.Vec3(0, 4.5, 0), mm.Vec3(0, 0, 4))
+    with pytest.raises(mm.OpenMMException, match=r"4 x 4.5 x 4.*4 x 4 x 4 nm"):
+        mm.Context(system, openmmlb.FibreIntegrator(1.0), platform)
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(4, 0, 0), mm.Vec3(0, 4, 0), mm.Vec3(0, 0, 4))
+    fluid = openmmlb.LBFluidForce.cast(system.getForce(0))
+    fluid.setViscosity(0.001)
+    with pytest.raises(mm.OpenMMException, match=r"tau.*0.503.*Raise the viscosity to at least 0.00333"):
+        mm.Context(system, openmmlb.FibreIntegrator(1.0), platform)
+    system2 = fluid_system(openmmlb.LBFluidForce(4, 4, 4, 1.0))
+    system2.addForce(openmmlb.LBFluidForce(4, 4, 4, 1.0))
+    with pytest.raises(mm.OpenMMException, match="at most 1"):
+        mm.Context(system2, openmmlb.FibreIntegrator(1.0), platform)
+    system3 = fluid_system(openmmlb.LBFluidForce(4, 4, 4, 1.0))
+    system3.addParticle(1.0)
+    system3.addParticle(1.0)
+    system3.addConstraint(1, 2, 1.0)
+    with pytest.raises(mm.OpenMMException, match="constraints"):
+        mm.Context(system3, openmmlb.FibreIntegrator(1.0), platform)
+
+
+def test_unstable_fluid_stops_with_a_message(platform):
+    fluid = openmmlb.LBFluidForce(8, 1, 1, 1.0)
+    fluid.setViscosity(tau_to_viscosity(0.52))
+    fluid.setBodyAcceleration(mm.Vec3(0.02, 0, 0))
+    context, integrator = fluid_context(fluid, platform)
+    with pytest.raises(mm.OpenMMException, match=r"unstable.*Mach"):
+        integrator.step(100)
