@@ -70,7 +70,10 @@ add_custom_command(
           -outdir "${CMAKE_BINARY_DIR}/python" -o "${SWIG_WRAPPER}" "${SWIG_INTERFACE}"
   DEPENDS "${SWIG_INTERFACE}" ${API_HEADERS}
   COMMENT "SWIG: python/openmmlb.i")
+execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+                OUTPUT_VARIABLE NUMPY_INCLUDE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
 python3_add_library(_core MODULE WITH_SOABI "${SWIG_WRAPPER}")
+target_include_directories(_core PRIVATE "${NUMPY_INCLUDE_DIR}")
 target_link_libraries(_core PRIVATE OpenMMLB)
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN;$ORIGIN/../OpenMM.libs/lib")
 

@@ -16,8 +16,18 @@
 #include "openmm/DrudeSCFIntegrator.h"
 #include "openmm/amoebaKernels.h"
 #include <cstring>
-// typemaps.i spells OpenMM types without their namespace, as OpenMM's own wrapper does.
+// typemaps.i spells OpenMM types without their namespace, as OpenMM's own wrapper does,
+// and reads numpy arrays directly, as there.
 using namespace OpenMM;
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+static bool isNumpyAvailable() {
+    return true;
+}
+%}
+
+%init %{
+    import_array();
 %}
 
 /* Every C++ exception becomes openmm.OpenMMException, as in OpenMM's own wrappers. */
@@ -31,6 +41,26 @@ using namespace OpenMM;
         Py_DECREF(openmm_exception);
         return NULL;
     }
+}
+
+/* A Python sequence of ints as const std::vector<int>&. */
+%typemap(in) const std::vector<int>& (std::vector<int> temp) {
+    PyObject* seq = PySequence_Fast($input, "expected a sequence of particle indices");
+    if (seq == NULL)
+        SWIG_fail;
+    for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
+        long value = PyLong_AsLong(PySequence_Fast_GET_ITEM(seq, i));
+        if (PyErr_Occurred()) {
+            Py_DECREF(seq);
+            SWIG_fail;
+        }
+        temp.push_back((int) value);
+    }
+    Py_DECREF(seq);
+    $1 = &temp;
+}
+%typemap(typecheck, precedence=SWIG_TYPECHECK_INT32_ARRAY) const std::vector<int>& {
+    $1 = PySequence_Check($input) ? 1 : 0;
 }
 
 %pythoncode %{
@@ -77,6 +107,14 @@ public:
     %clear Vec3& highVelocity;
     Vec3 getBodyAcceleration() const;
     void setBodyAcceleration(const Vec3& acceleration);
+    int addSphere(int particle, double radius);
+    int getNumSpheres() const;
+    %apply int& OUTPUT {int& particle};
+    %apply double& OUTPUT {double& radius};
+    void getSphereParameters(int index, int& particle, double& radius) const;
+    %clear int& particle;
+    %clear double& radius;
+    void getSphereTorques(OpenMM::Context& context, std::vector<Vec3>& torques) const;
     double getTotalMass(OpenMM::Context& context) const;
     Vec3 getTotalMomentum(OpenMM::Context& context) const;
     void updateParametersInContext(OpenMM::Context& context);
@@ -102,6 +140,11 @@ public:
             std::vector<double> rho;
             self->getDensityField(context, rho);
             return PyBytes_FromStringAndSize((const char*) rho.data(), (Py_ssize_t) (rho.size()*sizeof(double)));
+        }
+        PyObject* _solidFieldBytes(OpenMM::Context& context) const {
+            std::vector<int> owners;
+            self->getSolidField(context, owners);
+            return PyBytes_FromStringAndSize((const char*) owners.data(), (Py_ssize_t) (owners.size()*sizeof(int)));
         }
         void _setVelocityFieldBytes(OpenMM::Context& context, PyObject* data) {
             char* buffer;
@@ -130,6 +173,12 @@ public:
                 import numpy
                 nx, ny, nz = self.getGridSize()
                 return numpy.frombuffer(self._densityFieldBytes(context), dtype=numpy.float64).reshape(nx, ny, nz).copy()
+
+            def getSolidField(self, context):
+                """For every node, the index of the sphere it lies in, or -1 for fluid: numpy int32 (nx, ny, nz)."""
+                import numpy
+                nx, ny, nz = self.getGridSize()
+                return numpy.frombuffer(self._solidFieldBytes(context), dtype=numpy.int32).reshape(nx, ny, nz).copy()
 
             def setVelocityField(self, context, velocities):
                 """Set every node to equilibrium at the fluid's density and these velocities (nm/ps;
@@ -171,7 +220,37 @@ public:
         }
     }
     void step(int steps);
+    int addFibre(const std::vector<int>& particles, const std::vector<double>& radii = std::vector<double>());
+    int getNumFibres() const;
+    void setFibreRigid(int fibre, bool rigid);
+    bool getFibreRigid(int fibre) const;
+    void setFibreTorsionalStiffness(int fibre, double stiffness);
+    double getFibreTorsionalStiffness(int fibre) const;
+    void getAngularVelocities(std::vector<Vec3>& angularVelocities) const;
+    void setAngularVelocities(const std::vector<Vec3>& angularVelocities);
     %extend {
+        PyObject* getFibreParticles(int fibre) const {
+            const std::vector<int>& particles = self->getFibreParticles(fibre);
+            PyObject* list = PyList_New(particles.size());
+            for (size_t i = 0; i < particles.size(); i++)
+                PyList_SET_ITEM(list, i, PyLong_FromLong(particles[i]));
+            return list;
+        }
+        PyObject* getFibreRadii(int fibre) const {
+            const std::vector<double>& radii = self->getFibreRadii(fibre);
+            PyObject* list = PyList_New(radii.size());
+            for (size_t i = 0; i < radii.size(); i++)
+                PyList_SET_ITEM(list, i, PyFloat_FromDouble(radii[i]));
+            return list;
+        }
+        PyObject* getFibreTwists(int fibre) const {
+            std::vector<double> twists;
+            self->getFibreTwists(fibre, twists);
+            PyObject* list = PyList_New(twists.size());
+            for (size_t i = 0; i < twists.size(); i++)
+                PyList_SET_ITEM(list, i, PyFloat_FromDouble(twists[i]));
+            return list;
+        }
         static OpenMMLB::FibreIntegrator& cast(OpenMM::Integrator& integrator) {
             OpenMMLB::FibreIntegrator* i = dynamic_cast<OpenMMLB::FibreIntegrator*>(&integrator);
             if (i == NULL)

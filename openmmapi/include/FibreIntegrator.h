@@ -3,15 +3,31 @@
 
 #include "openmm/Integrator.h"
 #include "openmm/Kernel.h"
+#include "openmm/State.h"
+#include "openmm/Vec3.h"
 #include <iosfwd>
+#include <vector>
 
 namespace OpenMMLB {
 
 /**
  * The integrator of openmm-lb. Each step advances every LBFluidForce in the System by exactly one
  * lattice-Boltzmann step (the LB step is this integrator's step size) and moves the particles with
- * leap-frog (Qi 2007, eqs. 25-26): v(t+dt/2) = v(t-dt/2) + dt F(t)/m, x(t+dt) = x(t) + dt v(t+dt/2).
- * Massless particles do not move. As with VerletIntegrator, velocities lag positions by dt/2.
+ * leap-frog (Qi 2007, eqs. 19-26): v(t+dt/2) = v(t-dt/2) + dt F(t)/m, x(t+dt) = x(t) + dt v(t+dt/2),
+ * and likewise the angular velocity of every sphere, whose moment of inertia is (2/5) m a^2.
+ * Massless particles do not move or turn. As with VerletIntegrator, velocities lag positions by dt/2.
+ *
+ * The hydrodynamic force on a sphere is linear in its own velocity (eq. 14); that linear part is
+ * taken implicitly (at the new velocity), which keeps light spheres stable, and the fluid bounces
+ * back from the surface moving at that same new velocity, so the momentum of fluid plus spheres is
+ * conserved exactly.
+ *
+ * A fibre (addFibre) is a chain of touching spheres. Each step solves, exactly and in O(N), for the
+ * contact impulses that keep every bond at the sum of the two radii (the radial constraint,
+ * eqs. 23-28) and the contact points moving together (the tangential no-slip constraint,
+ * eqs. 29-40), both with the bond direction at mid-step, iterated to the integrator's constraint
+ * tolerance (default 1e-10 of the bond length). A fibre can carry a torsional stiffness (eq. 6) or be
+ * made rigid (it then moves as one rigid body).
  *
  * The fluid's state is part of the Context: createCheckpoint()/loadCheckpoint() continue a run
  * bit-identically. Changing the step size of a Context's integrator is an error, because the fluid's
@@ -29,6 +45,48 @@ public:
      * @param steps  the number of steps to take
      */
     void step(int steps);
+    /**
+     * Add a fibre: a chain of touching spheres, each the next's neighbour. Fibres are fixed once a
+     * Context exists.
+     *
+     * @param particles  the particles of the chain, in order (at least 2, each with mass)
+     * @param radii      the radius of each sphere, in nm; if empty, the radii of the particles'
+     *                   spheres in the System's LBFluidForce are used
+     * @return the index of the fibre
+     */
+    int addFibre(const std::vector<int>& particles, const std::vector<double>& radii = std::vector<double>());
+    /** Get the number of fibres. */
+    int getNumFibres() const;
+    /** Get the particles of a fibre. */
+    const std::vector<int>& getFibreParticles(int fibre) const;
+    /** Get the radii given for a fibre (empty if they come from the LBFluidForce). */
+    const std::vector<double>& getFibreRadii(int fibre) const;
+    /**
+     * Make a fibre move as one rigid body (total force and torque, no internal deformation), or
+     * flexible again (the default).
+     */
+    void setFibreRigid(int fibre, bool rigid);
+    bool getFibreRigid(int fibre) const;
+    /**
+     * Set the torsional stiffness k_t of every bond of a fibre (eq. 6: the torque -k_t (phi - phi0)
+     * about the bond on the second sphere, and its opposite on the first), measured in kJ/mol/rad.
+     * For a solid circular section k_t = G pi a^4/(2 D) = G pi a^3/4 with shear modulus G. Zero (the
+     * default) means no torsion term. The rest twist phi0 is 0.
+     */
+    void setFibreTorsionalStiffness(int fibre, double stiffness);
+    double getFibreTorsionalStiffness(int fibre) const;
+    /**
+     * Get the angular velocity of every particle, measured in 1/ps (zero for particles that are not
+     * spheres). Like velocities, they lag positions by half a step. Needs a Context.
+     */
+    void getAngularVelocities(std::vector<OpenMM::Vec3>& angularVelocities) const;
+    /** Set the angular velocity of every particle, measured in 1/ps. Needs a Context. */
+    void setAngularVelocities(const std::vector<OpenMM::Vec3>& angularVelocities);
+    /**
+     * Get the twist of every bond of a fibre (rad), integrated from the relative spin of its two
+     * spheres about the bond. Needs a Context.
+     */
+    void getFibreTwists(int fibre, std::vector<double>& twists) const;
 protected:
     void initialize(OpenMM::ContextImpl& context);
     void cleanup();
@@ -42,7 +100,16 @@ protected:
     }
     void createCheckpoint(std::ostream& stream) const;
     void loadCheckpoint(std::istream& stream);
+    void stateChanged(OpenMM::State::DataType changed);
 private:
+    void checkFibre(const char* method, int fibre) const;
+    struct Fibre {
+        std::vector<int> particles;
+        std::vector<double> radii;
+        bool rigid = false;
+        double torsionalStiffness = 0;
+    };
+    std::vector<Fibre> fibres;
     OpenMM::Kernel kernel;
 };
 

@@ -27,8 +27,8 @@ class CalcLBFluidForceKernel;
  * are part of the Context's state and are kept by Context::createCheckpoint() and loadCheckpoint().
  *
  * What updateParametersInContext() copies into an existing Context: the viscosity, the equilibrium
- * form, the wall velocities and the body acceleration. The grid, the spacing, the density and which
- * axes have walls are fixed when the Context is created.
+ * form, the wall velocities and the body acceleration. The grid, the spacing, the density, which
+ * axes have walls and the spheres are fixed when the Context is created.
  */
 class LBFluidForce : public OpenMM::Force {
 public:
@@ -123,21 +123,55 @@ public:
      */
     void setBodyAcceleration(const OpenMM::Vec3& acceleration);
     /**
+     * Make a particle a solid sphere in the fluid (Qi 2007, section 2.2). Nodes whose centres lie
+     * strictly inside it carry no fluid; each link from a fluid node into it bounces back with the
+     * moving-boundary term (eq. 13), and the momentum exchanged (eqs. 14-17, with the covering and
+     * uncovering terms of eq. 15) is the hydrodynamic force and torque on it. The force appears in the
+     * State's forces; the torque goes to the FibreIntegrator, which also turns the sphere. A massless
+     * particle made a sphere is a fixed obstacle.
+     *
+     * @param particle  the index of the particle in the System
+     * @param radius    the sphere radius, measured in nm (positive)
+     * @return the index of the sphere
+     */
+    int addSphere(int particle, double radius);
+    /** Get the number of spheres. */
+    int getNumSpheres() const;
+    /**
+     * Get the parameters of a sphere.
+     *
+     * @param index          the index of the sphere
+     * @param[out] particle  the particle it belongs to
+     * @param[out] radius    its radius, measured in nm
+     */
+    void getSphereParameters(int index, int& particle, double& radius) const;
+    /**
+     * Get the hydrodynamic torque of the last step on every sphere, measured in kJ/mol, in the
+     * order the spheres were added.
+     */
+    void getSphereTorques(OpenMM::Context& context, std::vector<OpenMM::Vec3>& torques) const;
+    /**
      * Get the fluid velocity at every node, measured in nm/ps. Node (i, j, k) is element
-     * (i*ny + j)*nz + k.
+     * (i*ny + j)*nz + k. A node inside a sphere reports the sphere's velocity there.
      */
     void getVelocityField(OpenMM::Context& context, std::vector<OpenMM::Vec3>& velocities) const;
     /**
      * Get the fluid density at every node, measured in amu/nm^3, ordered as in getVelocityField().
+     * Nodes inside spheres carry no fluid and report 0.
      */
     void getDensityField(OpenMM::Context& context, std::vector<double>& densities) const;
+    /**
+     * Get, for every node, the index of the sphere it lies in, or -1 for a fluid node
+     * (ordered as in getVelocityField()).
+     */
+    void getSolidField(OpenMM::Context& context, std::vector<int>& owners) const;
     /**
      * Set every node to the equilibrium populations at the fluid's density and the given velocities,
      * measured in nm/ps and ordered as in getVelocityField() (for example, a Couette cell on its
      * linear profile).
      */
     void setVelocityField(OpenMM::Context& context, const std::vector<OpenMM::Vec3>& velocities);
-    /** Get the total mass of the fluid, measured in amu. */
+    /** Get the total mass of the fluid (fluid nodes only), measured in amu. */
     double getTotalMass(OpenMM::Context& context) const;
     /** Get the total momentum of the fluid, measured in amu nm/ps. */
     OpenMM::Vec3 getTotalMomentum(OpenMM::Context& context) const;
@@ -161,6 +195,8 @@ private:
     bool walls[3];
     OpenMM::Vec3 wallLow[3], wallHigh[3];
     OpenMM::Vec3 bodyAcceleration;
+    std::vector<int> sphereParticles;
+    std::vector<double> sphereRadii;
 };
 
 } // namespace OpenMMLB

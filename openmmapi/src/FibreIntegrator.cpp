@@ -52,11 +52,136 @@ double FibreIntegrator::computeKineticEnergy() {
 void FibreIntegrator::step(int steps) {
     if (context == NULL)
         throw OpenMMException("FibreIntegrator: this Integrator is not bound to a context");
-    for (int i = 0; i < steps; ++i) {
-        context->updateContextState();
-        context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
+    // The kernel computes the forces itself (the hydrodynamic ones are implicit in the new velocity).
+    for (int i = 0; i < steps; ++i)
         kernel.getAs<IntegrateFibreStepKernel>().execute(*context, *this);
+}
+
+void FibreIntegrator::checkFibre(const char* method, int fibre) const {
+    if (fibre < 0 || fibre >= (int) fibres.size()) {
+        stringstream msg;
+        msg << "FibreIntegrator::" << method << ": fibre = " << fibre << " is out of range 0.." << (int) fibres.size()-1;
+        throw OpenMMException(msg.str());
     }
+}
+
+int FibreIntegrator::addFibre(const vector<int>& particles, const vector<double>& radii) {
+    if (context != NULL)
+        throw OpenMMException("FibreIntegrator::addFibre: fibres are fixed once a Context exists; add them before creating it");
+    if (particles.size() < 2) {
+        stringstream msg;
+        msg << "FibreIntegrator::addFibre: a fibre needs at least 2 spheres; " << particles.size() << " given";
+        throw OpenMMException(msg.str());
+    }
+    if (!radii.empty() && radii.size() != particles.size()) {
+        stringstream msg;
+        msg << "FibreIntegrator::addFibre: " << radii.size() << " radii given for " << particles.size() << " particles";
+        throw OpenMMException(msg.str());
+    }
+    for (size_t i = 0; i < particles.size(); i++) {
+        if (particles[i] < 0) {
+            stringstream msg;
+            msg << "FibreIntegrator::addFibre: particle index " << particles[i] << " is not allowed (0 or more)";
+            throw OpenMMException(msg.str());
+        }
+        if (!radii.empty() && !(radii[i] > 0)) {
+            stringstream msg;
+            msg << "FibreIntegrator::addFibre: radius " << radii[i] << " nm of particle " << particles[i] << " must be greater than 0";
+            throw OpenMMException(msg.str());
+        }
+        for (const Fibre& fibre : fibres)
+            for (int p : fibre.particles)
+                if (p == particles[i]) {
+                    stringstream msg;
+                    msg << "FibreIntegrator::addFibre: particle " << p << " is already in a fibre";
+                    throw OpenMMException(msg.str());
+                }
+        for (size_t j = 0; j < i; j++)
+            if (particles[j] == particles[i]) {
+                stringstream msg;
+                msg << "FibreIntegrator::addFibre: particle " << particles[i] << " appears twice";
+                throw OpenMMException(msg.str());
+            }
+    }
+    Fibre fibre;
+    fibre.particles = particles;
+    fibre.radii = radii;
+    fibres.push_back(fibre);
+    return fibres.size()-1;
+}
+
+int FibreIntegrator::getNumFibres() const {
+    return fibres.size();
+}
+
+const vector<int>& FibreIntegrator::getFibreParticles(int fibre) const {
+    checkFibre("getFibreParticles", fibre);
+    return fibres[fibre].particles;
+}
+
+const vector<double>& FibreIntegrator::getFibreRadii(int fibre) const {
+    checkFibre("getFibreRadii", fibre);
+    return fibres[fibre].radii;
+}
+
+void FibreIntegrator::setFibreRigid(int fibre, bool rigid) {
+    checkFibre("setFibreRigid", fibre);
+    if (context != NULL)
+        throw OpenMMException("FibreIntegrator::setFibreRigid: fibres are fixed once a Context exists; call it before creating the Context");
+    fibres[fibre].rigid = rigid;
+}
+
+bool FibreIntegrator::getFibreRigid(int fibre) const {
+    checkFibre("getFibreRigid", fibre);
+    return fibres[fibre].rigid;
+}
+
+void FibreIntegrator::setFibreTorsionalStiffness(int fibre, double stiffness) {
+    checkFibre("setFibreTorsionalStiffness", fibre);
+    if (!(stiffness >= 0) || !std::isfinite(stiffness)) {
+        stringstream msg;
+        msg << "FibreIntegrator::setFibreTorsionalStiffness: stiffness = " << stiffness << " kJ/mol/rad is not allowed: it must be finite and 0 or more";
+        throw OpenMMException(msg.str());
+    }
+    if (context != NULL)
+        throw OpenMMException("FibreIntegrator::setFibreTorsionalStiffness: fibres are fixed once a Context exists; call it before creating the Context");
+    fibres[fibre].torsionalStiffness = stiffness;
+}
+
+double FibreIntegrator::getFibreTorsionalStiffness(int fibre) const {
+    checkFibre("getFibreTorsionalStiffness", fibre);
+    return fibres[fibre].torsionalStiffness;
+}
+
+void FibreIntegrator::getAngularVelocities(vector<Vec3>& angularVelocities) const {
+    if (context == NULL)
+        throw OpenMMException("FibreIntegrator::getAngularVelocities: the integrator is not bound to a Context yet");
+    const_cast<Kernel&>(kernel).getAs<IntegrateFibreStepKernel>().getAngularVelocities(*context, angularVelocities);
+}
+
+void FibreIntegrator::setAngularVelocities(const vector<Vec3>& angularVelocities) {
+    if (context == NULL)
+        throw OpenMMException("FibreIntegrator::setAngularVelocities: the integrator is not bound to a Context yet");
+    if ((int) angularVelocities.size() != context->getSystem().getNumParticles()) {
+        stringstream msg;
+        msg << "FibreIntegrator::setAngularVelocities: " << angularVelocities.size() << " angular velocities given for "
+            << context->getSystem().getNumParticles() << " particles";
+        throw OpenMMException(msg.str());
+    }
+    kernel.getAs<IntegrateFibreStepKernel>().setAngularVelocities(*context, angularVelocities);
+    kernel.getAs<IntegrateFibreStepKernel>().stateChanged(*context);
+}
+
+void FibreIntegrator::getFibreTwists(int fibre, vector<double>& twists) const {
+    checkFibre("getFibreTwists", fibre);
+    if (context == NULL)
+        throw OpenMMException("FibreIntegrator::getFibreTwists: the integrator is not bound to a Context yet");
+    const_cast<Kernel&>(kernel).getAs<IntegrateFibreStepKernel>().getFibreTwists(*context, fibre, twists);
+}
+
+void FibreIntegrator::stateChanged(State::DataType changed) {
+    if (context != NULL && (changed == State::Positions || changed == State::Velocities))
+        kernel.getAs<IntegrateFibreStepKernel>().stateChanged(*context);
 }
 
 void FibreIntegrator::createCheckpoint(ostream& stream) const {

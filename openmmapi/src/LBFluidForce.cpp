@@ -143,6 +143,38 @@ void LBFluidForce::setBodyAcceleration(const Vec3& acceleration) {
     bodyAcceleration = acceleration;
 }
 
+int LBFluidForce::addSphere(int particle, double radius) {
+    if (particle < 0) {
+        stringstream msg;
+        msg << "LBFluidForce::addSphere: particle = " << particle << " is not allowed: it must be a particle index (0 or more)";
+        throw OpenMMException(msg.str());
+    }
+    requirePositive("addSphere", "radius", radius, "nm");
+    for (int p : sphereParticles)
+        if (p == particle) {
+            stringstream msg;
+            msg << "LBFluidForce::addSphere: particle " << particle << " is already a sphere";
+            throw OpenMMException(msg.str());
+        }
+    sphereParticles.push_back(particle);
+    sphereRadii.push_back(radius);
+    return sphereParticles.size()-1;
+}
+
+int LBFluidForce::getNumSpheres() const {
+    return sphereParticles.size();
+}
+
+void LBFluidForce::getSphereParameters(int index, int& particle, double& radius) const {
+    if (index < 0 || index >= getNumSpheres()) {
+        stringstream msg;
+        msg << "LBFluidForce::getSphereParameters: index = " << index << " is out of range 0.." << getNumSpheres()-1;
+        throw OpenMMException(msg.str());
+    }
+    particle = sphereParticles[index];
+    radius = sphereRadii[index];
+}
+
 // The fluid state lives in the kernel of this force's impl in the Context.
 CalcLBFluidForceKernel& LBFluidForce::fluidKernel(Context& context) const {
     return dynamic_cast<LBFluidForceImpl&>(getImplInContext(context)).getKernel().getAs<CalcLBFluidForceKernel>();
@@ -166,6 +198,14 @@ void LBFluidForce::setVelocityField(Context& context, const vector<Vec3>& veloci
     for (const Vec3& v : velocities)
         requireFinite("setVelocityField", "velocity", v, "nm/ps");
     fluidKernel(context).setVelocityField(getContextImpl(context), velocities);
+}
+
+void LBFluidForce::getSolidField(Context& context, vector<int>& owners) const {
+    fluidKernel(context).getSolidField(getContextImpl(context), owners);
+}
+
+void LBFluidForce::getSphereTorques(Context& context, vector<Vec3>& torques) const {
+    fluidKernel(context).getSphereTorques(getContextImpl(context), torques);
 }
 
 double LBFluidForce::getTotalMass(Context& context) const {

@@ -88,6 +88,25 @@ void LBFluidForceImpl::initialize(ContextImpl& context) {
                 throw OpenMMException(msg.str());
             }
         }
+    for (int i = 0; i < owner.getNumSpheres(); i++) {
+        int particle;
+        double radius;
+        owner.getSphereParameters(i, particle, radius);
+        if (particle >= system.getNumParticles()) {
+            stringstream msg;
+            msg << "LBFluidForce: sphere " << i << " is particle " << particle << ", but the System has "
+                << system.getNumParticles() << " particles";
+            throw OpenMMException(msg.str());
+        }
+        for (int axis = 0; axis < 3; axis++)
+            if (2*radius > (n[axis]-2)*dx) {
+                stringstream msg;
+                msg << "LBFluidForce: sphere " << i << " has diameter " << 2*radius << " nm, but the fluid box is only "
+                    << n[axis] << " nodes (" << n[axis]*dx << " nm) along axis " << axis
+                    << "; a sphere must leave at least 2 nodes of fluid across the box";
+                throw OpenMMException(msg.str());
+            }
+    }
     const double stepSize = integrator->getStepSize();
     const double tau = computeTau(owner, stepSize);
     checkWallSpeeds(owner, stepSize);

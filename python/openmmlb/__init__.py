@@ -10,9 +10,10 @@ import openmm as _openmm  # registers OpenMM's platforms first
 
 from . import core as _core
 from .core import FibreIntegrator, LBFluidForce
+from .fibres import Fibre, FibreBuilder
 
 __version__ = "0.1.0"
-__all__ = ["LBFluidForce", "FibreIntegrator", "plugin_directory"]
+__all__ = ["LBFluidForce", "FibreIntegrator", "FibreBuilder", "Fibre", "plugin_directory"]
 
 
 def plugin_directory():

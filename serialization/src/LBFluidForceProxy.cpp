@@ -42,6 +42,13 @@ void LBFluidForceProxy::serialize(const void* object, SerializationNode& node) c
     node.setIntProperty("forceGroup", force.getForceGroup());
     node.setStringProperty("name", force.getName());
     setVec3(node.createChildNode("BodyAcceleration"), force.getBodyAcceleration());
+    SerializationNode& spheres = node.createChildNode("Spheres");
+    for (int i = 0; i < force.getNumSpheres(); i++) {
+        int particle;
+        double radius;
+        force.getSphereParameters(i, particle, radius);
+        spheres.createChildNode("Sphere").setIntProperty("particle", particle).setDoubleProperty("radius", radius);
+    }
     SerializationNode& walls = node.createChildNode("Walls");
     for (int axis = 0; axis < 3; axis++)
         if (force.hasWalls(axis)) {
@@ -64,6 +71,8 @@ void* LBFluidForceProxy::deserialize(const SerializationNode& node) const {
         force->setForceGroup(node.getIntProperty("forceGroup", 0));
         force->setName(node.getStringProperty("name", force->getName()));
         force->setBodyAcceleration(getVec3(node.getChildNode("BodyAcceleration")));
+        for (const SerializationNode& sphere : node.getChildNode("Spheres").getChildren())
+            force->addSphere(sphere.getIntProperty("particle"), sphere.getDoubleProperty("radius"));
         for (const SerializationNode& wall : node.getChildNode("Walls").getChildren())
             force->setWalls(wall.getIntProperty("axis"), getVec3(wall.getChildNode("Low")), getVec3(wall.getChildNode("High")));
     }
@@ -83,13 +92,44 @@ void FibreIntegratorProxy::serialize(const void* object, SerializationNode& node
     node.setDoubleProperty("stepSize", integrator.getStepSize());
     node.setDoubleProperty("constraintTolerance", integrator.getConstraintTolerance());
     node.setIntProperty("integrationForceGroups", integrator.getIntegrationForceGroups());
+    SerializationNode& fibres = node.createChildNode("Fibres");
+    for (int f = 0; f < integrator.getNumFibres(); f++) {
+        SerializationNode& fibre = fibres.createChildNode("Fibre");
+        fibre.setIntProperty("rigid", integrator.getFibreRigid(f) ? 1 : 0);
+        fibre.setDoubleProperty("torsionalStiffness", integrator.getFibreTorsionalStiffness(f));
+        const vector<int>& particles = integrator.getFibreParticles(f);
+        const vector<double>& radii = integrator.getFibreRadii(f);
+        for (size_t i = 0; i < particles.size(); i++) {
+            SerializationNode& sphere = fibre.createChildNode("Sphere").setIntProperty("particle", particles[i]);
+            if (!radii.empty())
+                sphere.setDoubleProperty("radius", radii[i]);
+        }
+    }
 }
 
 void* FibreIntegratorProxy::deserialize(const SerializationNode& node) const {
     checkVersion("FibreIntegrator", node);
     FibreIntegrator* integrator = new FibreIntegrator(node.getDoubleProperty("stepSize"));
     integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
-    integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
+    try {
+        integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
+        for (const SerializationNode& fibre : node.getChildNode("Fibres").getChildren()) {
+            vector<int> particles;
+            vector<double> radii;
+            for (const SerializationNode& sphere : fibre.getChildren()) {
+                particles.push_back(sphere.getIntProperty("particle"));
+                if (sphere.hasProperty("radius"))
+                    radii.push_back(sphere.getDoubleProperty("radius"));
+            }
+            const int index = integrator->addFibre(particles, radii);
+            integrator->setFibreRigid(index, fibre.getIntProperty("rigid") != 0);
+            integrator->setFibreTorsionalStiffness(index, fibre.getDoubleProperty("torsionalStiffness"));
+        }
+    }
+    catch (...) {
+        delete integrator;
+        throw;
+    }
     return integrator;
 }
 

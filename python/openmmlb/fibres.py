@@ -1,0 +1,288 @@
+"""Build fibres (chains of touching spheres) and free spheres in one call each.
+
+A :class:`FibreBuilder` owns the forces a suspension needs and adds only those the scene uses:
+
+- bending (Qi 2007, eqs. 2-5): a ``CustomCompoundBondForce`` over three consecutive spheres with
+  energy (EI/2D) theta^2, theta the angle between the two bonds at the middle sphere, EI = E pi a^4/4;
+- torsion (eq. 6): only when a shear modulus is given, as k_t = G pi a^3/4 in the integrator;
+- short-range repulsion (eq. 18), F = K exp[-H (r - D)/D] for r >= D and K for r < D between spheres
+  that are not bonded neighbours: only when some pair can come close (a flexible fibre of 3 or more
+  spheres, or more than one body), and against walls only when the fluid has walls;
+- the radial and tangential constraints, by ``FibreIntegrator.addFibre``.
+
+The builder also keeps an OpenMM ``Topology`` (a chain per fibre, a residue and an atom per sphere,
+bonds along the chain) so that PDB and DCD output opens in mdtraj.
+"""
+
+import math
+
+import numpy as np
+import openmm as mm
+from openmm import app, unit
+
+from .core import FibreIntegrator, LBFluidForce
+
+# theta^2 = 4 asin(sqrt(v))^2 with v = |t2 - t1|^2/4 = sin^2(theta/2), t1, t2 the unit bond vectors.
+# Near straight it switches to the series 4 v (1 + v/3), so an exactly straight fibre has zero force
+# and no NaN (the series differs from the exact form by less than 1e-24 below the switch).
+BENDING_ENERGY = (
+    "0.5*kb*theta2;"
+    "theta2 = select(step(v - 1e-12), 4*asin(sqrt(v))^2, 4*v*(1 + v/3));"
+    "v = ((t2x - t1x)^2 + (t2y - t1y)^2 + (t2z - t1z)^2)/4;"
+    "t1x = (x2 - x1)/l1; t1y = (y2 - y1)/l1; t1z = (z2 - z1)/l1;"
+    "t2x = (x3 - x2)/l2; t2y = (y3 - y2)/l2; t2z = (z3 - z2)/l2;"
+    "l1 = sqrt((x2 - x1)^2 + (y2 - y1)^2 + (z2 - z1)^2);"
+    "l2 = sqrt((x3 - x2)^2 + (y3 - y2)^2 + (z3 - z2)^2)"
+)
+
+# Eq. 18 as an energy: E(g) = (K D/H) exp(-H g/D) for the gap g = r - D >= 0, and K D/H - K g inside,
+# so that -dE/dr = K exp(-H g/D) and K. D is the sum of the two radii.
+REPULSION_ENERGY = (
+    "on1*on2*select(step(g), A*exp(-lb_repulsion_H*g/Dij), A - lb_repulsion_K*g);"
+    "A = lb_repulsion_K*Dij/lb_repulsion_H; g = r - Dij; Dij = radius1 + radius2"
+)
+
+# The same law against the two walls of an axis at 0 and L, with D = 2a and the gap h - a.
+WALL_ENERGY = (
+    "on*(e1 + e2);"
+    "e1 = select(step(g1), A*exp(-lb_repulsion_H*g1/D), A - lb_repulsion_K*g1); g1 = {c} - radius;"
+    "e2 = select(step(g2), A*exp(-lb_repulsion_H*g2/D), A - lb_repulsion_K*g2); g2 = {L} - {c} - radius;"
+    "A = lb_repulsion_K*D/lb_repulsion_H; D = 2*radius"
+)
+
+# The repulsion reaches K e^-14 (about 1e-6 K) at this gap, in units of D.
+REPULSION_RANGE = 1.4
+
+
+class Fibre:
+    """What :meth:`FibreBuilder.add_fibre` made: the particle indices, the integrator's fibre index,
+    the sphere radius, the bending constant kb = EI/D (kJ/mol) and the torsional stiffness (kJ/mol/rad)."""
+
+    def __init__(self, particles, index, radius, bending_constant, torsional_stiffness, rigid):
+        self.particles = particles
+        self.index = index
+        self.radius = radius
+        self.bending_constant = bending_constant
+        self.torsional_stiffness = torsional_stiffness
+        self.rigid = rigid
+
+    def __repr__(self):
+        return "Fibre(%d spheres, particles %d..%d, %s)" % (
+            len(self.particles), self.particles[0], self.particles[-1], "rigid" if self.rigid else "flexible")
+
+
+class FibreBuilder:
+    """Adds fibres and spheres to a System, its LBFluidForce and its FibreIntegrator.
+
+    Parameters
+    ----------
+    system : openmm.System
+    integrator : openmmlb.FibreIntegrator
+    fluid : openmmlb.LBFluidForce or None
+        spheres are added to it; its spacing, step and density set the lattice unit of the
+        repulsion strength K.
+    repulsion_strength : float or None
+        K of eq. 18 in kJ/mol/nm; default: 1 lattice force unit, rho dx^4/dt^2, as in the paper.
+    repulsion_range : float
+        H of eq. 18 (dimensionless; the paper's 10).
+    """
+
+    def __init__(self, system, integrator, fluid=None, repulsion_strength=None, repulsion_range=10.0):
+        if not FibreIntegrator.isinstance(integrator):
+            raise TypeError("FibreBuilder: integrator must be an openmmlb.FibreIntegrator")
+        self.system = system
+        self.integrator = integrator
+        self.fluid = fluid
+        if repulsion_strength is None:
+            if fluid is None:
+                raise ValueError("FibreBuilder: without a fluid, give repulsion_strength (K of eq. 18, kJ/mol/nm)")
+            dx = fluid.getSpacing()
+            dt = integrator.getStepSize().value_in_unit(unit.picosecond)
+            repulsion_strength = fluid.getDensity() * dx ** 4 / dt ** 2
+        if not repulsion_strength > 0 or not repulsion_range > 0:
+            raise ValueError("FibreBuilder: repulsion_strength = %r and repulsion_range = %r must be positive"
+                             % (repulsion_strength, repulsion_range))
+        self.repulsion_strength = float(repulsion_strength)
+        self.repulsion_range = float(repulsion_range)
+        self.topology = app.Topology()
+        self.positions = []  # nm, one per particle the builder added (and placeholders for others)
+        self.fibres = []
+        self.bodies = 0  # fibres and free spheres: more than one means pairs can meet
+        self._radius = {}
+        self._atoms = {}
+        self._bending = None
+        self._repulsion = None
+        self._walls = []
+
+    # ---- public ---------------------------------------------------------------------------
+
+    def add_fibre(self, n_spheres, diameter, start, direction, density, young_modulus,
+                  shear_modulus=None, rigid=False):
+        """Add a straight fibre of touching spheres; returns a :class:`Fibre`.
+
+        Parameters
+        ----------
+        n_spheres : int (at least 2)
+        diameter : float, nm (the bond length D)
+        start : Vec3 or sequence, nm: the centre of the first sphere
+        direction : Vec3 or sequence: the fibre axis (normalised here)
+        density : float, amu/nm^3: sphere mass = density * pi D^3/6
+        young_modulus : float, kJ/mol/nm^3 (paper's E): bending constant EI/D with EI = E pi a^4/4
+        shear_modulus : float or None, kJ/mol/nm^3: torsional stiffness k_t = G pi a^3/4; None: no torsion
+        rigid : bool: move as one rigid body (no bending or torsion terms are added)
+        """
+        n_spheres = int(n_spheres)
+        if n_spheres < 2:
+            raise ValueError("add_fibre: n_spheres = %d; a fibre needs at least 2" % n_spheres)
+        for name, value in (("diameter", diameter), ("density", density), ("young_modulus", young_modulus)):
+            if not value > 0:
+                raise ValueError("add_fibre: %s = %r must be positive" % (name, value))
+        if shear_modulus is not None and not shear_modulus > 0:
+            raise ValueError("add_fibre: shear_modulus = %r must be positive (or None for no torsion)" % (shear_modulus,))
+        axis = np.asarray(_nm(direction), dtype=float)
+        if not np.linalg.norm(axis) > 0:
+            raise ValueError("add_fibre: direction = %r has no length" % (direction,))
+        axis = axis / np.linalg.norm(axis)
+        origin = np.asarray(_nm(start), dtype=float)
+        radius = 0.5 * diameter
+        mass = density * math.pi * diameter ** 3 / 6
+        chain = self.topology.addChain()
+        particles = []
+        for i in range(n_spheres):
+            position = origin + i * diameter * axis
+            particles.append(self._add_sphere_particle(mass, radius, position, chain))
+        for a, b in zip(particles[:-1], particles[1:]):
+            self.topology.addBond(self._atom(a), self._atom(b))
+        index = self.integrator.addFibre(particles, [] if self.fluid is not None else [radius] * n_spheres)
+        bending = young_modulus * math.pi * radius ** 4 / 4 / diameter
+        torsion = 0.0
+        if rigid:
+            self.integrator.setFibreRigid(index, True)
+        else:
+            for i in range(1, n_spheres - 1):
+                self._bending_force().addBond(particles[i - 1:i + 2], [bending])
+            if shear_modulus is not None:
+                torsion = shear_modulus * math.pi * radius ** 3 / 4
+                self.integrator.setFibreTorsionalStiffness(index, torsion)
+        fibre = Fibre(particles, index, radius, bending if not rigid else 0.0, torsion, rigid)
+        self.fibres.append(fibre)
+        self.bodies += 1
+        self._update_repulsion(fibre)
+        return fibre
+
+    def add_sphere(self, position, diameter, density, fixed=False):
+        """Add a free sphere (or, with fixed=True, a fixed obstacle: a massless particle); returns its index."""
+        if not diameter > 0 or not density > 0:
+            raise ValueError("add_sphere: diameter = %r and density = %r must be positive" % (diameter, density))
+        if self.fluid is None:
+            raise ValueError("add_sphere: a free sphere needs the builder's fluid")
+        mass = 0.0 if fixed else density * math.pi * diameter ** 3 / 6
+        chain = self.topology.addChain()
+        particle = self._add_sphere_particle(mass, 0.5 * diameter, np.asarray(_nm(position), dtype=float), chain)
+        self.bodies += 1
+        self._update_repulsion(None)
+        return particle
+
+    def get_positions(self):
+        """Positions of every particle of the System the builder knows, as a Quantity (nm)."""
+        return [mm.Vec3(*p) for p in self.positions] * unit.nanometer
+
+    # ---- internals ------------------------------------------------------------------------
+
+    def _add_sphere_particle(self, mass, radius, position, chain):
+        while len(self.positions) < self.system.getNumParticles():
+            self.positions.append(np.zeros(3))  # particles added by someone else
+        particle = self.system.addParticle(mass)
+        self.positions.append(position)
+        self._radius[particle] = radius
+        if self.fluid is not None:
+            self.fluid.addSphere(particle, radius)
+        residue = self.topology.addResidue("SPH", chain)
+        self._atoms[particle] = self.topology.addAtom("S", None, residue)
+        for force in (self._repulsion, *self._walls):
+            if force is not None:
+                self._add_repulsion_particle(force, particle)
+        return particle
+
+    def _atom(self, particle):
+        return self._atoms[particle]
+
+    def _bending_force(self):
+        if self._bending is None:
+            self._bending = mm.CustomCompoundBondForce(3, BENDING_ENERGY)
+            self._bending.addPerBondParameter("kb")
+            self._bending.setName("FibreBending")
+            self.system.addForce(self._bending)
+        return self._bending
+
+    def _needs_repulsion(self, fibre):
+        if self.bodies > 1:
+            return True
+        return fibre is not None and not fibre.rigid and len(fibre.particles) >= 3
+
+    def _update_repulsion(self, fibre):
+        if self._repulsion is None and self._needs_repulsion(fibre):
+            self._repulsion = mm.CustomNonbondedForce(REPULSION_ENERGY)
+            self._repulsion.setName("FibreRepulsion")
+            self._repulsion.addGlobalParameter("lb_repulsion_K", self.repulsion_strength)
+            self._repulsion.addGlobalParameter("lb_repulsion_H", self.repulsion_range)
+            self._repulsion.addPerParticleParameter("radius")
+            self._repulsion.addPerParticleParameter("on")
+            for p in range(self.system.getNumParticles()):
+                self._add_repulsion_particle(self._repulsion, p)
+            for f in self.fibres:
+                for a, b in zip(f.particles[:-1], f.particles[1:]):
+                    self._repulsion.addExclusion(a, b)
+            self._set_cutoff()
+            self.system.addForce(self._repulsion)
+        elif self._repulsion is not None:
+            if fibre is not None:
+                for a, b in zip(fibre.particles[:-1], fibre.particles[1:]):
+                    self._repulsion.addExclusion(a, b)
+            self._set_cutoff()
+        if self.fluid is not None and not self._walls:
+            for axis in range(3):
+                if self.fluid.hasWalls(axis):
+                    self._walls.append(self._wall_force(axis))
+
+    def _set_cutoff(self):
+        largest = 2 * max(self._radius.values())
+        box = self.system.getDefaultPeriodicBoxVectors()
+        half_box = 0.5 * min(box[i][i].value_in_unit(unit.nanometer) for i in range(3))
+        cutoff = (1 + REPULSION_RANGE) * largest
+        if cutoff < half_box:
+            self._repulsion.setNonbondedMethod(mm.CustomNonbondedForce.CutoffPeriodic)
+            self._repulsion.setCutoffDistance(cutoff)
+        else:
+            self._repulsion.setNonbondedMethod(mm.CustomNonbondedForce.NoCutoff)
+
+    def _wall_force(self, axis):
+        nx, ny, nz = self.fluid.getGridSize()
+        length = (nx, ny, nz)[axis] * self.fluid.getSpacing()
+        coordinate = "xyz"[axis]
+        force = mm.CustomExternalForce(WALL_ENERGY.format(c=coordinate, L=repr(length)))
+        force.setName("FibreWallRepulsion" + coordinate.upper())
+        force.addGlobalParameter("lb_repulsion_K", self.repulsion_strength)
+        force.addGlobalParameter("lb_repulsion_H", self.repulsion_range)
+        force.addPerParticleParameter("radius")
+        force.addPerParticleParameter("on")
+        for p in range(self.system.getNumParticles()):
+            self._add_repulsion_particle(force, p)
+        self.system.addForce(force)
+        return force
+
+    def _add_repulsion_particle(self, force, particle):
+        radius = self._radius.get(particle, 0.0)
+        on = 1.0 if particle in self._radius else 0.0
+        if isinstance(force, mm.CustomNonbondedForce):
+            while force.getNumParticles() < particle:
+                force.addParticle([0.0, 0.0])
+            force.addParticle([radius, on])
+        elif on:
+            force.addParticle(particle, [radius, on])
+
+
+def _nm(value):
+    if unit.is_quantity(value):
+        value = value.value_in_unit(unit.nanometer)
+    return [float(v) for v in value]
