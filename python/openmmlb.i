@@ -68,7 +68,7 @@ def _typed_clone(obj, cls):
     """A copy through XmlSerializer that keeps our class (OpenMM's __copy__ would return a bare base wrapper)."""
     import openmm
     clone = openmm.XmlSerializer.clone(obj)
-    typed = cls.cast(clone)
+    typed = cls._cast(clone)
     clone.thisown = False  # the typed wrapper owns the new object from now on
     typed.thisown = True
     return typed
@@ -121,7 +121,7 @@ public:
     bool usesPeriodicBoundaryConditions() const;
 
     %extend {
-        static OpenMMLB::LBFluidForce& cast(OpenMM::Force& force) {
+        static OpenMMLB::LBFluidForce& _cast(OpenMM::Force& force) {
             OpenMMLB::LBFluidForce* f = dynamic_cast<OpenMMLB::LBFluidForce*>(&force);
             if (f == NULL)
                 throw OpenMM::OpenMMException("LBFluidForce.cast: the Force is not an LBFluidForce");
@@ -156,6 +156,14 @@ public:
             self->setVelocityField(context, v);
         }
         %pythoncode %{
+            @staticmethod
+            def cast(force):
+                """The LBFluidForce behind a Force (e.g. from System.getForce). It is a view of the same
+                object and keeps the given wrapper alive."""
+                view = LBFluidForce._cast(force)
+                view._cast_from = force
+                return view
+
             def __copy__(self):
                 return _typed_clone(self, LBFluidForce)
 
@@ -251,7 +259,7 @@ public:
                 PyList_SET_ITEM(list, i, PyFloat_FromDouble(twists[i]));
             return list;
         }
-        static OpenMMLB::FibreIntegrator& cast(OpenMM::Integrator& integrator) {
+        static OpenMMLB::FibreIntegrator& _cast(OpenMM::Integrator& integrator) {
             OpenMMLB::FibreIntegrator* i = dynamic_cast<OpenMMLB::FibreIntegrator*>(&integrator);
             if (i == NULL)
                 throw OpenMM::OpenMMException("FibreIntegrator.cast: the Integrator is not a FibreIntegrator");
@@ -261,6 +269,14 @@ public:
             return (dynamic_cast<OpenMMLB::FibreIntegrator*>(&integrator) != NULL);
         }
         %pythoncode %{
+            @staticmethod
+            def cast(integrator):
+                """The FibreIntegrator behind an Integrator (e.g. from XmlSerializer). It is a view of
+                the same object and keeps the given wrapper alive."""
+                view = FibreIntegrator._cast(integrator)
+                view._cast_from = integrator
+                return view
+
             def __copy__(self):
                 return _typed_clone(self, FibreIntegrator)
 

@@ -105,6 +105,8 @@ class FibreBuilder:
         self.repulsion_strength = float(repulsion_strength)
         self.repulsion_range = float(repulsion_range)
         self.topology = app.Topology()
+        box = [v.value_in_unit(unit.nanometer) for v in system.getDefaultPeriodicBoxVectors()]
+        self.topology.setPeriodicBoxVectors(box * unit.nanometer)
         self.positions = []  # nm, one per particle the builder added (and placeholders for others)
         self.fibres = []
         self.bodies = 0  # fibres and free spheres: more than one means pairs can meet

@@ -1,0 +1,409 @@
+"""Fibres: bending forces, constraints, dry conservation laws, torsion, rigid bodies, tumbling,
+the builder's choice of forces, and trajectory output readable by mdtraj."""
+
+import math
+
+import numpy as np
+import openmm as mm
+import pytest
+from openmm import app, unit
+
+import openmmlb
+from conftest import node_coordinates, tau_to_viscosity
+
+
+def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt=1.0, box=400.0):
+    """A fibre without fluid, far from everything."""
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, box))
+    integrator = openmmlb.FibreIntegrator(dt)
+    builder = openmmlb.FibreBuilder(system, integrator, repulsion_strength=1.0)
+    fibre = builder.add_fibre(n, diameter, (box / 2, box / 2, box / 2), (1, 0, 0), 1.0, young, shear_modulus=shear, rigid=rigid)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(builder.get_positions())
+    context._keep = (system, builder)
+    return system, integrator, context, fibre
+
+
+def arc(n, diameter, curvature_angle, origin=(200.0, 200.0, 200.0)):
+    """Centres of a chain bent by the same angle at every joint, bonds exactly D long."""
+    points = [np.array(origin, dtype=float)]
+    for i in range(1, n):
+        angle = curvature_angle * (i - (n - 1) / 2)
+        points.append(points[-1] + diameter * np.array([math.cos(angle), math.sin(angle), 0.0]))
+    return np.array(points)
+
+
+def state_arrays(context, integrator):
+    state = context.getState(getPositions=True, getVelocities=True, getEnergy=True)
+    x = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    v = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+    w = np.array([[a.x, a.y, a.z] for a in integrator.getAngularVelocities()])
+    return x, v, w, state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole)
+
+
+@pytest.mark.parametrize("theta", [0.0, 1e-7, 1e-6, 1e-3, 0.3, 1.2, 2.5])
+def test_bending_force_is_the_gradient_of_the_energy(platform, theta):
+    system, integrator, context, fibre = dry_scene(platform, 3)
+    for i in range(system.getNumForces()):
+        system.getForce(i).setForceGroup(1 if system.getForce(i).getName() == "FibreBending" else 0)
+    context.reinitialize()
+    x = np.array([[192.0, 200, 200], [200, 200, 200], [200 + 8 * math.cos(theta), 200 + 8 * math.sin(theta), 200.0]])
+
+    def energy_forces(positions):
+        context.setPositions([mm.Vec3(*p) for p in positions])
+        state = context.getState(getEnergy=True, getForces=True, groups={1})
+        return state.getPotentialEnergy()._value, state.getForces(asNumpy=True)._value
+
+    energy, forces = energy_forces(x)
+    # E = (EI/2D) theta^2, theta the angle between the bonds
+    assert energy == pytest.approx(0.5 * fibre.bending_constant * theta ** 2, rel=1e-7, abs=1e-20)
+    assert not np.isnan(forces).any()
+    if theta == 0.0:
+        assert np.abs(forces).max() == 0.0
+    h = 1e-5
+    numeric = np.zeros_like(x)
+    for i in range(3):
+        for d in range(3):
+            for sign in (1, -1):
+                y = x.copy()
+                y[i, d] += sign * h
+                numeric[i, d] -= sign * energy_forces(y)[0] / (2 * h)
+    scale = max(np.abs(forces).max(), fibre.bending_constant * h)
+    assert np.abs(forces - numeric).max() <= 1e-5 * scale
+
+
+def test_straight_fibre_stays_straight_in_quiescent_fluid(platform):
+    box = 40
+    fluid = openmmlb.LBFluidForce(box, 24, 24, 1.0)
+    fluid.setViscosity(tau_to_viscosity(0.8))
+    fluid.setDensity(1.0)
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, 24, 0), mm.Vec3(0, 0, 24))
+    system.addForce(fluid)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.add_fibre(5, 6.0, (7.3, 11.6, 12.2), (1, 0.1, 0.05), 1.0, 3.75)  # off the lattice's symmetry
+    context = mm.Context(system, integrator, platform)
+    start = np.array(builder.get_positions().value_in_unit(unit.nanometer))
+    context.setPositions(builder.get_positions())
+    integrator.step(200)
+    x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    # No force acts (fluid at rest and uniform): round-off only (the CPU platform's forces are single precision).
+    assert np.abs(x - start).max() < 1e-9 * 6.0
+    axis = (x[-1] - x[0]) / np.linalg.norm(x[-1] - x[0])
+    offsets = (x - x[0]) - np.outer((x - x[0]) @ axis, axis)
+    assert np.abs(offsets).max() < 1e-10 * 6.0
+
+
+def contact_slip(x0, x1, v, w, radii):
+    """|V_j - V_j+1| at each contact, with the mid-step bond direction (the integrator's definition)."""
+    slips = []
+    for j in range(len(x0) - 1):
+        e = (x0[j + 1] - x0[j]) + (x1[j + 1] - x1[j])
+        e /= np.linalg.norm(e)
+        left = v[j] + np.cross(w[j], radii[j] * e)
+        right = v[j + 1] + np.cross(w[j + 1], -radii[j + 1] * e)
+        slips.append(np.linalg.norm(left - right))
+    return np.array(slips)
+
+
+def test_bending_fibre_in_fluid_keeps_its_bonds_and_contacts(platform):
+    # An arc relaxing in fluid for 1000 steps: bonds within 1e-10 D, contacts slip < 1e-8 of the sphere speed.
+    D, n, box = 6.0, 5, 40
+    fluid = openmmlb.LBFluidForce(box, box, 24, 1.0)
+    fluid.setViscosity(tau_to_viscosity(1.0))
+    fluid.setDensity(1.0)
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, 24))
+    system.addForce(fluid)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.add_fibre(n, D, (0, 0, 0), (1, 0, 0), 1.0, 3.75)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions([mm.Vec3(*p) for p in arc(n, D, 0.15, origin=(8.2, 17.3, 12.1))])
+    worst_bond = worst_slip = 0.0
+    moved = False
+    for step in range(1000):
+        x0 = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        integrator.step(1)
+        x1, v, w, _ = state_arrays(context, integrator)
+        worst_bond = max(worst_bond, np.abs(np.linalg.norm(np.diff(x1, axis=0), axis=1) - D).max() / D)
+        speed = np.abs(v).max() + 0.5 * D * np.abs(w).max()
+        worst_slip = max(worst_slip, contact_slip(x0, x1, v, w, [D / 2] * n).max() / speed)
+        moved = moved or speed > 1e-4
+    assert moved
+    assert worst_bond < 1e-10
+    assert worst_slip < 1e-8
+    # It relaxed towards straight.
+    ends = x1[-1] - x1[0]
+    assert np.linalg.norm(ends) > np.linalg.norm(arc(n, D, 0.15)[-1] - arc(n, D, 0.15)[0])
+
+
+def run_dry_flexible(platform, dt, total_time=400.0):
+    """Energy (synchronised at full steps) and angular momentum of a bent, spinning dry fibre."""
+    D, n = 8.0, 5
+    system, integrator, context, fibre = dry_scene(platform, n, dt=dt)
+    context.setPositions([mm.Vec3(*p) for p in arc(n, D, 0.05)])
+    rng = np.random.default_rng(7)
+    context.setVelocities([mm.Vec3(*u) for u in rng.normal(0, 0.002, (n, 3))])
+    integrator.setAngularVelocities([mm.Vec3(*u) for u in rng.normal(0, 0.0005, (n, 3))])
+    m = system.getParticleMass(0)._value
+    inertia = 0.4 * m * (D / 2) ** 2
+    integrator.step(1)  # the first step projects the random velocities onto the constraints
+    energies, momenta = [], []
+    for _ in range(int(total_time / dt / 10)):
+        x, v1, w1, potential = state_arrays(context, integrator)
+        integrator.step(1)
+        _, v2, w2, _ = state_arrays(context, integrator)
+        v, w = 0.5 * (v1 + v2), 0.5 * (w1 + w2)  # velocities at the full step
+        energies.append(0.5 * m * (v ** 2).sum() + 0.5 * inertia * (w ** 2).sum() + potential)
+        momenta.append((m * np.cross(x, v1)).sum(axis=0) + inertia * w1.sum(axis=0))
+        integrator.step(9)
+    return np.array(energies), np.array(momenta)
+
+
+def test_dry_flexible_fibre_conserves_energy_and_angular_momentum_as_leap_frog_allows(platform):
+    e1, l1 = run_dry_flexible(platform, 1.0)
+    e2, l2 = run_dry_flexible(platform, 0.5)
+    spread1 = np.ptp(e1) / e1.mean()
+    spread2 = np.ptp(e2) / e2.mean()
+    assert spread1 < 0.02
+    assert spread2 < spread1 / 3  # second order: halving the step quarters the energy error
+    for l in (l1, l2):
+        assert np.abs(l - l[0]).max() <= 1e-9 * np.abs(l[0]).max()
+
+
+@pytest.mark.parametrize("omega", [(0.0, 0.0, 0.003), (0.001, 0.0, 0.003)], ids=["tumbling", "precessing"])
+def test_dry_rigid_fibre_rotates_as_one_body(platform, omega):
+    D, n = 8.0, 5
+    system, integrator, context, fibre = dry_scene(platform, n, rigid=True)
+    start = np.array([[200.0 + D * i, 200.0, 200.0] for i in range(n)])
+    context.setPositions([mm.Vec3(*p) for p in start])
+    # A torque-free rigid body: tumbling about z (a principal axis), or also spinning about its
+    # axis, so that the angular velocity precesses about the fixed angular momentum.
+    omega = np.array(omega)
+    centre = start.mean(axis=0)
+    context.setVelocities([mm.Vec3(*(np.array([0.001, 0.002, 0]) + np.cross(omega, p - centre))) for p in start])
+    integrator.setAngularVelocities([mm.Vec3(*omega)] * n)
+    m = system.getParticleMass(0)._value
+    inertia = 0.4 * m * (D / 2) ** 2
+    precessing = omega[0] != 0
+
+    def invariants():
+        x, v, w, _ = state_arrays(context, integrator)
+        c = x.mean(axis=0)
+        L = (m * np.cross(x - c, v - v.mean(axis=0))).sum(axis=0) + inertia * w.sum(axis=0)
+        E = 0.5 * m * (v ** 2).sum() + 0.5 * inertia * (w ** 2).sum()
+        distances = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+        return L, E, distances, w
+
+    L0, E0, d0, _ = invariants()
+    for _ in range(10):
+        integrator.step(100)
+        L, E, d, w = invariants()
+        # Read off the state, L and E carry an O(|Omega| dt) error when Omega precesses; the
+        # integrator's own angular momentum is conserved exactly.
+        assert np.abs(L - L0).max() <= (1e-3 if precessing else 1e-10) * np.abs(L0).max()
+        assert abs(E - E0) <= (1e-3 if precessing else 1e-10) * E0
+        assert np.abs(d - d0).max() <= 1e-9 * D  # no internal deformation
+        assert np.abs(w - w[0]).max() == 0.0  # every sphere turns with the body
+    x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    assert abs(math.degrees(math.atan2(*(x[-1] - x[0])[[1, 0]]))) > 20  # it did turn
+
+
+def test_torsion_oscillates_at_the_rotor_frequency(platform):
+    # Two spheres, relative spin about their bond: phi'' = -k_t (1/I1 + 1/I2) phi.
+    D = 8.0
+    system, integrator, context, fibre = dry_scene(platform, 2, shear=37.5 / 2.6, dt=0.05)
+    m = system.getParticleMass(0)._value
+    inertia = 0.4 * m * (D / 2) ** 2
+    k_t = fibre.torsional_stiffness
+    assert k_t == pytest.approx(37.5 / 2.6 * math.pi * (D / 2) ** 3 / 4)
+    omega_t = math.sqrt(2 * k_t / inertia)
+    integrator.setAngularVelocities([mm.Vec3(0.001, 0, 0), mm.Vec3(-0.001, 0, 0)])
+    twists = []
+    for _ in range(800):
+        integrator.step(1)
+        twists.append(integrator.getFibreTwists(0)[0])
+    twists = np.array(twists)
+    t = 0.05 * (np.arange(800) + 1)
+    crossings = t[1:][np.diff(np.sign(twists)) != 0]
+    period = 2 * np.mean(np.diff(crossings))
+    assert period == pytest.approx(2 * math.pi / omega_t, rel=2e-3)
+    assert np.abs(twists).max() == pytest.approx(0.002 / omega_t, rel=1e-2)
+
+
+def shear_scene(platform, rigid, D=4.0, young=37.5):
+    """A 5-sphere fibre at 95 degrees from the gradient axis x in a Couette cell (R = 0)."""
+    H, W = int(6 * D), int(8 * D)
+    Uw = 0.06
+    shear = 2 * Uw / H
+    fluid = openmmlb.LBFluidForce(H, W, W, 1.0)
+    fluid.setViscosity(tau_to_viscosity(1.0))
+    fluid.setDensity(1.0)
+    fluid.setEquilibrium(openmmlb.LBFluidForce.Linear)
+    fluid.setWalls(0, mm.Vec3(0, -Uw, 0), mm.Vec3(0, Uw, 0))
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(H, 0, 0), mm.Vec3(0, W, 0), mm.Vec3(0, 0, W))
+    system.addForce(fluid)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    axis = np.array([math.cos(math.radians(95)), math.sin(math.radians(95)), 0.0])
+    builder.add_fibre(5, D, np.array([H / 2, W / 2, W / 2]) - 2 * D * axis, axis, 1.0, young, rigid=rigid)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(builder.get_positions())
+    u = np.zeros((H, W, W, 3))
+    u[..., 1] = (shear * (node_coordinates(H) - H / 2))[:, None, None]
+    fluid.setVelocityField(context, u)
+    context._keep = (system, builder)
+    return integrator, context, shear
+
+
+def flip_time(platform, rigid):
+    """Steps for the end-to-end vector to turn from 110 to 250 degrees (through the gradient axis):
+    a fixed fraction of the Jeffery period for a given equivalent aspect ratio."""
+    integrator, context, shear = shear_scene(platform, rigid)
+    crossings, previous = {}, None
+    for step in range(10, 4000, 10):
+        integrator.step(10)
+        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        angle = math.degrees(math.atan2(x[-1, 1] - x[0, 1], x[-1, 0] - x[0, 0])) % 360
+        for target in (110, 250):
+            if previous is not None and previous < target <= angle and target not in crossings:
+                crossings[target] = step - 10 * (angle - target) / (angle - previous)
+        previous = angle
+        if 250 in crossings:
+            return crossings[250] - crossings[110]
+    raise AssertionError("the fibre did not flip within 4000 steps (angle %.1f)" % angle)
+
+
+def test_rigid_and_stiff_flexible_fibres_tumble_with_the_same_period(platform):
+    rigid = flip_time(platform, True)
+    flexible = flip_time(platform, False)
+    assert abs(flexible / rigid - 1) < 0.05
+
+
+def test_builder_adds_only_what_the_scene_needs():
+    def names(system):
+        return sorted(system.getForce(i).getName() for i in range(system.getNumForces()))
+
+    def scene(walls):
+        fluid = openmmlb.LBFluidForce(60, 40, 40, 1.0)
+        if walls:
+            fluid.setWalls(0, mm.Vec3(0, -0.01, 0), mm.Vec3(0, 0.01, 0))
+        system = mm.System()
+        system.setDefaultPeriodicBoxVectors(mm.Vec3(60, 0, 0), mm.Vec3(0, 40, 0), mm.Vec3(0, 0, 40))
+        system.addForce(fluid)
+        integrator = openmmlb.FibreIntegrator(1.0)
+        return system, integrator, openmmlb.FibreBuilder(system, integrator, fluid)
+
+    system, integrator, builder = scene(walls=False)
+    fibre = builder.add_fibre(5, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5, rigid=True)
+    assert names(system) == ["LBFluidForce"]  # one straight rigid fibre far from walls: nothing else
+    assert integrator.getFibreRigid(fibre.index)
+
+    system, integrator, builder = scene(walls=False)
+    fibre = builder.add_fibre(5, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5)
+    assert names(system) == ["FibreBending", "FibreRepulsion", "LBFluidForce"]
+    assert integrator.getFibreTorsionalStiffness(fibre.index) == 0.0  # no shear modulus: no torsion
+    bending = [system.getForce(i) for i in range(system.getNumForces()) if system.getForce(i).getName() == "FibreBending"][0]
+    assert bending.getNumBonds() == 3
+    assert fibre.bending_constant == pytest.approx(37.5 * math.pi * 2.0 ** 4 / 4 / 4.0)
+
+    system, integrator, builder = scene(walls=True)
+    fibre = builder.add_fibre(2, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5, shear_modulus=10.0)
+    assert names(system) == ["FibreWallRepulsionX", "LBFluidForce"]  # 2 spheres: no bending, no pair can meet
+    assert integrator.getFibreTorsionalStiffness(fibre.index) == pytest.approx(10.0 * math.pi * 2.0 ** 3 / 4)
+    builder.add_fibre(3, 4.0, (40, 20, 20), (0, 1, 0), 1.0, 37.5, rigid=True)
+    assert names(system) == ["FibreRepulsion", "FibreWallRepulsionX", "LBFluidForce"]  # two bodies can meet
+
+
+def test_repulsion_follows_eq_18():
+    fluid = openmmlb.LBFluidForce(60, 40, 40, 1.0)
+    fluid.setDensity(1.0)  # K defaults to one lattice force unit, rho dx^4/dt^2 = 1 kJ/mol/nm here
+    fluid.setWalls(0, mm.Vec3(0, 0, 0), mm.Vec3(0, 0, 0))
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(60, 0, 0), mm.Vec3(0, 40, 0), mm.Vec3(0, 0, 40))
+    system.addForce(fluid)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.add_sphere((20, 20, 20), 4.0, 1.0)
+    builder.add_sphere((25, 20, 20), 4.0, 1.0)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName("Reference"))
+    K, H, D = 1.0, 10.0, 4.0
+    for r in (3.0, 3.9, 4.0, 4.4, 5.5):
+        context.setPositions([mm.Vec3(20, 20, 20), mm.Vec3(20 + r, 20, 20)])
+        forces = context.getState(getForces=True).getForces(asNumpy=True)._value
+        expected = K * math.exp(-H * (r - D) / D) if r >= D else K
+        assert forces[1, 0] == pytest.approx(expected, rel=1e-9)  # pushes sphere 1 away, along e_ij
+        assert forces[0, 0] == pytest.approx(-expected, rel=1e-9)
+    # the wall term: the same law with D = 2a and the gap to the wall plane
+    context.setPositions([mm.Vec3(2.5, 20, 20), mm.Vec3(40, 20, 20)])
+    force = context.getState(getForces=True).getForces(asNumpy=True)._value[0, 0]
+    assert force == pytest.approx(K * math.exp(-H * 0.5 / 4.0), rel=1e-9)
+
+
+def test_topology_and_trajectory_open_in_mdtraj(platform, tmp_path):
+    md = pytest.importorskip("mdtraj")
+    fluid = openmmlb.LBFluidForce(30, 24, 24, 1.0)
+    fluid.setViscosity(tau_to_viscosity(1.0))
+    fluid.setDensity(1.0)
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(30, 0, 0), mm.Vec3(0, 24, 0), mm.Vec3(0, 0, 24))
+    system.addForce(fluid)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.add_fibre(4, 4.0, (5, 12, 12), (1, 0, 0), 1.0, 37.5, rigid=True)
+    builder.add_fibre(3, 4.0, (12, 5, 6), (0, 1, 0), 1.0, 37.5)
+    topology = builder.topology
+    simulation = app.Simulation(topology, system, integrator, platform)
+    simulation.context.setPositions(builder.get_positions())
+    pdb = tmp_path / "fibres.pdb"
+    dcd = tmp_path / "fibres.dcd"
+    with open(pdb, "w") as handle:
+        app.PDBFile.writeFile(topology, builder.get_positions(), handle)
+    simulation.reporters.append(app.DCDReporter(str(dcd), 5))
+    simulation.step(20)
+    trajectory = md.load(str(dcd), top=str(pdb))
+    assert trajectory.n_frames == 4 and trajectory.n_atoms == 7 and trajectory.topology.n_chains == 2
+    assert trajectory.topology.n_bonds == 3 + 2
+    final = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    assert np.allclose(trajectory.xyz[-1], final, atol=2e-3)  # DCD stores single precision
+
+
+def test_fibre_errors(platform):
+    integrator = openmmlb.FibreIntegrator(1.0)
+    with pytest.raises(mm.OpenMMException, match=r"at least 2 spheres; 1 given"):
+        integrator.addFibre([0])
+    integrator.addFibre([0, 1], [2.0, 2.0])
+    with pytest.raises(mm.OpenMMException, match=r"particle 1 is already in a fibre"):
+        integrator.addFibre([1, 2], [2.0, 2.0])
+    system = mm.System()
+    for _ in range(2):
+        system.addParticle(1.0)
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(50, 0, 0), mm.Vec3(0, 50, 0), mm.Vec3(0, 0, 50))
+    context = mm.Context(system, integrator, platform)
+    context.setPositions([mm.Vec3(10, 10, 10), mm.Vec3(15, 10, 10)])
+    with pytest.raises(mm.OpenMMException, match=r"bond 0 .* is 5 nm long, but the spheres' radii add up to 4 nm"):
+        integrator.step(1)
+    with pytest.raises(mm.OpenMMException, match=r"fixed once a Context exists"):
+        integrator.addFibre([0, 1])
+    lonely = openmmlb.FibreIntegrator(1.0)
+    lonely.addFibre([0, 1])
+    with pytest.raises(mm.OpenMMException, match=r"has no radius"):
+        mm.Context(system, lonely, platform)
+
+
+def test_integrator_with_fibres_round_trips_through_xml():
+    integrator = openmmlb.FibreIntegrator(0.5)
+    index = integrator.addFibre([3, 4, 5], [1.0, 1.5, 1.0])
+    integrator.setFibreRigid(index, True)
+    second = integrator.addFibre([6, 7])
+    integrator.setFibreTorsionalStiffness(second, 12.5)
+    copy = openmmlb.FibreIntegrator.cast(mm.XmlSerializer.deserialize(mm.XmlSerializer.serialize(integrator)))
+    assert copy.getNumFibres() == 2
+    assert copy.getFibreParticles(0) == [3, 4, 5] and copy.getFibreRadii(0) == [1.0, 1.5, 1.0]
+    assert copy.getFibreRigid(0) and not copy.getFibreRigid(1)
+    assert copy.getFibreParticles(1) == [6, 7] and copy.getFibreRadii(1) == []
+    assert copy.getFibreTorsionalStiffness(1) == 12.5
