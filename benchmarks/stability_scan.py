@@ -57,7 +57,7 @@ def main():
     for diameter in args.diameters:
         for ratio in args.ratios:
             result, spin = run(diameter, ratio, args.steps, offset)
-            print(f"{diameter:4.0f} {ratio:11.2f}  {result:<15} {'' if spin is None else f'{spin:.4f}'}", flush=True)
+            print(f"{diameter:4.0f} {ratio:11.3g}  {result:<15} {'' if spin is None else f'{spin:.4f}'}", flush=True)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Set everything up in .venv and run the main example: a Couette cell from rest to steady state.
+# Set everything up in .venv and run the main example: a rigid fibre tumbling in a Couette cell,
+# its period against Jeffery's (about 90 s on one core).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m venv .venv
 .venv/bin/pip install -q ".[examples]"
-.venv/bin/python examples/couette.py "$@"
+.venv/bin/python examples/rigid_fibre_jeffery.py "$@"

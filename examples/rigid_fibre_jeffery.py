@@ -1,0 +1,114 @@
+"""A rigid 5-sphere fibre tumbling in a Couette cell at R = 0: its period against Jeffery's.
+
+A fibre of 5 touching spheres of diameter D = 4 nm (length L = 20 nm, aspect ratio r = 5) sits
+at the centre of a Couette cell 1.5 L wide (walls at x = 0 and 30 nm moving at -/+0.05 nm/ps
+along y), in paper-style lattice units (dx = 1 nm, dt = 1 ps, rho = 1 amu/nm^3, tau = 1) with the
+linear equilibrium (Stokes, R = 0). It tumbles in Jeffery orbits; the orientation repeats every
+half period, so the time between two passages through the gradient direction is T/2. Jeffery's
+period for a spheroid is T = 2 pi (r_e + 1/r_e)/lambda; Cox's equivalent aspect ratio of a
+cylinder is r_e = 1.24 r/sqrt(ln r). The trajectory is written as PDB + DCD and read back with
+mdtraj, which gives the orientations.
+
+    python examples/rigid_fibre_jeffery.py [--output out/jeffery] [--steps 9000] [--platform CPU]
+"""
+
+import argparse
+import math
+import os
+import time
+
+import numpy as np
+import openmm as mm
+from openmm import app
+
+import openmmlb
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--output", default=os.path.join("out", "jeffery"), help="prefix of the PDB and DCD files")
+    parser.add_argument("--steps", type=int, default=9000, help="LB steps to run (about 0.6 of a period is needed)")
+    parser.add_argument("--platform", default="CPU")
+    parser.add_argument("--interval", type=int, default=20, help="steps between DCD frames")
+    args = parser.parse_args()
+
+    D, n = 4.0, 5
+    L = n * D
+    H, W = int(1.5 * L), int(2.1 * L)
+    Uw = 0.05
+    shear = 2 * Uw / H
+    tau = 1.0
+    nu = (tau - 0.5) / 3
+    fluid = openmmlb.LBFluidForce(H, W, W, 1.0)
+    fluid.setViscosity(nu)
+    fluid.setDensity(1.0)
+    fluid.setEquilibrium(openmmlb.LBFluidForce.Linear)
+    fluid.setWalls(0, mm.Vec3(0, -Uw, 0), mm.Vec3(0, Uw, 0))
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(H, 0, 0), mm.Vec3(0, W, 0), mm.Vec3(0, 0, W))
+    system.addForce(fluid)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    start = math.radians(95)  # just past the flow direction y, measured from the gradient axis x
+    axis = np.array([math.cos(start), math.sin(start), 0.0])
+    centre = np.array([H / 2, W / 2, W / 2])
+    builder.add_fibre(n, D, centre - (n - 1) / 2 * D * axis, axis, density=1.0, young_modulus=37.5, rigid=True)
+
+    simulation = app.Simulation(builder.topology, system, integrator, mm.Platform.getPlatformByName(args.platform))
+    simulation.context.setPositions(builder.get_positions())
+    x = np.arange(H) + 0.5
+    u = np.zeros((H, W, W, 3))
+    u[..., 1] = (shear * (x - H / 2))[:, None, None]
+    fluid.setVelocityField(simulation.context, u)  # start on the Couette profile
+
+    os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
+    pdb, dcd = args.output + ".pdb", args.output + ".dcd"
+    with open(pdb, "w") as handle:
+        app.PDBFile.writeFile(builder.topology, builder.get_positions(), handle)
+    simulation.reporters.append(app.DCDReporter(dcd, args.interval))
+    print(f"rigid fibre N = {n}, D = {D} nm in a {H} x {W} x {W} Couette cell, shear rate {shear:.3e} 1/ps, "
+          f"R = lambda L^2/nu = {shear * L * L / nu:.1f} nominal (linear equilibrium: R = 0)")
+    t0 = time.perf_counter()
+    done = 0
+    while done < args.steps:
+        chunk = min(1000, args.steps - done)
+        simulation.step(chunk)
+        done += chunk
+        print(f"  step {done:6d}  ({(time.perf_counter() - t0):6.1f} s, "
+              f"{H * W * W * done / (time.perf_counter() - t0) / 1e6:.2f} MLUPS)", flush=True)
+
+    import mdtraj
+
+    trajectory = mdtraj.load(dcd, top=pdb)
+    ends = trajectory.xyz[:, -1, :] - trajectory.xyz[:, 0, :]
+    angle = np.unwrap(2 * np.arctan2(ends[:, 1], ends[:, 0])) / 2  # orientation, mod pi
+    steps = args.interval * (np.arange(trajectory.n_frames) + 1)
+    print(f"read {trajectory.n_frames} frames of {trajectory.n_atoms} spheres with mdtraj from {dcd}")
+    # passages through the gradient direction x: orientation angle = k pi
+    passages = []
+    for k in range(1, 10):
+        target = k * math.pi
+        above = np.nonzero(angle >= target)[0]
+        if len(above) == 0 or above[0] == 0:
+            break
+        i = above[0]
+        passages.append(steps[i - 1] + (target - angle[i - 1]) / (angle[i] - angle[i - 1]) * args.interval)
+    r = n
+    cox = 1.24 * r / math.sqrt(math.log(r))
+    jeffery = 2 * math.pi * (cox + 1 / cox)
+    print(f"Cox's equivalent aspect ratio r_e = 1.24 r/sqrt(ln r) = {cox:.3f}: Jeffery period T lambda = {jeffery:.2f}")
+    if len(passages) < 2:
+        print("not enough steps for half a period between two passages through the gradient direction; run longer")
+        return
+    period = 2 * np.mean(np.diff(passages))
+    measured = period * shear
+    # invert T lambda = 2 pi (r_e + 1/r_e)
+    q = measured / (2 * math.pi)
+    r_e = (q + math.sqrt(max(q * q - 4, 0.0))) / 2
+    print(f"measured   period T lambda = {measured:.2f} (T = {period:.0f} steps), equivalent aspect ratio r_e = {r_e:.3f}")
+    print(f"ratio measured/Jeffery-Cox = {measured / jeffery:.3f} (walls at 1.5 L and a staircase fibre: "
+          f"the paper's 5-sphere fibre gives 33.5 at R = 16, D = 8)")
+
+
+if __name__ == "__main__":
+    main()
