@@ -21,23 +21,13 @@ def run(diameter, ratio, steps, offset):
     box = int(round(5 * diameter))
     U = 0.02
     shear = 2 * U / box
-    fluid = openmmlb.LBFluidForce(box, box, box, 1.0)
-    fluid.setViscosity(1 / 6)  # tau = 1
-    fluid.setDensity(1.0)
-    fluid.setEquilibrium(openmmlb.LBFluidForce.Linear)
-    fluid.setWalls(0, mm.Vec3(0, -U, 0), mm.Vec3(0, U, 0))
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, box))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+    system, fluid, integrator = openmmlb.fluid_box((box, box, box), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
+                                                   wall_speed=U)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     builder.add_sphere(np.full(3, box / 2) + offset, diameter, ratio)
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName("Reference"))
     context.setPositions(builder.get_positions())
-    x = np.arange(box) + 0.5
-    u = np.zeros((box, box, box, 3))
-    u[..., 1] = (shear * (x - box / 2))[:, None, None]
-    fluid.setVelocityField(context, u)
+    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
     try:
         integrator.step(steps)
     except mm.OpenMMException as error:

@@ -39,15 +39,8 @@ def main():
     shear = 2 * Uw / H
     tau = 1.0
     nu = (tau - 0.5) / 3
-    fluid = openmmlb.LBFluidForce(H, W, W, 1.0)
-    fluid.setViscosity(nu)
-    fluid.setDensity(1.0)
-    fluid.setEquilibrium(openmmlb.LBFluidForce.Linear)
-    fluid.setWalls(0, mm.Vec3(0, -Uw, 0), mm.Vec3(0, Uw, 0))
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(H, 0, 0), mm.Vec3(0, W, 0), mm.Vec3(0, 0, W))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+    system, fluid, integrator = openmmlb.fluid_box((H, W, W), tau=tau, equilibrium=openmmlb.LBFluidForce.Linear,
+                                                   wall_speed=Uw)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     start = math.radians(95)  # just past the flow direction y, measured from the gradient axis x
     axis = np.array([math.cos(start), math.sin(start), 0.0])
@@ -56,10 +49,7 @@ def main():
 
     simulation = app.Simulation(builder.topology, system, integrator, mm.Platform.getPlatformByName(args.platform))
     simulation.context.setPositions(builder.get_positions())
-    x = np.arange(H) + 0.5
-    u = np.zeros((H, W, W, 3))
-    u[..., 1] = (shear * (x - H / 2))[:, None, None]
-    fluid.setVelocityField(simulation.context, u)  # start on the Couette profile
+    fluid.setVelocityField(simulation.context, openmmlb.couette_profile(fluid, Uw))  # start on the Couette profile
 
     os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
     pdb, dcd = args.output + ".pdb", args.output + ".dcd"

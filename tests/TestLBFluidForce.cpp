@@ -204,6 +204,8 @@ void testSerialization() {
     fluid.setBodyAcceleration(Vec3(1e-3, 0, -2e-3));
     fluid.setForceGroup(3);
     fluid.setName("solvent");
+    fluid.addSphere(4, 1.5);
+    fluid.addSphere(2, 0.75);
     stringstream buffer;
     XmlSerializer::serialize<LBFluidForce>(&fluid, "Force", buffer);
     LBFluidForce* copy = XmlSerializer::deserialize<LBFluidForce>(buffer);
@@ -222,6 +224,11 @@ void testSerialization() {
     ASSERT_EQUAL_VEC(Vec3(1e-3, 0, -2e-3), copy->getBodyAcceleration(), 0);
     ASSERT_EQUAL(3, copy->getForceGroup());
     ASSERT_EQUAL(string("solvent"), copy->getName());
+    ASSERT_EQUAL(2, copy->getNumSpheres());
+    int particle;
+    double radius;
+    copy->getSphereParameters(1, particle, radius);
+    ASSERT(particle == 2 && radius == 0.75);
     delete copy;
 
     FibreIntegrator integrator(0.125);
@@ -289,6 +296,39 @@ void testBadInput(Platform& platform) {
     }
 }
 
+/**
+ * A free sphere launched through a periodic box: the momentum of fluid plus sphere is conserved to
+ * round-off through bounce-back, covering and uncovering (eqs. 13-15).
+ */
+void testSphereMomentumConservation(Platform& platform) {
+    const int n = 16;
+    LBFluidForce* fluid = new LBFluidForce(n, n, n, 1.0);
+    fluid->setViscosity(lattice::viscosityFromTau(0.8));
+    fluid->setDensity(1.0);
+    System* system = new System();
+    system->setDefaultPeriodicBoxVectors(Vec3(n, 0, 0), Vec3(0, n, 0), Vec3(0, 0, n));
+    const double radius = 2.5, mass = 5.0*4.0/3.0*PI*radius*radius*radius;
+    system->addParticle(mass);
+    fluid->addSphere(0, radius);
+    system->addForce(fluid);
+    FibreIntegrator integrator(1.0);
+    Context context(*system, integrator, platform);
+    context.setPositions({Vec3(5.3, 7.9, 8.2)});
+    context.setVelocities({Vec3(0.04, -0.02, 0.01)});
+    integrator.setAngularVelocities({Vec3(0.001, -0.002, 0.003)});
+    auto total = [&]() {
+        return fluid->getTotalMomentum(context) + context.getState(State::Velocities).getVelocities()[0]*mass;
+    };
+    const Vec3 p0 = total();
+    integrator.step(100);
+    const Vec3 p1 = total();
+    const Vec3 moved = context.getState(State::Positions).getPositions()[0] - Vec3(5.3, 7.9, 8.2);
+    ASSERT(sqrt(moved.dot(moved)) > 1.0); // it crossed nodes
+    for (int d = 0; d < 3; d++)
+        ASSERT_ABS_TOL(p0[d], p1[d], 1e-12*sqrt(p0.dot(p0)));
+    delete system;
+}
+
 /** A fluid driven past Mach 1 stops with a message instead of producing NaN. */
 void testInstabilityIsReported(Platform& platform) {
     LBFluidForce* fluid = new LBFluidForce(6, 4, 1, 1.0);
@@ -311,6 +351,7 @@ void runTests(Platform& platform) {
     testConservation(platform, LBFluidForce::Quadratic);
     testConservation(platform, LBFluidForce::Linear);
     testCheckpoint(platform);
+    testSphereMomentumConservation(platform);
     testSerialization();
     testBadInput(platform);
     testInstabilityIsReported(platform);

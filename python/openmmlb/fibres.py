@@ -20,7 +20,7 @@ import numpy as np
 import openmm as mm
 from openmm import app, unit
 
-from .core import FibreIntegrator, LBFluidForce
+from .core import FibreIntegrator
 
 # theta^2 = 4 asin(sqrt(v))^2 with v = |t2 - t1|^2/4 = sin^2(theta/2), t1, t2 the unit bond vectors.
 # Near straight it switches to the series 4 v (1 + v/3), so an exactly straight fibre has zero force

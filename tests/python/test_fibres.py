@@ -9,7 +9,6 @@ import pytest
 from openmm import app, unit
 
 import openmmlb
-from conftest import node_coordinates, tau_to_viscosity
 
 
 def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt=1.0, box=400.0):
@@ -74,14 +73,7 @@ def test_bending_force_is_the_gradient_of_the_energy(platform, theta):
 
 
 def test_straight_fibre_stays_straight_in_quiescent_fluid(platform):
-    box = 40
-    fluid = openmmlb.LBFluidForce(box, 24, 24, 1.0)
-    fluid.setViscosity(tau_to_viscosity(0.8))
-    fluid.setDensity(1.0)
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, 24, 0), mm.Vec3(0, 0, 24))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+    system, fluid, integrator = openmmlb.fluid_box((40, 24, 24), tau=0.8)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     builder.add_fibre(5, 6.0, (7.3, 11.6, 12.2), (1, 0.1, 0.05), 1.0, 3.75)  # off the lattice's symmetry
     context = mm.Context(system, integrator, platform)
@@ -110,14 +102,8 @@ def contact_slip(x0, x1, v, w, radii):
 
 def test_bending_fibre_in_fluid_keeps_its_bonds_and_contacts(platform):
     # An arc relaxing in fluid for 1000 steps: bonds within 1e-10 D, contacts slip < 1e-8 of the sphere speed.
-    D, n, box = 6.0, 5, 40
-    fluid = openmmlb.LBFluidForce(box, box, 24, 1.0)
-    fluid.setViscosity(tau_to_viscosity(1.0))
-    fluid.setDensity(1.0)
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, 24))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+    D, n = 6.0, 5
+    system, fluid, integrator = openmmlb.fluid_box((40, 40, 24), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     builder.add_fibre(n, D, (0, 0, 0), (1, 0, 0), 1.0, 3.75)
     context = mm.Context(system, integrator, platform)
@@ -238,32 +224,21 @@ def shear_scene(platform, rigid, D=4.0, young=37.5):
     """A 5-sphere fibre at 95 degrees from the gradient axis x in a Couette cell (R = 0)."""
     H, W = int(6 * D), int(8 * D)
     Uw = 0.06
-    shear = 2 * Uw / H
-    fluid = openmmlb.LBFluidForce(H, W, W, 1.0)
-    fluid.setViscosity(tau_to_viscosity(1.0))
-    fluid.setDensity(1.0)
-    fluid.setEquilibrium(openmmlb.LBFluidForce.Linear)
-    fluid.setWalls(0, mm.Vec3(0, -Uw, 0), mm.Vec3(0, Uw, 0))
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(H, 0, 0), mm.Vec3(0, W, 0), mm.Vec3(0, 0, W))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+    system, fluid, integrator = openmmlb.fluid_box((H, W, W), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear, wall_speed=Uw)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     axis = np.array([math.cos(math.radians(95)), math.sin(math.radians(95)), 0.0])
     builder.add_fibre(5, D, np.array([H / 2, W / 2, W / 2]) - 2 * D * axis, axis, 1.0, young, rigid=rigid)
     context = mm.Context(system, integrator, platform)
     context.setPositions(builder.get_positions())
-    u = np.zeros((H, W, W, 3))
-    u[..., 1] = (shear * (node_coordinates(H) - H / 2))[:, None, None]
-    fluid.setVelocityField(context, u)
+    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, Uw))
     context._keep = (system, builder)
-    return integrator, context, shear
+    return integrator, context
 
 
 def flip_time(platform, rigid):
     """Steps for the end-to-end vector to turn from 110 to 250 degrees (through the gradient axis):
     a fixed fraction of the Jeffery period for a given equivalent aspect ratio."""
-    integrator, context, shear = shear_scene(platform, rigid)
+    integrator, context = shear_scene(platform, rigid)
     crossings, previous = {}, None
     for step in range(10, 4000, 10):
         integrator.step(10)
@@ -289,13 +264,7 @@ def test_builder_adds_only_what_the_scene_needs():
         return sorted(system.getForce(i).getName() for i in range(system.getNumForces()))
 
     def scene(walls):
-        fluid = openmmlb.LBFluidForce(60, 40, 40, 1.0)
-        if walls:
-            fluid.setWalls(0, mm.Vec3(0, -0.01, 0), mm.Vec3(0, 0.01, 0))
-        system = mm.System()
-        system.setDefaultPeriodicBoxVectors(mm.Vec3(60, 0, 0), mm.Vec3(0, 40, 0), mm.Vec3(0, 0, 40))
-        system.addForce(fluid)
-        integrator = openmmlb.FibreIntegrator(1.0)
+        system, fluid, integrator = openmmlb.fluid_box((60, 40, 40), tau=1.0, wall_speed=0.01 if walls else None)
         return system, integrator, openmmlb.FibreBuilder(system, integrator, fluid)
 
     system, integrator, builder = scene(walls=False)
@@ -320,13 +289,8 @@ def test_builder_adds_only_what_the_scene_needs():
 
 
 def test_repulsion_follows_eq_18():
-    fluid = openmmlb.LBFluidForce(60, 40, 40, 1.0)
-    fluid.setDensity(1.0)  # K defaults to one lattice force unit, rho dx^4/dt^2 = 1 kJ/mol/nm here
-    fluid.setWalls(0, mm.Vec3(0, 0, 0), mm.Vec3(0, 0, 0))
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(60, 0, 0), mm.Vec3(0, 40, 0), mm.Vec3(0, 0, 40))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+    # K defaults to one lattice force unit, rho dx^4/dt^2 = 1 kJ/mol/nm here
+    system, fluid, integrator = openmmlb.fluid_box((60, 40, 40), tau=1.0, density=1.0, wall_speed=0.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     builder.add_sphere((20, 20, 20), 4.0, 1.0)
     builder.add_sphere((25, 20, 20), 4.0, 1.0)
@@ -346,13 +310,7 @@ def test_repulsion_follows_eq_18():
 
 def test_topology_and_trajectory_open_in_mdtraj(platform, tmp_path):
     md = pytest.importorskip("mdtraj")
-    fluid = openmmlb.LBFluidForce(30, 24, 24, 1.0)
-    fluid.setViscosity(tau_to_viscosity(1.0))
-    fluid.setDensity(1.0)
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(30, 0, 0), mm.Vec3(0, 24, 0), mm.Vec3(0, 0, 24))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+    system, fluid, integrator = openmmlb.fluid_box((30, 24, 24), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     builder.add_fibre(4, 4.0, (5, 12, 12), (1, 0, 0), 1.0, 37.5, rigid=True)
     builder.add_fibre(3, 4.0, (12, 5, 6), (0, 1, 0), 1.0, 37.5)

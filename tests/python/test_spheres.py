@@ -10,33 +10,16 @@ import openmmlb
 from conftest import node_coordinates, tau_to_viscosity
 
 
-def sphere_scene(box, platform, diameter, density, position, walls=None, tau=1.0, linear=True, fixed=False, shape=None):
-    """A box of fluid (cube unless shape is given) with one sphere made by FibreBuilder."""
-    nx, ny, nz = shape if shape is not None else (box, box, box)
-    fluid = openmmlb.LBFluidForce(nx, ny, nz, 1.0)
-    fluid.setViscosity(tau_to_viscosity(tau))
-    fluid.setDensity(1.0)
-    if linear:
-        fluid.setEquilibrium(openmmlb.LBFluidForce.Linear)
-    if walls is not None:
-        fluid.setWalls(0, mm.Vec3(0, -walls, 0), mm.Vec3(0, walls, 0))
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(nx, 0, 0), mm.Vec3(0, ny, 0), mm.Vec3(0, 0, nz))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+def sphere_scene(box, platform, diameter, density, position, walls=None, tau=1.0, fixed=False):
+    """A cube of fluid (Stokes, lattice units), optionally a Couette cell, with one sphere."""
+    system, fluid, integrator = openmmlb.fluid_box((box, box, box), tau=tau, equilibrium=openmmlb.LBFluidForce.Linear,
+                                                   wall_speed=walls)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     builder.add_sphere(position, diameter, density, fixed=fixed)
     context = mm.Context(system, integrator, platform)
     context.setPositions(builder.get_positions())
     context._keep = (system, builder)
     return fluid, integrator, context
-
-
-def start_on_couette_profile(fluid, context, shear):
-    nx, ny, nz = fluid.getGridSize()
-    u = np.zeros((nx, ny, nz, 3))
-    u[..., 1] = (shear * (node_coordinates(nx) - nx / 2))[:, None, None]
-    fluid.setVelocityField(context, u)
 
 
 def test_solid_nodes_are_those_strictly_inside(platform):
@@ -61,7 +44,7 @@ def test_free_sphere_in_couette_rotates_at_half_the_shear_rate(platform):
     box, U = 40, 0.02
     shear = 2 * U / box
     fluid, integrator, context = sphere_scene(box, platform, 8.0, 1.0, (20, 20, 20), walls=U)
-    start_on_couette_profile(fluid, context, shear)
+    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
     integrator.step(1000)
     spin = integrator.getAngularVelocities()[0]
     assert spin.z / shear == pytest.approx(0.5, rel=0.01)
@@ -99,14 +82,7 @@ def test_fixed_sphere_drag_matches_hasimoto(platform):
 
 def test_momentum_of_fluid_and_moving_fibre_is_conserved(platform):
     # Case g1: periodic box, no walls, a flexible 5-sphere fibre launched with U and Omega.
-    box = 32
-    fluid = openmmlb.LBFluidForce(box, box, box, 1.0)
-    fluid.setViscosity(tau_to_viscosity(0.8))
-    fluid.setDensity(1.0)
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, box))
-    system.addForce(fluid)
-    integrator = openmmlb.FibreIntegrator(1.0)
+    system, fluid, integrator = openmmlb.fluid_box((32, 32, 32), tau=0.8)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     builder.add_fibre(5, 4.0, (7.3, 15.2, 16.4), (1, 0.2, 0.1), 3.0, 37.5)
     context = mm.Context(system, integrator, platform)
@@ -138,7 +114,7 @@ def test_light_small_spheres_are_stable_at_equal_density(platform, diameter):
     U = 0.02
     shear = 2 * U / box
     fluid, integrator, context = sphere_scene(box, platform, diameter, 1.0, np.full(3, box / 2) + [0.23, -0.31, 0.17], walls=U)
-    start_on_couette_profile(fluid, context, shear)
+    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
     integrator.step(1200)
     spin = integrator.getAngularVelocities()[0].z / shear
     assert 0.4 < spin < 0.55  # near 1/2; coarse staircase spheres off-centre on the lattice turn a few % slower
@@ -154,7 +130,7 @@ def test_a_sphere_that_moves_more_than_a_node_per_step_is_an_error(platform):
 def test_checkpoint_with_spheres_and_spin_is_bit_identical(platform):
     box, U = 16, 0.02
     fluid, integrator, context = sphere_scene(box, platform, 5.0, 0.7, (7.7, 8.2, 8.4), walls=U)
-    start_on_couette_profile(fluid, context, 2 * U / box)
+    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
     context.setVelocities([mm.Vec3(0.01, 0.02, 0)])
     integrator.step(20)
     checkpoint = context.createCheckpoint()

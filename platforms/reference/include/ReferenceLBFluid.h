@@ -69,7 +69,7 @@ public:
     }
     /** Index of the sphere a node lies in, or -1. */
     int getOwner(long long node) const {
-        return owner[node];
+        return owner.empty() ? -1 : owner[node];
     }
     void collide();
     /** The coupling of each sphere to the post-collision populations; consumes the pending impulses. */
@@ -124,7 +124,7 @@ private:
     Parameters params;
     std::vector<double> f, fNext;
     std::vector<Sphere> spheres;
-    std::vector<int> owner;
+    std::vector<int> owner; // per node; empty (all fluid) when there are no spheres
     std::vector<Link> links;
     std::vector<Wrench> pending, applied;
 };

@@ -30,7 +30,6 @@ ReferenceLBFluid::ReferenceLBFluid(int nx, int ny, int nz, const Parameters& par
     numNodes = (long long) nx*ny*nz;
     f.resize(lattice::Q*numNodes);
     fNext.resize(lattice::Q*numNodes);
-    owner.assign(numNodes, -1);
     setEquilibrium(1.0, vector<double>(3*numNodes, 0.0));
 }
 
@@ -137,6 +136,8 @@ void ReferenceLBFluid::buildOwners(const vector<Sphere>& s, vector<int>& map) co
 void ReferenceLBFluid::buildLinks() {
     // Every link from a fluid node x into a solid node y = x + c_q belongs to the owner of y.
     links.clear();
+    if (owner.empty())
+        return;
     for (long long solid = 0; solid < numNodes; solid++) {
         if (owner[solid] < 0)
             continue;
@@ -173,7 +174,9 @@ void ReferenceLBFluid::buildLinks() {
 }
 
 void ReferenceLBFluid::placeSpheres(const vector<Sphere>& newSpheres) {
-    const vector<int> oldOwner = owner;
+    vector<int> oldOwner = owner;
+    if (oldOwner.empty())
+        oldOwner.assign(numNodes, -1);
     spheres = newSpheres;
     buildOwners(spheres, owner);
     // Nodes that were solid and are fluid now (a sphere was put elsewhere) get equilibrium at rest, rho = 1.
@@ -193,7 +196,7 @@ void ReferenceLBFluid::placeSpheres(const vector<Sphere>& newSpheres) {
 void ReferenceLBFluid::collide() {
     const double tau = params.tau;
     for (long long node = 0; node < numNodes; node++) {
-        if (owner[node] >= 0)
+        if (getOwner(node) >= 0)
             continue; // no fluid inside spheres
         double rho, u[3];
         nodeMoments(node, rho, u);
@@ -262,7 +265,7 @@ void ReferenceLBFluid::stream(const vector<Sphere>& movingSpheres) {
         for (int j = 0; j < n[1]; j++)
             for (int k = 0; k < n[2]; k++) {
                 const long long node = nodeIndex(i, j, k);
-                if (owner[node] >= 0)
+                if (getOwner(node) >= 0)
                     continue;
                 const int x[3] = {i, j, k};
                 double rho = -1.0; // post-collision density, computed when a wall needs it
@@ -285,7 +288,7 @@ void ReferenceLBFluid::stream(const vector<Sphere>& movingSpheres) {
                     const double fPost = pop(f, q, node);
                     if (wallsCrossed == 0) {
                         const long long targetNode = nodeIndex(target[0], target[1], target[2]);
-                        if (owner[targetNode] < 0)
+                        if (getOwner(targetNode) < 0)
                             pop(fNext, q, targetNode) = fPost;
                         continue; // links into spheres bounce back below
                     }
