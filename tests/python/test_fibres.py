@@ -365,3 +365,39 @@ def test_integrator_with_fibres_round_trips_through_xml():
     assert copy.getFibreRigid(0) and not copy.getFibreRigid(1)
     assert copy.getFibreParticles(1) == [6, 7] and copy.getFibreRadii(1) == []
     assert copy.getFibreTorsionalStiffness(1) == 12.5
+
+
+def perturbed_chain(n, diameter, amplitude, seed=3, origin=200.0):
+    """A straight chain along x with random transverse kinks of the given size; bonds exactly D."""
+    rng = np.random.default_rng(seed)
+    x = np.array([[origin + i * diameter, origin, origin] for i in range(n)])
+    x[:, 1:] += rng.normal(0, amplitude, (n, 2))
+    chain = [x[0]]
+    for i in range(1, n):
+        d = x[i] - x[i - 1]
+        chain.append(chain[-1] + diameter * d / np.linalg.norm(d))
+    return np.array(chain)
+
+
+def test_long_fibre_keeps_constraints(platform):
+    # N = 50: the block-tridiagonal solve keeps bonds and contacts exact on a long, kinked chain.
+    D, n = 4.0, 50
+    system, integrator, context, fibre = dry_scene(platform, n, diameter=D, young=5.0, shear=5.0 / 2.6)
+    context.setPositions([mm.Vec3(*p) for p in perturbed_chain(n, D, 0.05 * D)])
+    for _ in range(100):
+        x0 = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        integrator.step(1)
+        x1, v, w, _ = state_arrays(context, integrator)
+    assert np.abs(np.linalg.norm(np.diff(x1, axis=0), axis=1) - D).max() < 1e-10 * D
+    speed = np.abs(v).max() + 0.5 * D * np.abs(w).max()
+    assert speed > 0
+    assert contact_slip(x0, x1, v, w, [D / 2] * n).max() < 1e-8 * speed
+
+
+def test_too_stiff_fibre_stops_with_a_message(platform):
+    # physics.md 4.1: at D = 4 the torsion mode of E = 250, G = E/2.6 has omega dt far above 2.
+    D, n = 4.0, 9
+    system, integrator, context, fibre = dry_scene(platform, n, diameter=D, young=250.0, shear=250.0 / 2.6)
+    context.setPositions([mm.Vec3(*p) for p in perturbed_chain(n, D, 0.01 * D)])
+    with pytest.raises(mm.OpenMMException, match=r"did not converge.*leap-frog needs omega dt < 2"):
+        integrator.step(3000)
