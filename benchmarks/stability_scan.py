@@ -26,7 +26,6 @@ import openmmlb
 def run(case, diameter, ratio, steps, offset):
     box = int(round(5 * diameter))
     U = 0.02
-    shear = 2 * U / box
     walls = None if case == "release" else U
     system, fluid, integrator = openmmlb.fluid_box((box, box, box), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
                                                    wall_speed=walls)

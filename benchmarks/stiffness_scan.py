@@ -49,7 +49,7 @@ def run(diameter, modulus, torsion, steps, seed=3):
             offset = np.abs(centred - np.outer(centred @ axis, axis)).max()
             if offset > 0.1 * diameter:
                 return "unstable", offset / start_offset
-    except mm.OpenMMException as error:
+    except mm.OpenMMException:
         return "unstable (solver)", None
     return "stable", offset / start_offset
 

@@ -39,6 +39,23 @@ def test_solid_nodes_are_those_strictly_inside(platform):
     assert np.abs(force).max() < 1e-13
 
 
+def test_a_node_inside_two_spheres_belongs_to_the_one_it_is_deeper_in(platform):
+    system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    centres = np.array([[6.2, 8.1, 7.9], [10.4, 8.3, 8.2]])  # overlapping: 4.2 apart, radii 3 and 2.5
+    builder.add_sphere(centres[0], 6.0, 1.0)
+    builder.add_sphere(centres[1], 5.0, 1.0)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(builder.get_positions())
+    x = node_coordinates(16)
+    X = np.stack(np.meshgrid(x, x, x, indexing="ij"), axis=-1)
+    depth = np.stack([np.linalg.norm(X - c, axis=-1) - r for c, r in zip(centres, (3.0, 2.5))])
+    expected = np.where(depth.min(axis=0) < 0, depth.argmin(axis=0), -1)
+    solid = fluid.getSolidField(context)
+    assert np.array_equal(solid, expected)
+    assert ((depth[0] < 0) & (depth[1] < 0)).sum() > 0  # there are shared nodes
+
+
 def test_free_sphere_in_couette_rotates_at_half_the_shear_rate(platform):
     # Case b1: D = 8 at the centre of a 40^3 Couette cell, Stokes, rho_s = rho_f, symmetric placement.
     box, U = 40, 0.02
