@@ -66,6 +66,7 @@ public:
      * flexible again (the default).
      */
     void setFibreRigid(int fibre, bool rigid);
+    /** Get whether a fibre moves as one rigid body. */
     bool getFibreRigid(int fibre) const;
     /**
      * Set the torsional stiffness k_t of every bond of a fibre (eq. 6: the torque -k_t (phi - phi0)
@@ -74,6 +75,7 @@ public:
      * default) means no torsion term. The rest twist phi0 is 0.
      */
     void setFibreTorsionalStiffness(int fibre, double stiffness);
+    /** Get the torsional stiffness of a fibre's bonds, measured in kJ/mol/rad (0: no torsion). */
     double getFibreTorsionalStiffness(int fibre) const;
     /**
      * Get the angular velocity of every particle, measured in 1/ps (zero for particles that are not

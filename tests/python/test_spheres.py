@@ -56,6 +56,24 @@ def test_a_node_inside_two_spheres_belongs_to_the_one_it_is_deeper_in(platform):
     assert ((depth[0] < 0) & (depth[1] < 0)).sum() > 0  # there are shared nodes
 
 
+def test_sphere_cut_by_a_wall_has_no_nodes_beyond_it(platform):
+    # A sphere whose centre is 1.8 nm from the wall at x = 0: its solid nodes are those inside it
+    # and inside the box; links that cross the wall bounce back from the wall alone.
+    centre = np.array([1.8, 8.2, 7.6])
+    system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0, wall_speed=0.01)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.add_sphere(centre, 6.0, 1.0, fixed=True)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(builder.get_positions())
+    x = node_coordinates(16)
+    X = np.stack(np.meshgrid(x, x, x, indexing="ij"), axis=-1)
+    assert np.array_equal(fluid.getSolidField(context) >= 0, np.linalg.norm(X - centre, axis=-1) < 3.0)
+    integrator.step(200)
+    force = context.getState(getForces=True).getForces(asNumpy=True)._value[0]
+    assert np.isfinite(force).all()
+    assert force[1] < 0  # the fluid near the wall at x = 0 moves with it, at -0.01 along y, and drags the sphere
+
+
 def test_free_sphere_in_couette_rotates_at_half_the_shear_rate(platform):
     # Case b1: D = 8 at the centre of a 40^3 Couette cell, Stokes, rho_s = rho_f, symmetric placement.
     box, U = 40, 0.02
