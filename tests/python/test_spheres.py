@@ -142,6 +142,27 @@ def test_momentum_of_fluid_and_moving_fibre_is_conserved(platform):
     assert abs(fluid.getTotalMass(context) - mass0) < 0.01 * mass0
 
 
+def test_sphere_moving_with_the_fluid_feels_no_mean_force(platform):
+    # Case g2 (Galilean check): fluid and sphere both at U = 0.02 along x, quadratic equilibrium.
+    # Over 100 steps (two node crossings) the force averages to zero up to covering noise.
+    system, fluid, integrator = openmmlb.fluid_box((24, 24, 24), tau=0.8)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.add_sphere((10.3, 12.1, 11.7), 8.0, 1.0)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(builder.get_positions())
+    U = np.array([0.02, 0.0, 0.0])
+    fluid.setVelocityField(context, np.broadcast_to(U, (24, 24, 24, 3)))
+    context.setVelocities([mm.Vec3(*U)])
+    forces = []
+    for _ in range(100):
+        integrator.step(1)
+        forces.append(context.getState(getForces=True).getForces(asNumpy=True)._value[0])
+    stokes = 6 * np.pi * tau_to_viscosity(0.8) * 4.0 * 0.02  # 6 pi eta a U, rho = 1
+    assert np.abs(np.mean(forces, axis=0)).max() <= 1e-3 * stokes
+    v = context.getState(getVelocities=True).getVelocities(asNumpy=True)._value[0]
+    assert np.abs(v - U).max() < 1e-3 * 0.02
+
+
 @pytest.mark.parametrize("diameter", [4.0, 6.0])
 def test_light_small_spheres_are_stable_at_equal_density(platform, diameter):
     # physics.md 4.2: an explicit update diverges here (D = 6 at rho_s = rho_f); the implicit drag does not.
