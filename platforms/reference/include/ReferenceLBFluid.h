@@ -105,6 +105,8 @@ private:
         return ((long long) i*n[1] + j)*n[2] + k;
     }
     void nodeCoordinates(long long node, int x[3]) const;
+    /** The node at x + sign c_q (periodic wrap); false if that lies beyond a wall. */
+    bool neighbour(const int x[3], int q, int sign, long long& node) const;
     double& pop(std::vector<double>& g, int q, long long node) const {
         return g[q*numNodes + node];
     }

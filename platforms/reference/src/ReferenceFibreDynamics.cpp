@@ -8,16 +8,22 @@ using namespace OpenMMLB;
 using namespace OpenMM;
 using namespace std;
 
-Mat6 BodyTerms::effectiveMass(double dt) const {
+/** diag(m, I) + dt Gamma: the mass matrix of the implicit update. */
+static Mat6 massPlusDrag(double mass, const Mat3& inertia, const Mat6& drag, double dt) {
     Mat6 a;
     for (int i = 0; i < 6; i++)
         for (int j = 0; j < 6; j++)
             a.m[i][j] = dt*drag.m[i][j];
     for (int i = 0; i < 3; i++) {
         a.m[i][i] += mass;
-        a.m[3+i][3+i] += inertia;
+        for (int j = 0; j < 3; j++)
+            a.m[3+i][3+j] += inertia.m[i][j];
     }
     return a;
+}
+
+Mat6 BodyTerms::effectiveMass(double dt) const {
+    return massPlusDrag(mass, Mat3::identity(inertia), drag, dt);
 }
 
 void BodyTerms::momentumPlusImpulse(const Twist& old, double dt, double out[6]) const {
@@ -251,17 +257,8 @@ void OpenMMLB::updateRigidFibre(vector<Vec3>& positions, const vector<BodyTerms>
             const Mat3 rx = Mat3::cross(half*r[i]);
             inertia = inertia + Mat3::identity(bodies[i].inertia) - (rx*rx)*bodies[i].mass;
         }
-        Mat6 a;
-        for (int i = 0; i < 6; i++)
-            for (int j = 0; j < 6; j++)
-                a.m[i][j] = dt*drag.m[i][j];
-        for (int i = 0; i < 3; i++) {
-            a.m[i][i] += mass;
-            for (int j = 0; j < 3; j++)
-                a.m[3+i][3+j] += inertia.m[i][j];
-        }
         double x[6];
-        a.solve(rhs, x);
+        massPlusDrag(mass, inertia, drag, dt).solve(rhs, x);
         const Vec3 newOmega(x[3], x[4], x[5]);
         const double change = sqrt((newOmega - Omega).dot(newOmega - Omega));
         U = Vec3(x[0], x[1], x[2]);

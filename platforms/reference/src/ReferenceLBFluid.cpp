@@ -43,6 +43,20 @@ void ReferenceLBFluid::nodeCoordinates(long long node, int x[3]) const {
     x[0] = node/((long long) n[1]*n[2]);
 }
 
+bool ReferenceLBFluid::neighbour(const int x[3], int q, int sign, long long& node) const {
+    int y[3];
+    for (int d = 0; d < 3; d++) {
+        y[d] = x[d] + sign*lattice::c[q][d];
+        if (y[d] < 0 || y[d] >= n[d]) {
+            if (params.walls[d])
+                return false;
+            y[d] = (y[d] + n[d]) % n[d];
+        }
+    }
+    node = nodeIndex(y[0], y[1], y[2]);
+    return true;
+}
+
 double ReferenceLBFluid::nodeDensity(long long node) const {
     double rho = 0;
     for (int q = 0; q < lattice::Q; q++)
@@ -145,22 +159,9 @@ void ReferenceLBFluid::buildLinks() {
         nodeCoordinates(solid, y);
         const Sphere& s = spheres[owner[solid]];
         for (int q = 1; q < lattice::Q; q++) {
-            int x[3];
-            bool outside = false;
-            for (int d = 0; d < 3; d++) {
-                x[d] = y[d] - lattice::c[q][d];
-                if (x[d] < 0 || x[d] >= n[d]) {
-                    if (params.walls[d])
-                        outside = true;
-                    else
-                        x[d] = (x[d] + n[d]) % n[d];
-                }
-            }
-            if (outside)
-                continue;
-            const long long node = nodeIndex(x[0], x[1], x[2]);
-            if (owner[node] >= 0)
-                continue;
+            long long node;
+            if (!neighbour(y, q, -1, node) || owner[node] >= 0)
+                continue; // beyond a wall, or solid
             Link link;
             link.node = node;
             link.q = q;
@@ -355,22 +356,9 @@ void ReferenceLBFluid::moveSpheres(const vector<Sphere>& newSpheres) {
             double rhoSum = 0;
             int count = 0;
             for (int q = 1; q < lattice::Q; q++) {
-                int y[3];
-                bool outside = false;
-                for (int d = 0; d < 3; d++) {
-                    y[d] = x[d] + lattice::c[q][d];
-                    if (y[d] < 0 || y[d] >= n[d]) {
-                        if (params.walls[d])
-                            outside = true;
-                        else
-                            y[d] = (y[d] + n[d]) % n[d];
-                    }
-                }
-                if (outside)
-                    continue;
-                const long long neighbour = nodeIndex(y[0], y[1], y[2]);
-                if (owner[neighbour] < 0 && newOwner[neighbour] < 0) {
-                    rhoSum += nodeDensity(neighbour);
+                long long next;
+                if (neighbour(x, q, 1, next) && owner[next] < 0 && newOwner[next] < 0) {
+                    rhoSum += nodeDensity(next);
                     count++;
                 }
             }
