@@ -11,40 +11,11 @@ orientation repeats every half period). D = 8 takes about 20 minutes per kind on
 """
 
 import argparse
-import math
 import time
 
-import numpy as np
 import openmm as mm
 
 import openmmlb
-
-
-def period(diameter, tau, wall_speed, equilibrium, rigid, platform):
-    L = 5 * diameter
-    H, W = int(round(1.5 * L)), int(round(2.1 * L))
-    system, fluid, integrator = openmmlb.fluid_box((H, W, W), tau=tau, equilibrium=equilibrium, wall_speed=wall_speed)
-    builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    axis = np.array([math.cos(math.radians(95)), math.sin(math.radians(95)), 0.0])
-    builder.add_fibre(5, diameter, np.array([H / 2, W / 2, W / 2]) - 2 * diameter * axis, axis, 1.0, 37.5, rigid=rigid)
-    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform))
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, wall_speed))
-    shear = 2 * wall_speed / H
-    crossings, previous, step = {}, None, 0
-    while 290 not in crossings:
-        integrator.step(10)
-        step += 10
-        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        angle = math.degrees(math.atan2(x[-1, 1] - x[0, 1], x[-1, 0] - x[0, 0])) % 360
-        for target in (110, 290):
-            if previous is not None and previous < target <= angle and target not in crossings:
-                crossings[target] = step - 10 * (angle - target) / (angle - previous)
-        previous = angle
-        if step > 40 / shear:
-            raise RuntimeError("no half period within %d steps" % step)
-    nu = (tau - 0.5) / 3
-    return 2 * (crossings[290] - crossings[110]) * shear, shear * L * L / nu
 
 
 def main():
@@ -60,7 +31,8 @@ def main():
     results = {}
     for kind in args.kind:
         t0 = time.perf_counter()
-        results[kind], R = period(args.diameter, args.tau, args.wall_speed, equilibrium, kind == "rigid", args.platform)
+        results[kind], R = openmmlb.tumbling_period(mm.Platform.getPlatformByName(args.platform), args.diameter, args.tau,
+                                                    args.wall_speed, equilibrium, rigid=(kind == "rigid"))
         print(f"{kind:>9}: T lambda = {results[kind]:.2f}  (D = {args.diameter:g}, R = {R:.1f}, "
               f"{args.equilibrium}, {time.perf_counter() - t0:.0f} s)", flush=True)
     if len(results) == 2:

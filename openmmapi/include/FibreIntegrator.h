@@ -105,6 +105,8 @@ protected:
     void stateChanged(OpenMM::State::DataType changed);
 private:
     void checkFibre(const char* method, int fibre) const;
+    void requireNoContext(const char* method) const;
+    void requireContext(const char* method) const;
     struct Fibre {
         std::vector<int> particles;
         std::vector<double> radii;

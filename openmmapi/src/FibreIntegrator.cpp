@@ -50,8 +50,7 @@ double FibreIntegrator::computeKineticEnergy() {
 }
 
 void FibreIntegrator::step(int steps) {
-    if (context == NULL)
-        throw OpenMMException("FibreIntegrator: this Integrator is not bound to a context");
+    requireContext("step");
     // The kernel computes the forces itself (the hydrodynamic ones are implicit in the new velocity).
     for (int i = 0; i < steps; ++i)
         kernel.getAs<IntegrateFibreStepKernel>().execute(*context, *this);
@@ -65,9 +64,18 @@ void FibreIntegrator::checkFibre(const char* method, int fibre) const {
     }
 }
 
-int FibreIntegrator::addFibre(const vector<int>& particles, const vector<double>& radii) {
+void FibreIntegrator::requireNoContext(const char* method) const {
     if (context != NULL)
-        throw OpenMMException("FibreIntegrator::addFibre: fibres are fixed once a Context exists; add them before creating it");
+        throw OpenMMException(string("FibreIntegrator::") + method + ": fibres are fixed once a Context exists; call it before creating the Context");
+}
+
+void FibreIntegrator::requireContext(const char* method) const {
+    if (context == NULL)
+        throw OpenMMException(string("FibreIntegrator::") + method + ": the integrator is not bound to a Context yet");
+}
+
+int FibreIntegrator::addFibre(const vector<int>& particles, const vector<double>& radii) {
+    requireNoContext("addFibre");
     if (particles.size() < 2) {
         stringstream msg;
         msg << "FibreIntegrator::addFibre: a fibre needs at least 2 spheres; " << particles.size() << " given";
@@ -126,8 +134,7 @@ const vector<double>& FibreIntegrator::getFibreRadii(int fibre) const {
 
 void FibreIntegrator::setFibreRigid(int fibre, bool rigid) {
     checkFibre("setFibreRigid", fibre);
-    if (context != NULL)
-        throw OpenMMException("FibreIntegrator::setFibreRigid: fibres are fixed once a Context exists; call it before creating the Context");
+    requireNoContext("setFibreRigid");
     fibres[fibre].rigid = rigid;
 }
 
@@ -143,8 +150,7 @@ void FibreIntegrator::setFibreTorsionalStiffness(int fibre, double stiffness) {
         msg << "FibreIntegrator::setFibreTorsionalStiffness: stiffness = " << stiffness << " kJ/mol/rad is not allowed: it must be finite and 0 or more";
         throw OpenMMException(msg.str());
     }
-    if (context != NULL)
-        throw OpenMMException("FibreIntegrator::setFibreTorsionalStiffness: fibres are fixed once a Context exists; call it before creating the Context");
+    requireNoContext("setFibreTorsionalStiffness");
     fibres[fibre].torsionalStiffness = stiffness;
 }
 
@@ -154,14 +160,12 @@ double FibreIntegrator::getFibreTorsionalStiffness(int fibre) const {
 }
 
 void FibreIntegrator::getAngularVelocities(vector<Vec3>& angularVelocities) const {
-    if (context == NULL)
-        throw OpenMMException("FibreIntegrator::getAngularVelocities: the integrator is not bound to a Context yet");
+    requireContext("getAngularVelocities");
     const_cast<Kernel&>(kernel).getAs<IntegrateFibreStepKernel>().getAngularVelocities(*context, angularVelocities);
 }
 
 void FibreIntegrator::setAngularVelocities(const vector<Vec3>& angularVelocities) {
-    if (context == NULL)
-        throw OpenMMException("FibreIntegrator::setAngularVelocities: the integrator is not bound to a Context yet");
+    requireContext("setAngularVelocities");
     if ((int) angularVelocities.size() != context->getSystem().getNumParticles()) {
         stringstream msg;
         msg << "FibreIntegrator::setAngularVelocities: " << angularVelocities.size() << " angular velocities given for "
@@ -174,8 +178,7 @@ void FibreIntegrator::setAngularVelocities(const vector<Vec3>& angularVelocities
 
 void FibreIntegrator::getFibreTwists(int fibre, vector<double>& twists) const {
     checkFibre("getFibreTwists", fibre);
-    if (context == NULL)
-        throw OpenMMException("FibreIntegrator::getFibreTwists: the integrator is not bound to a Context yet");
+    requireContext("getFibreTwists");
     const_cast<Kernel&>(kernel).getAs<IntegrateFibreStepKernel>().getFibreTwists(*context, fibre, twists);
 }
 

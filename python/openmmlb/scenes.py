@@ -51,3 +51,45 @@ def couette_profile(fluid, wall_speed):
     u = np.zeros((nx, ny, nz, 3))
     u[..., 1] = (2 * wall_speed / height * (x - height / 2))[:, None, None]
     return u
+
+
+def tumbling_period(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
+                    rigid=False, young_modulus=37.5, n_spheres=5, max_periods=1.2):
+    """Case e1 of Qi (2007), section 3.2: a fibre of touching spheres in a Couette cell
+    1.5 L x 2.1 L x 2.1 L (L = n D) tumbles in Jeffery orbits; returns (T lambda, R = lambda L^2/nu).
+
+    The fibre starts in the flow-gradient plane 95 degrees from the gradient axis x; the period is
+    twice the steps between its end-to-end vector passing 110 and 290 degrees (the orientation of
+    a symmetric fibre repeats every half period). Lattice units: dx = 1 nm, dt = 1 ps, rho = 1.
+    """
+    import math
+
+    from .fibres import FibreBuilder
+
+    length = n_spheres * diameter
+    H, W = int(round(1.5 * length)), int(round(2.1 * length))
+    system, fluid, integrator = fluid_box((H, W, W), tau=tau, equilibrium=equilibrium, wall_speed=wall_speed)
+    builder = FibreBuilder(system, integrator, fluid)
+    axis = np.array([math.cos(math.radians(95)), math.sin(math.radians(95)), 0.0])
+    centre = np.array([H / 2, W / 2, W / 2])
+    fibre = builder.add_fibre(n_spheres, diameter, centre - (n_spheres - 1) / 2 * diameter * axis, axis, 1.0,
+                              young_modulus, rigid=rigid)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(builder.get_positions())
+    fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
+    shear = 2 * wall_speed / H
+    first, last = fibre.particles[0], fibre.particles[-1]
+    crossings, previous, step = {}, None, 0
+    while 290 not in crossings:
+        if step > max_periods * 40 / shear:
+            raise RuntimeError("tumbling_period: no half period within %d steps" % step)
+        integrator.step(10)
+        step += 10
+        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        angle = math.degrees(math.atan2(x[last, 1] - x[first, 1], x[last, 0] - x[first, 0])) % 360
+        for target in (110, 290):
+            if previous is not None and previous < target <= angle and target not in crossings:
+                crossings[target] = step - 10 * (angle - target) / (angle - previous)
+        previous = angle
+    nu = (tau - 0.5) / 3
+    return 2 * (crossings[290] - crossings[110]) * shear, shear * length * length / nu

@@ -220,48 +220,15 @@ def test_torsion_oscillates_at_the_rotor_frequency(platform):
     assert np.abs(twists).max() == pytest.approx(0.002 / omega_t, rel=1e-2)
 
 
-def shear_scene(platform, rigid, D=4.0, young=37.5):
-    """Case e1 at D = 4: a 5-sphere fibre in a Couette cell 1.5 L x 2.1 L x 2.1 L at R = lambda L^2/nu = 16
-    (tau = 0.8, lambda = 4e-3, quadratic equilibrium), starting 95 degrees from the gradient axis x."""
-    L = 5 * D
-    H, W = int(1.5 * L), int(2.1 * L)
-    Uw = 0.06
-    system, fluid, integrator = openmmlb.fluid_box((H, W, W), tau=0.8, wall_speed=Uw)
-    builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    axis = np.array([math.cos(math.radians(95)), math.sin(math.radians(95)), 0.0])
-    builder.add_fibre(5, D, np.array([H / 2, W / 2, W / 2]) - 2 * D * axis, axis, 1.0, young, rigid=rigid)
-    context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, Uw))
-    context._keep = (system, builder)
-    return integrator, context, 2 * Uw / H
-
-
-def period_times_shear(platform, rigid):
-    """T lambda from the steps between the end-to-end vector passing 110 and 290 degrees from x:
-    the orientation of a symmetric fibre repeats every half period."""
-    integrator, context, shear = shear_scene(platform, rigid)
-    crossings, previous = {}, None
-    for step in range(10, 10000, 10):
-        integrator.step(10)
-        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        angle = math.degrees(math.atan2(x[-1, 1] - x[0, 1], x[-1, 0] - x[0, 0])) % 360
-        for target in (110, 290):
-            if previous is not None and previous < target <= angle and target not in crossings:
-                crossings[target] = step - 10 * (angle - target) / (angle - previous)
-        previous = angle
-        if 290 in crossings:
-            return 2 * (crossings[290] - crossings[110]) * shear
-    raise AssertionError("the fibre did not turn half a period within 10000 steps (angle %.1f)" % angle)
-
-
 def test_rigid_and_stiff_flexible_fibres_tumble_like_the_paper(platform):
     # Qi 2007, section 3.2 (case e1): T lambda = 33.5 for the rigid-particle method and 35.16 for the
     # flexible one with E = 37.5; physics.md accepts +-5% of each. The flexible chain turns slower
     # because its spheres can counter-rotate without slipping (gear modes): the paper finds the two
     # periods 5.0% apart (D = 8); this implementation measures 6.5% at D = 4 (5.9% at D = 8, R = 0).
-    rigid = period_times_shear(platform, True)
-    flexible = period_times_shear(platform, False)
+    # D = 4 at R = 16: tau = 0.8, U_w = 0.06 (lambda = 4e-3), quadratic equilibrium
+    rigid, R = openmmlb.tumbling_period(platform, diameter=4.0, tau=0.8, wall_speed=0.06, rigid=True)
+    flexible, _ = openmmlb.tumbling_period(platform, diameter=4.0, tau=0.8, wall_speed=0.06, rigid=False)
+    assert R == pytest.approx(16.0)
     assert 31.8 <= rigid <= 35.2
     assert 33.4 <= flexible <= 36.9
     assert 0 < flexible / rigid - 1 < 0.07

@@ -208,19 +208,20 @@ def test_sphere_input_errors(platform):
     fluid.addSphere(3, 2.0)
     with pytest.raises(mm.OpenMMException, match=r"already a sphere"):
         fluid.addSphere(3, 1.0)
+    def one_particle_system(force):
+        system = mm.System()
+        system.addParticle(1.0)
+        system.setDefaultPeriodicBoxVectors(mm.Vec3(8, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 8))
+        system.addForce(force)
+        return system
+
     fluid.setViscosity(0.1)
-    system = mm.System()
-    system.addParticle(1.0)
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(8, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 8))
-    system.addForce(fluid)
+    system = one_particle_system(fluid)
     with pytest.raises(mm.OpenMMException, match=r"sphere 0 is particle 3, but the System has 1 particles"):
         mm.Context(system, openmmlb.FibreIntegrator(1.0), platform)
     big = openmmlb.LBFluidForce(8, 8, 8, 1.0)
     big.setViscosity(0.1)
     big.addSphere(0, 3.5)
-    system2 = mm.System()
-    system2.addParticle(1.0)
-    system2.setDefaultPeriodicBoxVectors(mm.Vec3(8, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 8))
-    system2.addForce(big)
+    system2 = one_particle_system(big)
     with pytest.raises(mm.OpenMMException, match=r"diameter 7 nm.*only 8 nodes"):
         mm.Context(system2, openmmlb.FibreIntegrator(1.0), platform)
