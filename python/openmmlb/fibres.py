@@ -3,7 +3,9 @@
 A :class:`FibreBuilder` owns the forces a suspension needs and adds only those the scene uses:
 
 - bending (Qi 2007, eqs. 2-5): a ``CustomCompoundBondForce`` over three consecutive spheres with
-  energy (EI/2D) theta^2, theta the angle between the two bonds at the middle sphere, EI = E pi a^4/4;
+  energy (EI/2D) (theta - theta0)^2, theta the angle between the two bonds at the middle sphere,
+  EI = E pi a^4/4; joints with a rest angle theta0 != 0 go into a second force, made only when
+  some joint has one;
 - torsion (eq. 6): only when a shear modulus is given, as k_t = G pi a^3/4 in the integrator;
 - short-range repulsion (eq. 18), F = K exp[-H (r - D)/D] for r >= D and K for r < D between spheres
   that are not bonded neighbours: only when some pair can come close (a flexible fibre of 3 or more
@@ -35,6 +37,18 @@ BENDING_ENERGY = (
     "l2 = sqrt((x3 - x2)^2 + (y3 - y2)^2 + (z3 - z2)^2)"
 )
 
+# With a rest angle (eq. 2): (EI/2D)(theta - theta0)^2 = (EI/2D)(theta^2 - 2 theta0 theta + theta0^2).
+# theta itself is a cone at straight (its gradient has no direction there), so below the same switch
+# the linear term is left out: an exactly straight joint with theta0 > 0 feels no force (an unstable
+# equilibrium, by symmetry) and the energy steps by at most kb theta0 * 2e-6 there.
+BENDING_ENERGY_REST = (
+    "0.5*kb*(theta2 - 2*theta0*theta + theta0^2);"
+    "theta = select(step(v - 1e-12), 2*asin(sqrt(v)), 0);"
+) + BENDING_ENERGY[BENDING_ENERGY.index("theta2 ="):]
+
+# The largest rest angle at which the neighbours of a joint do not overlap: |R_i+1 - R_i-1| = 2 D cos(theta0/2) >= D.
+MAX_REST_ANGLE = 2 * math.pi / 3
+
 # Eq. 18 as an energy: E(g) = (K D/H) exp(-H g/D) for the gap g = r - D >= 0, and K D/H - K g inside,
 # so that -dE/dr = K exp(-H g/D) and K. D is the sum of the two radii.
 REPULSION_ENERGY = (
@@ -56,9 +70,11 @@ REPULSION_RANGE = 1.4
 
 class Fibre:
     """What :meth:`FibreBuilder.add_fibre` made: the particle indices, the integrator's fibre index,
-    the sphere radius, the bending constant kb = EI/D (kJ/mol) and the torsional stiffness (kJ/mol/rad)."""
+    the sphere radius, the bending constant kb = EI/D (kJ/mol), the torsional stiffness (kJ/mol/rad)
+    and the rest angle of each interior joint (rad)."""
 
-    def __init__(self, particles, index, radius, bending_constant, torsional_stiffness, rigid):
+    def __init__(self, particles, index, radius, bending_constant, torsional_stiffness, rigid, rest_angles):
+        self.rest_angles = rest_angles
         self.particles = particles
         self.index = index
         self.radius = radius
@@ -113,14 +129,15 @@ class FibreBuilder:
         self._radius = {}
         self._atoms = {}
         self._bending = None
+        self._bending_rest = None
         self._repulsion = None
         self._walls = []
 
     # ---- public ---------------------------------------------------------------------------
 
     def add_fibre(self, n_spheres, diameter, start, direction, density, young_modulus,
-                  shear_modulus=None, rigid=False):
-        """Add a straight fibre of touching spheres; returns a :class:`Fibre`.
+                  shear_modulus=None, rigid=False, rest_angle=0.0, bend_toward=None):
+        """Add a fibre of touching spheres in its rest shape; returns a :class:`Fibre`.
 
         Parameters
         ----------
@@ -132,6 +149,10 @@ class FibreBuilder:
         young_modulus : float, kJ/mol/nm^3 (paper's E): bending constant EI/D with EI = E pi a^4/4
         shear_modulus : float or None, kJ/mol/nm^3: torsional stiffness k_t = G pi a^3/4; None: no torsion
         rigid : bool: move as one rigid body (no bending or torsion terms are added)
+        rest_angle : float or sequence of n_spheres - 2 floats, rad, each in [0, 2 pi/3]: theta0 of eq. 2
+            at each interior joint (one value: the same at every joint, a circular arc); 0: straight
+        bend_toward : Vec3 or sequence, needed when a rest angle is not 0: the fibre is built in the
+            plane of direction and bend_toward, each joint turning the next bond toward bend_toward
         """
         n_spheres = int(n_spheres)
         if n_spheres < 2:
@@ -145,14 +166,12 @@ class FibreBuilder:
         if not np.linalg.norm(axis) > 0:
             raise ValueError("add_fibre: direction = %r has no length" % (direction,))
         axis = axis / np.linalg.norm(axis)
-        origin = np.asarray(_nm(start), dtype=float)
+        rest_angles = self._rest_angles(n_spheres, rest_angle)
+        centres = _rest_shape(np.asarray(_nm(start), dtype=float), axis, diameter, rest_angles, bend_toward)
         radius = 0.5 * diameter
         mass = density * math.pi * diameter ** 3 / 6
         chain = self.topology.addChain()
-        particles = []
-        for i in range(n_spheres):
-            position = origin + i * diameter * axis
-            particles.append(self._add_sphere_particle(mass, radius, position, chain))
+        particles = [self._add_sphere_particle(mass, radius, position, chain) for position in centres]
         for a, b in zip(particles[:-1], particles[1:]):
             self.topology.addBond(self._atom(a), self._atom(b))
         index = self.integrator.addFibre(particles, [] if self.fluid is not None else [radius] * n_spheres)
@@ -162,11 +181,15 @@ class FibreBuilder:
             self.integrator.setFibreRigid(index, True)
         else:
             for i in range(1, n_spheres - 1):
-                self._bending_force().addBond(particles[i - 1:i + 2], [bending])
+                theta0 = rest_angles[i - 1]
+                if theta0 == 0:
+                    self._bending_force().addBond(particles[i - 1:i + 2], [bending])
+                else:
+                    self._bending_rest_force().addBond(particles[i - 1:i + 2], [bending, theta0])
             if shear_modulus is not None:
                 torsion = shear_modulus * math.pi * radius ** 3 / 4
                 self.integrator.setFibreTorsionalStiffness(index, torsion)
-        fibre = Fibre(particles, index, radius, bending if not rigid else 0.0, torsion, rigid)
+        fibre = Fibre(particles, index, radius, bending if not rigid else 0.0, torsion, rigid, rest_angles)
         self.fibres.append(fibre)
         self.bodies += 1
         self._update_repulsion(fibre)
@@ -216,6 +239,30 @@ class FibreBuilder:
             self._bending.setName("FibreBending")
             self.system.addForce(self._bending)
         return self._bending
+
+    def _bending_rest_force(self):
+        if self._bending_rest is None:
+            self._bending_rest = mm.CustomCompoundBondForce(3, BENDING_ENERGY_REST)
+            self._bending_rest.addPerBondParameter("kb")
+            self._bending_rest.addPerBondParameter("theta0")
+            self._bending_rest.setName("FibreBendingRest")
+            self.system.addForce(self._bending_rest)
+        return self._bending_rest
+
+    @staticmethod
+    def _rest_angles(n_spheres, rest_angle):
+        if np.ndim(rest_angle) == 0:
+            angles = [float(rest_angle)] * (n_spheres - 2)
+        else:
+            angles = [float(a) for a in rest_angle]
+            if len(angles) != n_spheres - 2:
+                raise ValueError("add_fibre: rest_angle has %d values; a fibre of %d spheres has %d interior joints"
+                                 % (len(angles), n_spheres, n_spheres - 2))
+        for angle in angles:
+            if not 0 <= angle <= MAX_REST_ANGLE:
+                raise ValueError("add_fibre: rest_angle = %r rad is outside [0, 2 pi/3 = %.4f]: beyond it the "
+                                 "neighbours of a joint overlap" % (angle, MAX_REST_ANGLE))
+        return angles
 
     def _needs_repulsion(self, fibre):
         if self.bodies > 1:
@@ -282,6 +329,36 @@ class FibreBuilder:
             force.addParticle([radius, on])
         elif on:
             force.addParticle(particle, [radius, on])
+
+
+def _rest_shape(start, axis, diameter, rest_angles, bend_toward):
+    """Sphere centres of a planar chain: the first bond along axis, each joint turning the next bond by
+    its rest angle toward bend_toward, bonds exactly D long; checks that no two spheres overlap."""
+    normal = None
+    if any(rest_angles):
+        if bend_toward is None:
+            raise ValueError("add_fibre: rest_angle is not 0, so give bend_toward (the direction the fibre curves toward)")
+        toward = np.asarray(_nm(bend_toward), dtype=float)
+        toward = toward - toward.dot(axis) * axis
+        if not np.linalg.norm(toward) > 1e-9 * max(1.0, np.linalg.norm(bend_toward)):
+            raise ValueError("add_fibre: bend_toward = %r is parallel to direction; it must point off the fibre axis"
+                             % (bend_toward,))
+        normal = toward / np.linalg.norm(toward)
+    centres = [start]
+    phi = 0.0
+    for i in range(len(rest_angles) + 1):
+        if i > 0:
+            phi += rest_angles[i - 1]
+        bond = axis if normal is None else math.cos(phi) * axis + math.sin(phi) * normal
+        centres.append(centres[-1] + diameter * bond)
+    centres = np.array(centres)
+    for i in range(len(centres)):
+        for j in range(i + 2, len(centres)):
+            gap = np.linalg.norm(centres[j] - centres[i])
+            if gap < diameter * (1 - 1e-9):
+                raise ValueError("add_fibre: with these rest angles spheres %d and %d overlap (centres %.4g nm apart, "
+                                 "diameter %.4g nm); the rest angles turn the fibre back onto itself" % (i, j, gap, diameter))
+    return centres
 
 
 def _nm(value):

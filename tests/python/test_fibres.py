@@ -11,13 +11,14 @@ from openmm import app, unit
 import openmmlb
 
 
-def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt=1.0, box=400.0):
-    """A fibre without fluid, far from everything."""
+def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt=1.0, box=400.0, rest_angle=0.0):
+    """A fibre without fluid, far from everything (curving toward +y when it has a rest angle)."""
     system = mm.System()
     system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, box))
     integrator = openmmlb.FibreIntegrator(dt)
     builder = openmmlb.FibreBuilder(system, integrator, repulsion_strength=1.0)
-    fibre = builder.add_fibre(n, diameter, (box / 2, box / 2, box / 2), (1, 0, 0), 1.0, young, shear_modulus=shear, rigid=rigid)
+    fibre = builder.add_fibre(n, diameter, (box / 2, box / 2, box / 2), (1, 0, 0), 1.0, young, shear_modulus=shear,
+                              rigid=rigid, rest_angle=rest_angle, bend_toward=(0, 1, 0) if rest_angle else None)
     context = mm.Context(system, integrator, platform)
     context.setPositions(builder.get_positions())
     context._keep = (system, builder)
@@ -41,11 +42,24 @@ def state_arrays(context, integrator):
     return x, v, w, state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole)
 
 
-@pytest.mark.parametrize("theta", [0.0, 1e-7, 1e-6, 1e-3, 0.3, 1.2, 2.5])
-def test_bending_force_is_the_gradient_of_the_energy(platform, theta):
-    system, integrator, context, fibre = dry_scene(platform, 3)
+def joint_angles(x):
+    """The angle between consecutive bonds at each interior sphere."""
+    bonds = np.diff(x, axis=0)
+    bonds /= np.linalg.norm(bonds, axis=1)[:, None]
+    return np.arccos(np.clip(np.sum(bonds[:-1] * bonds[1:], axis=1), -1, 1))
+
+
+# (theta, theta0): near and at straight without a rest angle, and on both sides of a rest angle of 0.5.
+@pytest.mark.parametrize("theta, theta0", [(0.0, 0.0), (1e-7, 0.0), (1e-6, 0.0), (1e-3, 0.0), (0.3, 0.0), (1.2, 0.0),
+                                           (2.5, 0.0), (0.0, 0.5), (1e-3, 0.5), (0.3, 0.5), (0.5, 0.5), (1.2, 0.5),
+                                           (2.5, 0.5)])
+def test_bending_force_is_the_gradient_of_the_energy(platform, theta, theta0):
+    system, integrator, context, fibre = dry_scene(platform, 3, rest_angle=theta0)
+    assert fibre.rest_angles == [theta0]
+    names = {system.getForce(i).getName() for i in range(system.getNumForces())}
+    assert ("FibreBendingRest" in names) == (theta0 != 0) and ("FibreBending" in names) == (theta0 == 0)
     for i in range(system.getNumForces()):
-        system.getForce(i).setForceGroup(1 if system.getForce(i).getName() == "FibreBending" else 0)
+        system.getForce(i).setForceGroup(1 if system.getForce(i).getName().startswith("FibreBending") else 0)
     context.reinitialize()
     x = np.array([[192.0, 200, 200], [200, 200, 200], [200 + 8 * math.cos(theta), 200 + 8 * math.sin(theta), 200.0]])
 
@@ -55,11 +69,11 @@ def test_bending_force_is_the_gradient_of_the_energy(platform, theta):
         return state.getPotentialEnergy()._value, state.getForces(asNumpy=True)._value
 
     energy, forces = energy_forces(x)
-    # E = (EI/2D) theta^2, theta the angle between the bonds
-    assert energy == pytest.approx(0.5 * fibre.bending_constant * theta ** 2, rel=1e-7, abs=1e-20)
+    # E = (EI/2D)(theta - theta0)^2, theta the angle between the bonds
+    assert energy == pytest.approx(0.5 * fibre.bending_constant * (theta - theta0) ** 2, rel=1e-7, abs=1e-20)
     assert not np.isnan(forces).any()
-    if theta == 0.0:
-        assert np.abs(forces).max() == 0.0
+    if theta == 0.0 or theta == theta0:
+        assert np.abs(forces).max() <= 1e-9 * fibre.bending_constant  # straight (by symmetry) and at rest
     h = 1e-5
     numeric = np.zeros_like(x)
     for i in range(3):
@@ -70,6 +84,36 @@ def test_bending_force_is_the_gradient_of_the_energy(platform, theta):
                 numeric[i, d] -= sign * energy_forces(y)[0] / (2 * h)
     scale = max(np.abs(forces).max(), fibre.bending_constant * h)
     assert np.abs(forces - numeric).max() <= 1e-5 * scale
+
+
+def test_curved_fibre_is_built_at_rest_and_relaxes_back_in_fluid(platform):
+    # Rest angles 0.3, 0, 0.5 (two forces): the builder places the spheres at rest (bonds D, joint
+    # angles theta0, in the plane of direction and bend_toward, no elastic force); bent away from
+    # that shape in a quiescent fluid, the fibre comes back to it.
+    D, rest = 4.0, [0.3, 0.0, 0.5]
+    system, fluid, integrator = openmmlb.fluid_box((36, 28, 20), tau=1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    fibre = builder.add_fibre(5, D, (9.3, 8.1, 10.2), (1, 0.2, 0), 1.0, 3.75, rest_angle=rest, bend_toward=(0, 1, 0))
+    assert fibre.rest_angles == rest
+    x = np.array(builder.get_positions().value_in_unit(unit.nanometer))
+    assert np.allclose(np.linalg.norm(np.diff(x, axis=0), axis=1), D, rtol=1e-12)
+    assert np.allclose(joint_angles(x), rest, atol=1e-9)
+    assert np.abs(x[:, 2] - 10.2).max() < 1e-12
+    assert np.cross(x[1] - x[0], x[2] - x[1])[2] > 0  # it turns toward +y
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(x)
+    bending = [i for i in range(system.getNumForces()) if system.getForce(i).getName().startswith("FibreBending")]
+    assert len(bending) == 2
+    for i in bending:
+        system.getForce(i).setForceGroup(1)
+    context.reinitialize()
+    context.setPositions(x)
+    assert np.abs(context.getState(getForces=True, groups={1}).getForces(asNumpy=True)._value).max() < 1e-9
+    straight = openmmlb.fibres._rest_shape(x[0], (x[1] - x[0]) / D, D, [0.1, 0.0, 0.1], (0, 1, 0))
+    context.setPositions(straight)
+    integrator.step(1500)
+    relaxed = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    assert np.abs(joint_angles(relaxed) - rest).max() < 0.01 * max(rest)
 
 
 def test_straight_fibre_stays_straight_in_quiescent_fluid(platform):
@@ -303,6 +347,22 @@ def test_topology_and_trajectory_open_in_mdtraj(platform, tmp_path):
     assert trajectory.topology.n_bonds == 3 + 2
     final = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     assert np.allclose(trajectory.xyz[-1], final, atol=2e-3)  # DCD stores single precision
+
+
+@pytest.mark.parametrize("rest_angle, bend_toward, message", [
+    (0.3, None, r"rest_angle is not 0, so give bend_toward"),
+    (0.3, (2, 0, 0), r"bend_toward = \(2, 0, 0\) is parallel to direction"),
+    ([0.3, 0.2], (0, 1, 0), r"rest_angle has 2 values; a fibre of 5 spheres has 3 interior joints"),
+    (2.2, (0, 1, 0), r"rest_angle = 2.2 rad is outside \[0, 2 pi/3 = 2.0944\]"),
+    (-0.1, (0, 1, 0), r"rest_angle = -0.1 rad is outside"),
+    (1.5, (0, 1, 0), r"spheres 0 and 4 overlap \(centres 0.828"),  # the sum of 4 bonds of 4 nm turning by 1.5 rad
+])
+def test_rest_angle_errors(rest_angle, bend_toward, message):
+    system = mm.System()
+    builder = openmmlb.FibreBuilder(system, openmmlb.FibreIntegrator(1.0), repulsion_strength=1.0)
+    with pytest.raises(ValueError, match=message):
+        builder.add_fibre(5, 4.0, (0, 0, 0), (1, 0, 0), 1.0, 3.75, rest_angle=rest_angle, bend_toward=bend_toward)
+    assert system.getNumParticles() == 0 and system.getNumForces() == 0
 
 
 def test_fibre_errors(platform):
