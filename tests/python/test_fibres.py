@@ -204,11 +204,16 @@ def test_dry_flexible_fibre_conserves_energy_and_angular_momentum_as_leap_frog_a
         assert np.abs(l - l[0]).max() <= 1e-9 * np.abs(l[0]).max()
 
 
-@pytest.mark.parametrize("omega", [(0.0, 0.0, 0.003), (0.001, 0.0, 0.003)], ids=["tumbling", "precessing"])
-def test_dry_rigid_fibre_rotates_as_one_body(platform, omega):
+@pytest.mark.parametrize("omega, rest_angle", [((0.0, 0.0, 0.003), 0.0), ((0.001, 0.0, 0.003), 0.0), ((0.0, 0.0, 0.003), 0.4)],
+                         ids=["tumbling", "precessing", "curved"])
+def test_dry_rigid_fibre_rotates_as_one_body(platform, omega, rest_angle):
+    # The curved body is planar, so its normal z is a principal axis and it tumbles steadily too.
     D, n = 8.0, 5
-    system, integrator, context, fibre = dry_scene(platform, n, rigid=True)
+    system, integrator, context, fibre = dry_scene(platform, n, rigid=True, rest_angle=rest_angle)
     start = np.array([[200.0 + D * i, 200.0, 200.0] for i in range(n)])
+    if rest_angle:
+        start = openmmlb.fibres._rest_shape(start[0], np.array([1.0, 0, 0]), D, [rest_angle] * (n - 2), (0, 1, 0))
+        assert np.allclose(joint_angles(start), rest_angle)
     context.setPositions([mm.Vec3(*p) for p in start])
     # A torque-free rigid body: tumbling about z (a principal axis), or also spinning about its
     # axis, so that the angular velocity precesses about the fixed angular momentum.
