@@ -251,6 +251,8 @@ class FibreBuilder:
 
     @staticmethod
     def _rest_angles(n_spheres, rest_angle):
+        if unit.is_quantity(rest_angle):
+            rest_angle = rest_angle.value_in_unit(unit.radian)
         if np.ndim(rest_angle) == 0:
             angles = [float(rest_angle)] * (n_spheres - 2)
         else:

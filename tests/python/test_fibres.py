@@ -100,6 +100,9 @@ def test_curved_fibre_is_built_at_rest_and_relaxes_back_in_fluid(platform):
     assert np.allclose(joint_angles(x), rest, atol=1e-9)
     assert np.abs(x[:, 2] - 10.2).max() < 1e-12
     assert np.cross(x[1] - x[0], x[2] - x[1])[2] > 0  # it turns toward +y
+    quantity = openmmlb.FibreBuilder(mm.System(), openmmlb.FibreIntegrator(1.0), repulsion_strength=1.0).add_fibre(
+        3, D, (0, 0, 0), (1, 0, 0), 1.0, 3.75, rest_angle=30 * unit.degree, bend_toward=(0, 1, 0))
+    assert quantity.rest_angles == [pytest.approx(math.pi / 6)]
     context = mm.Context(system, integrator, platform)
     context.setPositions(x)
     bending = [i for i in range(system.getNumForces()) if system.getForce(i).getName().startswith("FibreBending")]
