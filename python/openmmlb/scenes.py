@@ -62,6 +62,15 @@ def tumbling_period(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibriu
     twice the steps between its end-to-end vector passing 110 and 290 degrees (the orientation of
     a symmetric fibre repeats every half period). Lattice units: dx = 1 nm, dt = 1 ps, rho = 1.
     """
+    periods, R = tumbling_half_periods(platform, 1, diameter, tau, wall_speed, equilibrium, rigid, young_modulus,
+                                       n_spheres, max_periods)
+    return periods[0], R
+
+
+def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
+                          rigid=False, young_modulus=37.5, n_spheres=5, max_periods=1.2):
+    """As :func:`tumbling_period`, for ``count`` successive half periods (between the end-to-end
+    vector passing 110 + 180 k degrees, k = 0..count); returns ([T lambda of each], R)."""
     import math
 
     from .fibres import FibreBuilder
@@ -79,17 +88,18 @@ def tumbling_period(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibriu
     fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
     shear = 2 * wall_speed / H
     first, last = fibre.particles[0], fibre.particles[-1]
-    crossings, previous, step = {}, None, 0
-    while 290 not in crossings:
-        if step > max_periods * 40 / shear:
-            raise RuntimeError("tumbling_period: no half period within %d steps" % step)
+    crossings, turned, turned_before, previous, step = [], None, None, None, 0
+    while len(crossings) <= count:
+        if step > (max_periods + 0.5 * (count - 1)) * 40 / shear:
+            raise RuntimeError("tumbling_period: %d half periods not reached within %d steps" % (count, step))
         integrator.step(10)
         step += 10
         x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        angle = math.degrees(math.atan2(x[last, 1] - x[first, 1], x[last, 0] - x[first, 0])) % 360
-        for target in (110, 290):
-            if previous is not None and previous < target <= angle and target not in crossings:
-                crossings[target] = step - 10 * (angle - target) / (angle - previous)
-        previous = angle
+        angle = math.degrees(math.atan2(x[last, 1] - x[first, 1], x[last, 0] - x[first, 0]))
+        turned = angle if previous is None else turned + (angle - previous + 180) % 360 - 180  # unwrapped
+        target = 110 + 180 * len(crossings)
+        if previous is not None and turned >= target > turned_before:
+            crossings.append(step - 10 * (turned - target) / (turned - turned_before))
+        previous, turned_before = angle, turned
     nu = (tau - 0.5) / 3
-    return 2 * (crossings[290] - crossings[110]) * shear, shear * length * length / nu
+    return [2 * (b - a) * shear for a, b in zip(crossings[:-1], crossings[1:])], shear * length * length / nu
