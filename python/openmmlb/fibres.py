@@ -128,8 +128,7 @@ class FibreBuilder:
         self.bodies = 0  # fibres and free spheres: more than one means pairs can meet
         self._radius = {}
         self._atoms = {}
-        self._bending = None
-        self._bending_rest = None
+        self._bending = {False: None, True: None}  # straight and curved joints
         self._repulsion = None
         self._walls = []
 
@@ -182,10 +181,7 @@ class FibreBuilder:
         else:
             for i in range(1, n_spheres - 1):
                 theta0 = rest_angles[i - 1]
-                if theta0 == 0:
-                    self._bending_force().addBond(particles[i - 1:i + 2], [bending])
-                else:
-                    self._bending_rest_force().addBond(particles[i - 1:i + 2], [bending, theta0])
+                self._bending_force(theta0 != 0).addBond(particles[i - 1:i + 2], [bending] + ([theta0] if theta0 else []))
             if shear_modulus is not None:
                 torsion = shear_modulus * math.pi * radius ** 3 / 4
                 self.integrator.setFibreTorsionalStiffness(index, torsion)
@@ -232,22 +228,17 @@ class FibreBuilder:
     def _atom(self, particle):
         return self._atoms[particle]
 
-    def _bending_force(self):
-        if self._bending is None:
-            self._bending = mm.CustomCompoundBondForce(3, BENDING_ENERGY)
-            self._bending.addPerBondParameter("kb")
-            self._bending.setName("FibreBending")
-            self.system.addForce(self._bending)
-        return self._bending
-
-    def _bending_rest_force(self):
-        if self._bending_rest is None:
-            self._bending_rest = mm.CustomCompoundBondForce(3, BENDING_ENERGY_REST)
-            self._bending_rest.addPerBondParameter("kb")
-            self._bending_rest.addPerBondParameter("theta0")
-            self._bending_rest.setName("FibreBendingRest")
-            self.system.addForce(self._bending_rest)
-        return self._bending_rest
+    def _bending_force(self, rest):
+        """The bending force for straight (rest = False) or curved (True) joints, made on first use."""
+        if self._bending[rest] is None:
+            force = mm.CustomCompoundBondForce(3, BENDING_ENERGY_REST if rest else BENDING_ENERGY)
+            force.addPerBondParameter("kb")
+            if rest:
+                force.addPerBondParameter("theta0")
+            force.setName("FibreBendingRest" if rest else "FibreBending")
+            self.system.addForce(force)
+            self._bending[rest] = force
+        return self._bending[rest]
 
     @staticmethod
     def _rest_angles(n_spheres, rest_angle):

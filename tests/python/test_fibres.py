@@ -215,7 +215,7 @@ def test_dry_rigid_fibre_rotates_as_one_body(platform, omega, rest_angle):
     system, integrator, context, fibre = dry_scene(platform, n, rigid=True, rest_angle=rest_angle)
     start = np.array([[200.0 + D * i, 200.0, 200.0] for i in range(n)])
     if rest_angle:
-        start = openmmlb.fibres._rest_shape(start[0], np.array([1.0, 0, 0]), D, [rest_angle] * (n - 2), (0, 1, 0))
+        start = arc(n, D, rest_angle)
         assert np.allclose(joint_angles(start), rest_angle)
     context.setPositions([mm.Vec3(*p) for p in start])
     # A torque-free rigid body: tumbling about z (a principal axis), or also spinning about its
