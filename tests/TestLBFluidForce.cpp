@@ -71,7 +71,7 @@ void testLatticeMoments() {
     }
 }
 
-/** Walls on x moving at -U and +U along y: the steady profile is exactly u_y = lambda (x - H/2). */
+/** Walls on x moving at -U and +U along y: from rest, the fluid converges to exactly u_y = lambda (x - H/2). */
 void testCouetteIsExact(Platform& platform, double tau, LBFluidForce::EquilibriumType equilibrium) {
     const int H = 24;
     const double dx = 0.5, dt = 0.25, U = 0.05*dx/dt; // wall speed 0.05 in lattice units
@@ -84,16 +84,24 @@ void testCouetteIsExact(Platform& platform, double tau, LBFluidForce::Equilibriu
     FibreIntegrator integrator(dt);
     Context context(*system, integrator, platform);
     context.setPositions(one);
-    // Start on the linear profile; the slowest error mode decays as exp(-pi^2 nu t/H^2).
+    // Start from rest plus an even perturbation, so that every mode must decay; the slowest one
+    // (sin(pi x/H)) decays as exp(-pi^2 nu t/H^2). A step that never moves the fluid fails twice:
+    // the profile stays at rest, and the perturbation is still there.
     const double lambda = 2*U/(H*dx);
     vector<Vec3> u(H*2);
     for (int i = 0; i < H; i++)
         for (int j = 0; j < 2; j++)
-            u[i*2+j] = Vec3(0, lambda*((i+0.5)*dx - 0.5*H*dx), 0);
+            u[i*2+j] = Vec3(0, 0.3*U*sin(PI*(i+0.5)/H), 0);
     fluid->setVelocityField(context, u);
     const double nu = lattice::viscosityFromTau(tau);
-    const int steps = (int) (26.0*H*H/(PI*PI*nu));
-    integrator.step(steps);
+    const int steps = (int) (30.0*H*H/(PI*PI*nu));
+    integrator.step(steps/30); // one e-folding of the slowest mode: far from the profile yet
+    fluid->getVelocityField(context, u);
+    double early = 0;
+    for (int i = 0; i < H; i++)
+        early = max(early, fabs(u[i*2][1] - lambda*((i+0.5)*dx - 0.5*H*dx)));
+    ASSERT(early > 1e-3*U);
+    integrator.step(steps - steps/30);
     fluid->getVelocityField(context, u);
     double worst = 0;
     for (int i = 0; i < H; i++)

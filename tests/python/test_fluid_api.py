@@ -8,7 +8,7 @@ import pytest
 from openmm import unit
 
 import openmmlb
-from conftest import fluid_context, fluid_system, tau_to_viscosity
+from conftest import fluid_context, fluid_system, node_coordinates, tau_to_viscosity
 
 
 def small_fluid(walls=True):
@@ -123,6 +123,49 @@ def test_update_parameters_in_context(platform):
     fluid.removeWalls(0)
     with pytest.raises(mm.OpenMMException, match="axis 0"):
         fluid.updateParametersInContext(context)
+
+
+def test_viscosity_and_equilibrium_changes_reach_the_context(platform):
+    # A shear wave u_y = A sin(kx) on a uniform flow u_x = U: its amplitude decays at nu k^2 and,
+    # with the quadratic equilibrium only, its phase moves at -k U per step. Changing the viscosity
+    # and the equilibrium through updateParametersInContext must change both.
+    n, U, A = 32, 0.05, 1e-3
+    fluid = openmmlb.LBFluidForce(n, 1, 1, 1.0)
+    fluid.setViscosity(tau_to_viscosity(0.8))
+    fluid.setDensity(1.0)
+    fluid.setEquilibrium(openmmlb.LBFluidForce.Linear)
+    context, integrator = fluid_context(fluid, platform)
+    k = 2 * np.pi / n
+    x = node_coordinates(n)
+    u0 = np.zeros((n, 1, 1, 3))
+    u0[:, 0, 0, 0] = U
+    u0[:, 0, 0, 1] = A * np.sin(k * x)
+    fluid.setVelocityField(context, u0)
+
+    def mode():
+        return np.sum(fluid.getVelocityField(context)[:, 0, 0, 1] * np.exp(-1j * k * x))
+
+    def rate_and_phase(steps):
+        integrator.step(20)  # let the populations settle to the current parameters
+        a = mode()
+        integrator.step(steps)
+        b = mode()
+        return np.log(abs(a) / abs(b)) / steps, np.angle(b / a)
+
+    # openmmlb.LBFluidForce.Linear, tau = 0.8 (measured rate error +0.2% at n = 32), then the viscosity of tau = 1.0
+    # (measured -3e-6), then the quadratic equilibrium: the phase moves at -k U (measured 4e-5).
+    rate, phase = rate_and_phase(200)
+    assert rate == pytest.approx(tau_to_viscosity(0.8) * k * k, rel=5e-3)
+    assert abs(phase) < 1e-10  # linear equilibrium: no advection
+    fluid.setViscosity(tau_to_viscosity(1.0))
+    fluid.updateParametersInContext(context)
+    rate, phase = rate_and_phase(200)
+    assert rate == pytest.approx(tau_to_viscosity(1.0) * k * k, rel=5e-3)
+    assert abs(phase) < 1e-10
+    fluid.setEquilibrium(openmmlb.LBFluidForce.Quadratic)
+    fluid.updateParametersInContext(context)
+    rate, phase = rate_and_phase(200)
+    assert phase == pytest.approx(-k * U * 200, rel=1e-3)
 
 
 def test_free_particles_follow_leap_frog_exactly(platform):
