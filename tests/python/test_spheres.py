@@ -1,10 +1,12 @@
 """Resolved spheres in the fluid against independent numbers: the solid map, rotation in shear
 (lambda/2), drag in a periodic array (Hasimoto), momentum conservation, stability, errors."""
 
+import os
+import re
+
 import numpy as np
 import openmm as mm
 import pytest
-from scipy.optimize import brentq
 
 import openmmlb
 from conftest import node_coordinates, tau_to_viscosity
@@ -56,22 +58,47 @@ def test_a_node_inside_two_spheres_belongs_to_the_one_it_is_deeper_in(platform):
     assert ((depth[0] < 0) & (depth[1] < 0)).sum() > 0  # there are shared nodes
 
 
-def test_sphere_cut_by_a_wall_has_no_nodes_beyond_it(platform):
-    # A sphere whose centre is 1.8 nm from the wall at x = 0: its solid nodes are those inside it
-    # and inside the box; links that cross the wall bounce back from the wall alone.
-    centre = np.array([1.8, 8.2, 7.6])
-    system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0, wall_speed=0.01)
-    builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_sphere(centre, 6.0, 1.0, fixed=True)
+def cut_sphere_wrench(platform, wall_speed, centre=(1.8, 8.0, 8.0), radius=3.0, steps=2000):
+    """A fixed sphere cut by the wall at x = 0 in a 16^3 Couette cell (Stokes, tau = 1), started on
+    the Couette profile: (hydrodynamic force, torque, relative mass change, solid map) after the steps."""
+    system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0, wall_speed=wall_speed,
+                                                   equilibrium=openmmlb.LBFluidForce.Linear)
+    system.addParticle(0.0)  # a massless particle: a fixed obstacle, and no wall repulsion on it
+    fluid.addSphere(0, radius)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions([mm.Vec3(*centre)])
+    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, wall_speed))
+    solid = fluid.getSolidField(context)
+    mass0 = fluid.getTotalMass(context)
+    integrator.step(steps)
+    force = context.getState(getForces=True).getForces(asNumpy=True)._value[0]
+    t = fluid.getSphereTorques(context)[0]
+    return force, np.array([t.x, t.y, t.z]), fluid.getTotalMass(context) / mass0 - 1, solid
+
+
+def test_sphere_cut_by_a_wall_has_no_nodes_beyond_it(platform):
+    # A sphere of radius 3 whose centre is 1.8 nm from the wall at x = 0: its solid nodes are those
+    # inside it and inside the box; links that cross the wall bounce back from the wall alone.
+    centre = np.array([1.8, 8.0, 8.0])
+    F1, T1, dm1, solid = cut_sphere_wrench(platform, 0.01, centre)
     x = node_coordinates(16)
     X = np.stack(np.meshgrid(x, x, x, indexing="ij"), axis=-1)
-    assert np.array_equal(fluid.getSolidField(context) >= 0, np.linalg.norm(X - centre, axis=-1) < 3.0)
-    integrator.step(200)
-    force = context.getState(getForces=True).getForces(asNumpy=True)._value[0]
-    assert np.isfinite(force).all()
-    assert force[1] < 0  # the fluid near the wall at x = 0 moves with it, at -0.01 along y, and drags the sphere
+    assert np.array_equal(solid >= 0, np.linalg.norm(X - centre, axis=-1) < 3.0)
+    F2, T2, dm2, _ = cut_sphere_wrench(platform, 0.005, centre)
+    # Every link of every fluid node bounces from exactly one surface and the walls move tangentially,
+    # so the fluid keeps its mass (measured 1.1e-13 over 2000 steps).
+    assert abs(dm1) < 1e-12 and abs(dm2) < 1e-12
+    # The fluid near the wall at x = 0 moves with it, along -y, and drags the sphere.
+    assert F1[1] < 0 and T1[2] < 0
+    # Mirror symmetry z -> -z: no force along z, no torque about x or y (measured 3e-15 of F_y).
+    for value in (F1[2], T1[0], T1[1], F2[2], T2[0], T2[1]):
+        assert abs(value) < 1e-12 * abs(F1[1])
+    # Stokes flow: the drag and the torque are linear in the wall speed (measured ratio 2.00002), and
+    # the mirror y -> -y combined with flow reversal leaves no normal force at first order, so what
+    # there is is second order (measured ratio 4.00001; F_x = 2e-3 F_y at U = 0.01).
+    assert F1[1] / F2[1] == pytest.approx(2.0, rel=1e-3)
+    assert T1[2] / T2[2] == pytest.approx(2.0, rel=1e-3)
+    assert F1[0] / F2[0] == pytest.approx(4.0, rel=1e-3)
 
 
 def test_free_sphere_in_couette_rotates_at_half_the_shear_rate(platform):
@@ -89,30 +116,83 @@ def test_free_sphere_in_couette_rotates_at_half_the_shear_rate(platform):
     assert np.abs(v).max() < 1e-3 * shear * 8.0
 
 
-def hasimoto_radius(force, viscosity, velocity, box):
-    """The a_h of F = 6 pi eta a_h U / H(a_h/L), H(x) = 1 - 2.837x + 4.19x^3 - 27.4x^6 (Hasimoto 1959)."""
-    def H(x):
-        return 1 - 2.837 * x + 4.19 * x ** 3 - 27.4 * x ** 6
-    return brentq(lambda a: a / H(a / box) - force / (6 * np.pi * viscosity * velocity), 0.5, box / 4)
+@pytest.mark.xfail(strict=True, reason="the Reference kernel reports zero velocity inside a sphere until its first step "
+                                        "and the solid map of the step's start; fixed with the platform-independent fluid core")
+def test_fields_and_kinetic_energy_see_the_spheres_rigid_motion(platform):
+    # Inside a sphere the velocity field is its rigid motion U + Omega x (x - R) and the density 0;
+    # the State's kinetic energy is (1/2) m U^2 + (1/2) I Omega^2 with I = (2/5) m a^2.
+    D, density = 6.0, 2.0
+    centre = np.array([8.3, 7.6, 8.9])
+    fluid, integrator, context = sphere_scene(16, platform, D, density, centre)
+    U, omega = np.array([0.004, -0.003, 0.002]), np.array([1e-3, 2e-3, -1.5e-3])
+    context.setVelocities([mm.Vec3(*U)])
+    integrator.setAngularVelocities([mm.Vec3(*omega)])
+    m = density * np.pi * D ** 3 / 6
+    x = node_coordinates(16)
+    X = np.stack(np.meshgrid(x, x, x, indexing="ij"), axis=-1)
+    for steps in (0, 3):
+        integrator.step(steps)
+        state = context.getState(getPositions=True, getVelocities=True, getEnergy=True)
+        R = state.getPositions(asNumpy=True)._value[0]
+        U = state.getVelocities(asNumpy=True)._value[0]
+        omega = np.array([[w.x, w.y, w.z] for w in integrator.getAngularVelocities()])[0]
+        inside = fluid.getSolidField(context) == 0
+        assert np.array_equal(inside, np.linalg.norm(X - R, axis=-1) < D / 2)
+        u = fluid.getVelocityField(context)
+        assert np.allclose(u[inside], U + np.cross(omega, X[inside] - R), rtol=0, atol=1e-15)
+        assert np.all(fluid.getDensityField(context)[inside] == 0)
+        if steps == 0:  # no force yet, so the full-step velocity is the half-step one
+            kinetic = 0.5 * m * U.dot(U) + 0.5 * 0.4 * m * (D / 2) ** 2 * omega.dot(omega)
+            assert state.getKineticEnergy()._value == pytest.approx(kinetic, rel=1e-14)
+
+
+def steady_array_drag(platform, box, a=4.0, g=1e-6, tau=1.0):
+    """Case c1: a fixed sphere of radius a at the centre of a periodic cube (one cell of a simple cubic
+    array), the fluid driven by a uniform body acceleration g (Stokes, lattice units). The fluid starts
+    at the mean velocity Hasimoto's drag predicts for radius a; the run goes on in blocks of L^2/nu
+    until the force changes by less than 1e-4 over the last block. Returns (a_h, force, blocks)."""
+    from openmmlb.analysis import hasimoto_factor, hydrodynamic_radius
+
+    nu = tau_to_viscosity(tau)
+    fluid, integrator, context = sphere_scene(box, platform, 2 * a, 1.0, (box / 2,) * 3, fixed=True)
+    fluid.setBodyAcceleration(mm.Vec3(g, 0, 0))
+    fluid.updateParametersInContext(context)
+    fluid_nodes = fluid.getSolidField(context) < 0
+    u = np.zeros((box, box, box, 3))
+    u[fluid_nodes, 0] = fluid_nodes.sum() * g * hasimoto_factor(a / box) / (6 * np.pi * nu * a)
+    fluid.setVelocityField(context, u)
+    block = int(round(box * box / nu))
+    previous = None
+    for blocks in range(1, 11):
+        integrator.step(block)
+        force = context.getState(getForces=True).getForces(asNumpy=True)._value[0, 0]
+        if previous is not None and abs(force - previous) < 1e-4 * abs(force):
+            break
+        previous = force
+    else:
+        raise AssertionError("no steady drag after %d blocks of L^2/nu" % blocks)
+    mean_velocity = fluid.getVelocityField(context)[..., 0][fluid_nodes].mean()
+    state = context.getState(getPositions=True)
+    # The obstacle neither moved nor turned.
+    assert np.array_equal(state.getPositions(asNumpy=True)._value[0], [box / 2] * 3)
+    assert integrator.getAngularVelocities()[0] == mm.Vec3(0, 0, 0)
+    return hydrodynamic_radius(force, nu, mean_velocity, box), force, blocks
 
 
 def test_fixed_sphere_drag_matches_hasimoto(platform):
-    # Case c1: a fixed sphere D = 8 in a periodic 32^3 box; a uniform body force drives the fluid.
-    box, g, a = 32, 1e-6, 4.0
-    nu = tau_to_viscosity(1.0)
-    fluid, integrator, context = sphere_scene(box, platform, 2 * a, 1.0, (16, 16, 16), fixed=True)
-    fluid.setBodyAcceleration(mm.Vec3(g, 0, 0))
-    fluid.updateParametersInContext(context)
-    integrator.step(1500)  # several viscous times L^2/(4 pi^2 nu): the drag is quasi-steady
-    state = context.getState(getForces=True, getPositions=True)
-    force = state.getForces(asNumpy=True)._value[0, 0]
-    fluid_nodes = fluid.getSolidField(context) < 0
-    mean_velocity = fluid.getVelocityField(context)[..., 0][fluid_nodes].mean()
-    a_h = hasimoto_radius(force, nu, mean_velocity, box)
-    assert abs(a_h - a) <= 0.2
-    # The obstacle neither moved nor turned.
-    assert np.array_equal(state.getPositions(asNumpy=True)._value[0], [16, 16, 16])
-    assert integrator.getAngularVelocities()[0] == mm.Vec3(0, 0, 0)
+    # Case c1: a = 4 (D = 8) in periodic boxes L = 28 and 32, tau = 1, run to a steady drag. Measured
+    # a_h = 3.953 and 3.971 (a_h - a = -0.047, -0.029; it was 3.924 at L = 24, so the array sizes stay
+    # at L >= 28, a/L <= 1/7). The README quotes these numbers; they must be the ones computed here.
+    a = 4.0
+    radii = {box: steady_array_drag(platform, box, a)[0] for box in (28, 32)}
+    for box, a_h in radii.items():
+        assert abs(a_h - a) <= 0.05, (box, a_h)
+    assert abs(radii[28] - radii[32]) <= 0.05
+    with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "README.md")) as handle:
+        quoted = re.search(r"hydrodynamic radius a_h = ([0-9.]+) \(L = 28\) and ([0-9.]+) \(L = 32\)", handle.read())
+    assert quoted, "README.md must quote a_h for L = 28 and L = 32"
+    assert float(quoted.group(1)) == pytest.approx(radii[28], abs=5e-4)
+    assert float(quoted.group(2)) == pytest.approx(radii[32], abs=5e-4)
 
 
 def test_momentum_of_fluid_and_moving_fibre_is_conserved(platform):
@@ -163,24 +243,39 @@ def test_sphere_moving_with_the_fluid_feels_no_mean_force(platform):
     assert np.abs(v - U).max() < 1e-3 * 0.02
 
 
+# Light spheres: an explicit update of the coupling diverges at rho_s/rho_f below about 1 (D = 4, 6);
+# the implicit drag does not, and the steady spin does not depend on the density.
+@pytest.mark.parametrize("ratio", [0.01, 0.1])
 @pytest.mark.parametrize("diameter", [4.0, 6.0])
-def test_light_small_spheres_are_stable_at_equal_density(platform, diameter):
-    # physics.md 4.2: an explicit update diverges here (D = 6 at rho_s = rho_f); the implicit drag does not.
-    box = int(5 * diameter)
-    U = 0.02
-    shear = 2 * U / box
-    fluid, integrator, context = sphere_scene(box, platform, diameter, 1.0, np.full(3, box / 2) + [0.23, -0.31, 0.17], walls=U)
-    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
-    integrator.step(1200)
-    spin = integrator.getAngularVelocities()[0].z / shear
-    assert 0.4 < spin < 0.55  # near 1/2; coarse staircase spheres off-centre on the lattice turn a few % slower
+def test_light_spheres_spin_at_half_the_shear_rate(platform, diameter, ratio):
+    # Symmetric placement in a Couette cell 5 D wide: measured Omega/lambda = 0.4982 (D = 4) and
+    # 0.4979 (D = 6) at every density ratio; the walls and the staircase surface account for the 0.4%.
+    spin, drift = openmmlb.scenes.sphere_in_shear(platform, diameter, ratio)
+    assert spin == pytest.approx(0.5, rel=0.01)
+    assert drift < 1e-6  # the symmetric sphere stays put
+
+
+@pytest.mark.parametrize("ratio", [0.01, 0.1])
+@pytest.mark.parametrize("diameter", [4.0, 6.0])
+def test_light_released_spheres_come_to_rest_with_the_fluid(platform, diameter, ratio):
+    # Released at U0 = 0.01, Omega0 = 1e-3 off the lattice's symmetry in a quiescent periodic box: after
+    # 1000 steps (about 60 box diffusion times at D = 4, 30 at D = 6) the sphere moves with the fluid
+    # (the common velocity P/M of the conserved total momentum) and has stopped turning.
+    # Measured: |U - U_c|/U0 <= 3.6e-6, |Omega|/Omega0 <= 2.3e-5, momentum drift <= 6e-15 (of M U0).
+    slip, spin, momentum = openmmlb.scenes.released_sphere(platform, diameter, ratio, offset=(0.23, -0.31, 0.17))
+    assert slip < 1e-4
+    assert spin < 1e-4
+    assert momentum < 1e-13
 
 
 def test_a_sphere_that_moves_more_than_a_node_per_step_is_an_error(platform):
     fluid, integrator, context = sphere_scene(16, platform, 4.0, 1000.0, (8, 8, 8))
     context.setVelocities([mm.Vec3(1.5, 0, 0)])
-    with pytest.raises(mm.OpenMMException, match=r"moved 1.4\d* nm in one step, more than the lattice spacing"):
+    with pytest.raises(mm.OpenMMException, match=r"particle 0 moved .* nm in one step, more than the lattice spacing 1 nm") as error:
         integrator.step(1)
+    # launched at 1.5 nm/ps for one 1 ps step, and only slowed by the fluid's drag: 1 < distance <= 1.5
+    moved = float(re.search(r"moved ([0-9.e+-]+) nm", str(error.value)).group(1))
+    assert 1.0 < moved <= 1.5
 
 
 def test_checkpoint_with_spheres_and_spin_is_bit_identical(platform):
