@@ -1,15 +1,17 @@
 """A rigid 5-sphere fibre tumbling in a Couette cell at R = 0: its period against Jeffery's.
 
-A fibre of 5 touching spheres of diameter D = 4 nm (length L = 20 nm, aspect ratio r = 5) sits
-at the centre of a Couette cell 1.5 L wide (walls at x = 0 and 30 nm moving at -/+0.05 nm/ps
-along y), in paper-style lattice units (dx = 1 nm, dt = 1 ps, rho = 1 amu/nm^3, tau = 1) with the
+A fibre of 5 touching spheres of diameter D (4 nm by default: length L = 20 nm, aspect ratio r = 5)
+sits at the centre of a Couette cell 1.5 L x 2.1 L x 2.1 L (walls at x = 0 and 1.5 L moving at
+-/+0.05 nm/ps along y; --diameter 8 is the paper's resolution), in paper-style lattice units (dx = 1 nm, dt = 1 ps, rho = 1 amu/nm^3, tau = 1) with the
 linear equilibrium (Stokes, R = 0). It tumbles in Jeffery orbits; the orientation repeats every
 half period, so the time between two passages through the gradient direction is T/2. Jeffery's
 period for a spheroid is T = 2 pi (r_e + 1/r_e)/lambda; Cox's equivalent aspect ratio of a
 cylinder is r_e = 1.24 r/sqrt(ln r). The trajectory is written as PDB + DCD and read back with
 mdtraj, which gives the orientations.
 
-    python examples/rigid_fibre_jeffery.py [--output out/jeffery] [--steps 9000] [--platform CPU]
+    python examples/rigid_fibre_jeffery.py [--output out/jeffery] [--diameter 4] [--platform CPU]
+
+The run lasts until the fibre has passed the gradient direction twice (about 0.75 of a period).
 """
 
 import argparse
@@ -22,17 +24,18 @@ import openmm as mm
 from openmm import app
 
 import openmmlb
+from openmmlb import analysis
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", default=os.path.join("out", "jeffery"), help="prefix of the PDB and DCD files")
-    parser.add_argument("--steps", type=int, default=9000, help="LB steps to run (about 0.6 of a period is needed)")
+    parser.add_argument("--diameter", type=float, default=4.0, help="sphere diameter D in lattice spacings")
     parser.add_argument("--platform", default="CPU")
     parser.add_argument("--interval", type=int, default=20, help="steps between DCD frames")
     args = parser.parse_args()
 
-    D, n = 4.0, 5
+    D, n = args.diameter, 5
     L = n * D
     H, W = int(1.5 * L), int(2.1 * L)
     Uw = 0.05
@@ -58,14 +61,23 @@ def main():
     simulation.reporters.append(app.DCDReporter(dcd, args.interval))
     print(f"rigid fibre N = {n}, D = {D} nm in a {H} x {W} x {W} Couette cell, shear rate {shear:.3e} 1/ps, "
           f"R = lambda L^2/nu = {shear * L * L / nu:.1f} nominal (linear equilibrium: R = 0)")
+    # From 95 degrees the gradient direction (180) is a quarter period away and the next passage (360)
+    # half a period later: run until the end-to-end vector has turned past 365 degrees.
+    jeffery = analysis.jeffery_period(analysis.cox_aspect_ratio(n))
     t0 = time.perf_counter()
-    done = 0
-    while done < args.steps:
-        chunk = min(1000, args.steps - done)
-        simulation.step(chunk)
-        done += chunk
-        print(f"  step {done:6d}  ({(time.perf_counter() - t0):6.1f} s, "
-              f"{H * W * W * done / (time.perf_counter() - t0) / 1e6:.2f} MLUPS)", flush=True)
+    done, turned, previous = 0, 95.0, 95.0
+    while turned < 365.0:
+        if done * shear > 2 * jeffery:
+            raise RuntimeError("the fibre did not pass the gradient direction twice in 2 Jeffery periods")
+        simulation.step(500)
+        done += 500
+        x = simulation.context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        angle = math.degrees(math.atan2(x[-1, 1] - x[0, 1], x[-1, 0] - x[0, 0]))
+        turned += (angle - previous + 180) % 360 - 180
+        previous = angle
+        if done % 2000 == 0:
+            print(f"  step {done:6d}  orientation {turned:6.1f} deg  ({(time.perf_counter() - t0):6.1f} s, "
+                  f"{H * W * W * done / (time.perf_counter() - t0) / 1e6:.2f} MLUPS)", flush=True)
 
     import mdtraj
 
@@ -83,20 +95,15 @@ def main():
             break
         i = above[0]
         passages.append(steps[i - 1] + (target - angle[i - 1]) / (angle[i] - angle[i - 1]) * args.interval)
-    r = n
-    cox = 1.24 * r / math.sqrt(math.log(r))
-    jeffery = 2 * math.pi * (cox + 1 / cox)
+    cox = analysis.cox_aspect_ratio(n)
     print(f"Cox's equivalent aspect ratio r_e = 1.24 r/sqrt(ln r) = {cox:.3f}: Jeffery period T lambda = {jeffery:.2f}")
     if len(passages) < 2:
-        print("not enough steps for half a period between two passages through the gradient direction; run longer")
-        return
-    period = 2 * np.mean(np.diff(passages))
+        raise RuntimeError("the trajectory holds fewer than two passages through the gradient direction")
+    period = 2 * (passages[1] - passages[0])
     measured = period * shear
-    # invert T lambda = 2 pi (r_e + 1/r_e)
-    q = measured / (2 * math.pi)
-    r_e = (q + math.sqrt(max(q * q - 4, 0.0))) / 2
+    r_e = analysis.aspect_ratio_from_period(measured)
     print(f"measured   period T lambda = {measured:.2f} (T = {period:.0f} steps), equivalent aspect ratio r_e = {r_e:.3f}")
-    print(f"ratio measured/Jeffery-Cox = {measured / jeffery:.3f} (walls at 1.5 L and a staircase fibre: "
+    print(f"ratio measured/Jeffery-Cox = {measured / jeffery:.3f} (walls at 1.5 L slow it; "
           f"the paper's 5-sphere fibre gives 33.5 at R = 16, D = 8)")
 
 

@@ -9,6 +9,7 @@ import pytest
 from openmm import app, unit
 
 import openmmlb
+from openmmlb import analysis
 
 
 def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt=1.0, box=400.0, rest_angle=0.0):
@@ -242,8 +243,9 @@ def test_dry_rigid_fibre_rotates_as_one_body(platform, omega, rest_angle):
         L, E, d, w = invariants()
         # Read off the state, L and E carry an O(|Omega| dt) error when Omega precesses; the
         # integrator's own angular momentum is conserved exactly.
-        assert np.abs(L - L0).max() <= (1e-3 if precessing else 1e-10) * np.abs(L0).max()
-        assert abs(E - E0) <= (1e-3 if precessing else 1e-10) * E0
+        # measured: L 4.7e-4 and E 2.2e-7 (precessing), L and E 2e-14 (steady tumbling)
+        assert np.abs(L - L0).max() <= (1e-3 if precessing else 1e-12) * np.abs(L0).max()
+        assert abs(E - E0) <= (1e-6 if precessing else 1e-12) * E0
         assert np.abs(d - d0).max() <= 1e-9 * D  # no internal deformation
         assert np.abs(w - w[0]).max() == 0.0  # every sphere turns with the body
     x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
@@ -273,17 +275,35 @@ def test_torsion_oscillates_at_the_rotor_frequency(platform):
 
 
 def test_rigid_and_stiff_flexible_fibres_tumble_like_the_paper(platform):
-    # Qi 2007, section 3.2 (case e1): T lambda = 33.5 for the rigid-particle method and 35.16 for the
-    # flexible one with E = 37.5; physics.md accepts +-5% of each. The flexible chain turns slower
-    # because its spheres can counter-rotate without slipping (gear modes): the paper finds the two
-    # periods 5.0% apart (D = 8); this implementation measures 6.5% at D = 4 (5.9% at D = 8, R = 0).
-    # D = 4 at R = 16: tau = 0.8, U_w = 0.06 (lambda = 4e-3), quadratic equilibrium
+    # Case e1 (Qi 2007, section 3.2) at D = 4, R = 16 (tau = 0.8, U_w = 0.06, quadratic equilibrium).
+    # Independent bounds:
+    # - rigid: Jeffery's period with Cox's r_e = 1.24 r/sqrt(ln r) is T lambda = 31.99 in unbounded
+    #   flow, and the walls at 1.5 L can only slow the fibre; the paper's rigid-particle method gives
+    #   33.5, and +5% of it allows for D = 4 against the paper's D = 8: [31.99, 35.2] (measured 33.35);
+    # - flexible, E = 37.5: the paper's 35.16 +-5% (measured 35.53);
+    # - gap: the paper finds the flexible chain 5.0% slower than the rigid body; with an allowance of
+    #   half that for the resolution and for details of Qi's code the paper does not give, the gap
+    #   must lie in [2.5%, 7.5%] (measured 6.5%; 6.4-6.8% at D = 4-8 and tau = 1: its spheres
+    #   counter-rotate without slipping, gear modes). A flexible fibre that turns as fast as the
+    #   rigid one fails.
     rigid, R = openmmlb.tumbling_period(platform, diameter=4.0, tau=0.8, wall_speed=0.06, rigid=True)
     flexible, _ = openmmlb.tumbling_period(platform, diameter=4.0, tau=0.8, wall_speed=0.06, rigid=False)
+    jeffery = analysis.jeffery_period(analysis.cox_aspect_ratio(5))
+    assert jeffery == pytest.approx(31.99, abs=0.01)
     assert R == pytest.approx(16.0)
-    assert 31.8 <= rigid <= 35.2
-    assert 33.4 <= flexible <= 36.9
-    assert 0 < flexible / rigid - 1 < 0.07
+    assert jeffery <= rigid <= 1.05 * 33.5
+    assert 0.95 * 35.16 <= flexible <= 1.05 * 35.16
+    assert 0.025 <= flexible / rigid - 1 <= 0.075
+
+
+@pytest.mark.parametrize("ratio", [0.01, 1.0])
+def test_light_fibre_turns_with_the_flow(platform, ratio):
+    # A flexible 5-sphere fibre (D = 4, E = 37.5) in a Couette cell 8 D wide, from 69 degrees: its bonds
+    # stay exact and it turns by Jeffery's angle with Cox's r_e, at rho_s/rho_f = 1 and 0.01 alike
+    # (measured: bond error 2e-13, turned/Jeffery = 0.9961 and 0.9959).
+    result = openmmlb.scenes.fibre_in_shear(platform, 4.0, ratio)
+    assert result["bond_error"] < 1e-10
+    assert result["turned"] / result["jeffery"] == pytest.approx(1.0, abs=0.02)
 
 
 def test_builder_adds_only_what_the_scene_needs():
@@ -315,22 +335,27 @@ def test_builder_adds_only_what_the_scene_needs():
     assert names(system) == ["FibreRepulsion", "FibreWallRepulsionX", "LBFluidForce"]  # two bodies can meet
 
 
-def test_repulsion_follows_eq_18():
-    # K defaults to one lattice force unit, rho dx^4/dt^2 = 1 kJ/mol/nm here
-    system, fluid, integrator = openmmlb.fluid_box((60, 40, 40), tau=1.0, density=1.0, wall_speed=0.0)
+@pytest.mark.parametrize("rho, dx, dt", [(1.0, 1.0, 1.0), (3.0, 2.0, 0.5)])
+def test_repulsion_follows_eq_18(rho, dx, dt):
+    # K defaults to one lattice force unit, rho dx^4/dt^2 (1 kJ/mol/nm, and 3*16/0.25 = 192)
+    system, fluid, integrator = openmmlb.fluid_box((60, 40, 40), spacing=dx, step=dt, tau=1.0, density=rho,
+                                                   wall_speed=0.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_sphere((20, 20, 20), 4.0, 1.0)
-    builder.add_sphere((25, 20, 20), 4.0, 1.0)
+    D = 4.0 * dx
+    c = 20.0 * dx
+    builder.add_sphere((c, c, c), D, 1.0)
+    builder.add_sphere((c + 5 * dx, c, c), D, 1.0)
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName("Reference"))
-    K, H, D = 1.0, 10.0, 4.0
-    for r in (3.0, 3.9, 4.0, 4.4, 5.5):
-        context.setPositions([mm.Vec3(20, 20, 20), mm.Vec3(20 + r, 20, 20)])
+    K, H = rho * dx ** 4 / dt ** 2, 10.0
+    assert builder.repulsion_strength == pytest.approx(K, rel=1e-15)
+    for r in (3.0 * dx, 3.9 * dx, 4.0 * dx, 4.4 * dx, 5.5 * dx):
+        context.setPositions([mm.Vec3(c, c, c), mm.Vec3(c + r, c, c)])
         forces = context.getState(getForces=True).getForces(asNumpy=True)._value
         expected = K * math.exp(-H * (r - D) / D) if r >= D else K
         assert forces[1, 0] == pytest.approx(expected, rel=1e-9)  # pushes sphere 1 away, along e_ij
         assert forces[0, 0] == pytest.approx(-expected, rel=1e-9)
     # the wall term: the same law with D = 2a and the gap to the wall plane
-    context.setPositions([mm.Vec3(2.5, 20, 20), mm.Vec3(40, 20, 20)])
+    context.setPositions([mm.Vec3(2.5 * dx, c, c), mm.Vec3(2 * c, c, c)])
     force = context.getState(getForces=True).getForces(asNumpy=True)._value[0, 0]
     assert force == pytest.approx(K * math.exp(-H * 0.5 / 4.0), rel=1e-9)
 
