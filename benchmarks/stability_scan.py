@@ -1,80 +1,71 @@
-"""Where the coupling goes unstable (physics.md section 4.2, test s2), scanned over the
-body-to-fluid density ratio for several diameters:
+"""Where the coupling of light bodies to the fluid breaks down, scanned over the body-to-fluid density
+ratio for several diameters. Each cell is "pass" only when the run ends without an error and its
+physics is right (Stokes flow, tau = 1, lattice units):
 
-- shear: a free sphere in Couette flow; stable when the run ends without an instability error and
-  the spin is within 0.3..0.7 of the shear rate;
-- release: a free sphere released at U = 0.01, Omega = 1e-3 in a quiescent periodic box (5 D);
-  stable when the run ends and the speed has decayed;
-- fibre: a flexible 5-sphere fibre (E = 37.5) in Couette flow; stable when the run ends.
+- shear: a free sphere in a Couette cell 5 D wide spins at Omega/lambda within 1% of 1/2 (placed
+  symmetrically on the lattice) or within 5% (placed off the lattice's symmetry, where the
+  staircase surface changes as it drifts across nodes), averaged over the second half of the run;
+- release: a free sphere released at U0 = 0.01, Omega0 = 1e-3 in a quiescent periodic box 5 D wide
+  ends (after 2000 max(1, rho_s/rho_f) steps) within 1e-4 U0 of the common velocity P/M and below
+  1e-4 Omega0, with the total momentum conserved to 1e-13 (of M U0);
+- fibre: a flexible 5-sphere fibre (E = 37.5) in a Couette cell 8 D wide keeps its bonds to 1e-10 D
+  and turns by Jeffery's angle (Cox's r_e) within 5%.
 
     python benchmarks/stability_scan.py [--cases shear release fibre] [--diameters 4 6 8]
-                                        [--ratios 0.05 0.1 0.2 0.5 1] [--steps 1500]
+                                        [--ratios 0.001 0.01 0.1 1 10] [--platform Reference]
 
-FibreIntegrator takes the part of the hydrodynamic force that is linear in the sphere's own
-velocity implicitly; with a plain explicit update physics.md measured the onset in shear at
-rho_s/rho_f = 1.0 (D = 4), 1.3 (D = 6) and 0.6 (D = 8).
+FibreIntegrator takes the part of the hydrodynamic force that is linear in the body's own velocity
+implicitly; with a plain explicit update the sphere in shear went unstable below rho_s/rho_f = 1.0
+(D = 4), 1.3 (D = 6) and 0.6 (D = 8). The fast subset of this scan is in tests/python/test_spheres.py
+(light spheres) and tests/python/test_fibres.py (light fibre).
 """
 
 import argparse
 
-import numpy as np
 import openmm as mm
 
 import openmmlb
+from openmmlb import scenes
+
+OFF_LATTICE = (0.23, -0.31, 0.17)
 
 
-def run(case, diameter, ratio, steps, offset):
-    box = int(round(5 * diameter))
-    U = 0.02
-    walls = None if case == "release" else U
-    system, fluid, integrator = openmmlb.fluid_box((box, box, box), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
-                                                   wall_speed=walls)
-    builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    centre = np.full(3, box / 2) + offset
-    if case == "fibre":
-        axis = np.array([np.cos(1.2), np.sin(1.2), 0.0])
-        fibre_box = int(round(8 * diameter))
-        system, fluid, integrator = openmmlb.fluid_box((fibre_box, fibre_box, fibre_box), tau=1.0,
-                                                       equilibrium=openmmlb.LBFluidForce.Linear, wall_speed=U)
-        builder = openmmlb.FibreBuilder(system, integrator, fluid)
-        centre = np.full(3, fibre_box / 2) + offset
-        builder.add_fibre(5, diameter, centre - 2 * diameter * axis, axis, ratio, 37.5)
-    else:
-        builder.add_sphere(centre, diameter, ratio)
-    context = mm.Context(system, integrator, mm.Platform.getPlatformByName("Reference"))
-    context.setPositions(builder.get_positions())
-    if walls is not None:
-        fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
-    else:
-        context.setVelocities([mm.Vec3(0.01, 0, 0)])
-        integrator.setAngularVelocities([mm.Vec3(0, 0, 1e-3)])
+def run(case, platform, diameter, ratio):
+    """(verdict, value) for one cell of the scan."""
     try:
-        integrator.step(steps)
+        if case == "shear":
+            spin, drift = scenes.sphere_in_shear(platform, diameter, ratio)
+            off, _ = scenes.sphere_in_shear(platform, diameter, ratio, offset=OFF_LATTICE)
+            ok = abs(spin / 0.5 - 1) <= 0.01 and drift < 1e-6 and abs(off / 0.5 - 1) <= 0.05
+            return ok, f"Omega/lambda {spin:.4f} (symmetric), {off:.4f} (off-lattice)"
+        if case == "release":
+            # heavier spheres take longer to come to rest: 2000 steps per unit of the density ratio
+            slip, spin, momentum = scenes.released_sphere(platform, diameter, ratio, offset=OFF_LATTICE,
+                                                          steps=int(2000 * max(1.0, ratio)))
+            ok = slip < 1e-4 and spin < 1e-4 and momentum < 1e-13
+            return ok, f"|U-U_c|/U0 {slip:.1e}, |Omega|/Omega0 {spin:.1e}, momentum {momentum:.1e}"
+        result = scenes.fibre_in_shear(platform, diameter, ratio)
+        ratio_turned = result["turned"] / result["jeffery"]
+        ok = result["bond_error"] < 1e-10 and abs(ratio_turned - 1) <= 0.05
+        return ok, f"bond error {result['bond_error']:.1e}, turned/Jeffery {ratio_turned:.4f}"
     except mm.OpenMMException as error:
-        return "unstable (%s)" % str(error).split(":")[1].strip()[:40], None
-    if case == "shear":
-        spin = integrator.getAngularVelocities()[0].z / (2 * U / box)
-        return ("stable" if 0.3 < spin < 0.7 else "spin off"), spin
-    if case == "release":
-        speed = context.getState(getVelocities=True).getVelocities()[0].x
-        return ("stable" if abs(speed) < 0.01 else "not decayed"), speed / 0.01
-    return "stable", None
+        return False, "stopped: " + str(error)[:90]
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", nargs="+", default=["shear", "release", "fibre"])
     parser.add_argument("--diameters", nargs="+", type=float, default=[4, 6, 8])
-    parser.add_argument("--ratios", nargs="+", type=float, default=[0.05, 0.1, 0.2, 0.5, 1.0])
-    parser.add_argument("--steps", type=int, default=1500)
+    parser.add_argument("--ratios", nargs="+", type=float, default=[0.001, 0.01, 0.1, 1.0, 10.0])
+    parser.add_argument("--platform", default="Reference")
     args = parser.parse_args()
-    offset = np.array([0.23, -0.31, 0.17])  # an asymmetric sub-lattice placement
-    print(f"{'case':>8} {'D':>4} {'rho_s/rho_f':>11}  result          value (shear: Omega_z/lambda, release: U/U0)")
+    platform = mm.Platform.getPlatformByName(args.platform)
+    print(f"{'case':>8} {'D':>4} {'rho_s/rho_f':>11}  verdict  measured")
     for case in args.cases:
         for diameter in args.diameters:
             for ratio in args.ratios:
-                result, value = run(case, diameter, ratio, args.steps, offset)
-                print(f"{case:>8} {diameter:4.0f} {ratio:11.3g}  {result:<15} {'' if value is None else f'{value:.4f}'}", flush=True)
+                ok, value = run(case, platform, diameter, ratio)
+                print(f"{case:>8} {diameter:4.0f} {ratio:11.3g}  {'pass' if ok else 'FAIL':<7}  {value}", flush=True)
 
 
 if __name__ == "__main__":
