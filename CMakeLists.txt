@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 option(OPENMMLB_BUILD_TESTS "Build the C++ tests (run with ctest)" OFF)
+option(OPENMMLB_PORTABLE "Build the CPU kernels for any x86-64 (default: this machine's instruction set, e.g. AVX-512)" OFF)
 set(OPENMMLB_OPENMM_VERSION "8.6.1" CACHE STRING "The exact openmm wheel version this plugin is built for")
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
@@ -34,11 +35,16 @@ message(STATUS "openmm ${OPENMM_FOUND_VERSION}: ${OPENMM_LIBS_DIR}")
 set(API_INCLUDE_DIRS "${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include"
                      "${CMAKE_CURRENT_SOURCE_DIR}/serialization/include")
 
-# The API library: forces, integrator, kernel interfaces, serialization proxies.
+# The API library: forces, integrator, kernel interfaces, serialization proxies, and the
+# platform-independent core (fluid, links, coupling, fibre dynamics, the kernels' shared part).
 file(GLOB API_SOURCES openmmapi/src/*.cpp serialization/src/*.cpp)
 add_library(OpenMMLB SHARED ${API_SOURCES})
 target_include_directories(OpenMMLB PUBLIC ${API_INCLUDE_DIRS} "${OPENMM_INCLUDE_DIR}")
+target_include_directories(OpenMMLB PRIVATE "${OPENMM_INCLUDE_DIR}/openmm/reference")
 target_link_libraries(OpenMMLB PUBLIC "${OPENMM_LIBRARY}")
+# No fused multiply-adds anywhere: the CPU sweep repeats the Reference sweep's operations in the same
+# order, and the two platforms agree to the last bit in double precision.
+target_compile_options(OpenMMLB PRIVATE -ffp-contract=off)
 set_target_properties(OpenMMLB PROPERTIES INSTALL_RPATH "$ORIGIN;$ORIGIN/../OpenMM.libs/lib")
 
 # The Reference kernels: the readable specification of every formula.
@@ -48,6 +54,28 @@ target_include_directories(OpenMMLBReference PRIVATE platforms/reference/include
                            "${OPENMM_INCLUDE_DIR}/openmm/reference")
 target_link_libraries(OpenMMLBReference PRIVATE OpenMMLB)
 set_target_properties(OpenMMLBReference PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
+  INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
+
+# The CPU kernels: vectorised, threaded sweeps on the CPU platform's thread pool.
+find_library(OPENMM_CPU_LIBRARY OpenMMCPU PATHS "${OPENMM_LIBS_DIR}/lib/plugins" NO_DEFAULT_PATH REQUIRED)
+file(GLOB CPU_SOURCES platforms/cpu/src/*.cpp)
+add_library(OpenMMLBCPU SHARED ${CPU_SOURCES})
+target_include_directories(OpenMMLBCPU PRIVATE platforms/cpu/include
+                           "${OPENMM_INCLUDE_DIR}/openmm/cpu" "${OPENMM_INCLUDE_DIR}/openmm/reference")
+target_link_libraries(OpenMMLBCPU PRIVATE OpenMMLB "${OPENMM_CPU_LIBRARY}")
+target_compile_options(OpenMMLBCPU PRIVATE -O3 -fopenmp-simd -ffp-contract=off)
+if(OPENMMLB_PORTABLE)
+  message(STATUS "openmm-lb CPU kernels: portable x86-64 build")
+else()
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag("-march=native" OPENMMLB_HAS_MARCH_NATIVE)
+  if(OPENMMLB_HAS_MARCH_NATIVE)
+    target_compile_options(OpenMMLBCPU PRIVATE -march=native -mprefer-vector-width=512)
+    message(STATUS "openmm-lb CPU kernels: built for this machine (-march=native)")
+  endif()
+endif()
+set_target_properties(OpenMMLBCPU PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
   INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
 
@@ -78,7 +106,7 @@ target_link_libraries(_core PRIVATE OpenMMLB)
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN;$ORIGIN/../OpenMM.libs/lib")
 
 install(TARGETS OpenMMLB _core LIBRARY DESTINATION openmmlb)
-install(TARGETS OpenMMLBReference LIBRARY DESTINATION openmmlb/plugins)
+install(TARGETS OpenMMLBReference OpenMMLBCPU LIBRARY DESTINATION openmmlb/plugins)
 install(FILES "${CMAKE_BINARY_DIR}/python/core.py" DESTINATION openmmlb)
 if(NOT SKBUILD)
   install(DIRECTORY python/openmmlb/ DESTINATION openmmlb)

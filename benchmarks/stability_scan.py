@@ -24,7 +24,6 @@ import argparse
 
 import openmm as mm
 
-import openmmlb
 from openmmlb import scenes
 
 OFF_LATTICE = (0.23, -0.31, 0.17)

@@ -81,6 +81,7 @@ using OpenMM::Vec3;
 class LBFluidForce : public OpenMM::Force {
 public:
     enum EquilibriumType {Quadratic = 0, Linear = 1};
+    enum Precision {Double = 0, Single = 1};
     LBFluidForce(int nx, int ny, int nz, double spacing);
     %apply int& OUTPUT {int& nx};
     %apply int& OUTPUT {int& ny};
@@ -97,6 +98,8 @@ public:
     void setDensity(double density);
     EquilibriumType getEquilibrium() const;
     void setEquilibrium(EquilibriumType type);
+    Precision getPrecision() const;
+    void setPrecision(Precision precision);
     void setWalls(int axis, const Vec3& lowVelocity, const Vec3& highVelocity);
     void removeWalls(int axis);
     bool hasWalls(int axis) const;
@@ -115,6 +118,7 @@ public:
     %clear int& particle;
     %clear double& radius;
     void getSphereTorques(OpenMM::Context& context, std::vector<Vec3>& torques) const;
+    std::string getKernelVariant(OpenMM::Context& context) const;
     double getTotalMass(OpenMM::Context& context) const;
     Vec3 getTotalMomentum(OpenMM::Context& context) const;
     void updateParametersInContext(OpenMM::Context& context);
@@ -202,6 +206,14 @@ public:
                 self._setVelocityFieldBytes(context, numpy.ascontiguousarray(u).tobytes())
         %}
     }
+};
+
+class FibreForces {
+public:
+    static std::string bendingEnergy(bool withRestAngle);
+    static std::string repulsionEnergy();
+    static std::string wallEnergy(int axis, double length);
+    static double repulsionRange();
 };
 
 class FibreIntegrator : public OpenMM::Integrator {

@@ -2,8 +2,9 @@
 #define OPENMMLB_TESTHARNESS_H_
 
 /*
- * Shared main() for the C++ tests: loads OpenMM's plugins and ours, then runs the test bodies
- * (runTests(platform), defined by each Test*.cpp) on the platform named on the command line.
+ * Shared main() for the C++ tests: loads OpenMM's plugins and ours, then runs a test header's bodies
+ * (runTests) and the runner's own (runPlatformTests) on the runner's platform, OPENMMLB_TEST_PLATFORM.
+ * Each platform has a runner per test header: platforms/<platform>/tests/Test<Platform><Header>.cpp.
  */
 
 #include "OpenMMLB.h"
@@ -12,7 +13,10 @@
 #include <iostream>
 #include <string>
 
+/** The test bodies of the header the runner includes (written once, run on every platform). */
 void runTests(OpenMM::Platform& platform);
+/** Tests of the runner's platform only (e.g. the CPU platform against Reference). */
+void runPlatformTests(OpenMM::Platform& platform);
 
 /** Assert |found - expected| <= tol, absolutely (ASSERT_EQUAL_TOL scales by max(|expected|, 1)). */
 #define ASSERT_ABS_TOL(expected, found, tol) {double _e_ = (expected), _f_ = (found); if (!(std::abs(_e_-_f_) <= (tol))) {std::stringstream details; details << "Expected " << _e_ << ", found " << _f_ << " (|difference| " << std::abs(_e_-_f_) << " > " << (tol) << ")"; OpenMM::throwException(__FILE__, __LINE__, details.str());}};
@@ -29,13 +33,12 @@ void runTests(OpenMM::Platform& platform);
 
 int main(int argc, char* argv[]) {
     try {
-        if (argc < 2) {
-            std::cerr << "usage: " << argv[0] << " PLATFORM" << std::endl;
-            return 2;
-        }
         OpenMM::Platform::loadPluginsFromDirectory(OPENMM_PLUGIN_DIR);
         OpenMM::Platform::loadPluginLibrary(std::string(OPENMMLB_PLUGIN_DIR) + "/libOpenMMLBReference.so");
-        runTests(OpenMM::Platform::getPlatformByName(argv[1]));
+        OpenMM::Platform::loadPluginLibrary(std::string(OPENMMLB_PLUGIN_DIR) + "/libOpenMMLBCPU.so");
+        OpenMM::Platform& platform = OpenMM::Platform::getPlatformByName(OPENMMLB_TEST_PLATFORM);
+        runTests(platform);
+        runPlatformTests(platform);
     }
     catch (const std::exception& e) {
         std::cout << "exception: " << e.what() << std::endl;

@@ -4,6 +4,7 @@
 #include "openmm/Context.h"
 #include "openmm/Force.h"
 #include "openmm/Vec3.h"
+#include <string>
 #include <vector>
 
 namespace OpenMMLB {
@@ -38,6 +39,14 @@ public:
         Quadratic = 0,
         /** only the part linear in u: unsteady Stokes flow (Reynolds number R = 0) */
         Linear = 1
+    };
+    /** The precision in which the populations are stored. */
+    enum Precision {
+        /** double precision (the default): 120 bytes per node */
+        Double = 0,
+        /** single precision: 60 bytes per node, half the memory traffic; the populations are stored
+         *  relative to the fluid at rest (f - w rho0), which keeps their significant digits */
+        Single = 1
     };
     /**
      * Create a fluid grid.
@@ -83,6 +92,16 @@ public:
      * Choose the equilibrium distribution: Quadratic (default; eq. 8) or Linear (Stokes runs, R = 0).
      */
     void setEquilibrium(EquilibriumType type);
+    /** Get the precision in which the populations are stored. */
+    Precision getPrecision() const;
+    /**
+     * Choose the precision in which the populations are stored: Double (default) or Single. Single
+     * halves the memory and the memory traffic of a step; its errors are those of float storage of
+     * the deviation from rest (about 1e-7 relative to the flow), e.g. a Couette profile to 1e-5 of
+     * the wall speed. On the CPU platform the arithmetic is done in the storage precision, on the
+     * Reference platform always in double.
+     */
+    void setPrecision(Precision precision);
     /**
      * Put no-slip planar walls at 0 and n dx on an axis (half-way bounce-back), each moving
      * tangentially with its own velocity (e.g. opposite velocities give Couette flow).
@@ -171,6 +190,11 @@ public:
      * linear profile).
      */
     void setVelocityField(OpenMM::Context& context, const std::vector<OpenMM::Vec3>& velocities);
+    /**
+     * Describe the kernel variant a step of this Context runs: the platform, the equilibrium, the
+     * forcing, the precision, the walls and the solids (each scene gets the leanest variant it needs).
+     */
+    std::string getKernelVariant(OpenMM::Context& context) const;
     /** Get the total mass of the fluid (fluid nodes only), measured in amu. */
     double getTotalMass(OpenMM::Context& context) const;
     /** Get the total momentum of the fluid, measured in amu nm/ps. */
@@ -192,6 +216,7 @@ private:
     int nx, ny, nz;
     double spacing, viscosity, density;
     EquilibriumType equilibrium;
+    Precision precision;
     bool walls[3];
     OpenMM::Vec3 wallLow[3], wallHigh[3];
     OpenMM::Vec3 bodyAcceleration;

@@ -1,4 +1,5 @@
 #include "FibreIntegrator.h"
+#include "LBFluidForce.h"
 #include "OpenMMLBKernels.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
@@ -29,10 +30,15 @@ void FibreIntegrator::initialize(ContextImpl& contextRef) {
             << " constraints; FibreIntegrator does not apply System constraints (fibres keep their bond lengths through FibreIntegrator itself)";
         throw OpenMMException(msg.str());
     }
+    // The integrator advances the System's fluid (at most one, as LBFluidForce checks); it hands it to its kernel.
+    const LBFluidForce* fluid = NULL;
+    for (int i = 0; i < system.getNumForces(); i++)
+        if (dynamic_cast<const LBFluidForce*>(&system.getForce(i)) != NULL)
+            fluid = dynamic_cast<const LBFluidForce*>(&system.getForce(i));
     context = &contextRef;
     owner = &contextRef.getOwner();
     kernel = context->getPlatform().createKernel(IntegrateFibreStepKernel::Name(), contextRef);
-    kernel.getAs<IntegrateFibreStepKernel>().initialize(contextRef, system, *this);
+    kernel.getAs<IntegrateFibreStepKernel>().initialize(contextRef, system, *this, fluid);
 }
 
 void FibreIntegrator::cleanup() {

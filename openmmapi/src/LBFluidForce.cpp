@@ -33,7 +33,7 @@ void requireFinite(const char* method, const char* parameter, const Vec3& v, con
 } // namespace
 
 LBFluidForce::LBFluidForce(int nx, int ny, int nz, double spacing) : nx(nx), ny(ny), nz(nz), spacing(spacing),
-        viscosity(0.893), density(602.2), equilibrium(Quadratic), bodyAcceleration(0, 0, 0) {
+        viscosity(0.893), density(602.2), equilibrium(Quadratic), precision(Double), bodyAcceleration(0, 0, 0) {
     const int n[3] = {nx, ny, nz};
     const char* names[3] = {"nx", "ny", "nz"};
     for (int d = 0; d < 3; d++)
@@ -90,6 +90,19 @@ void LBFluidForce::setEquilibrium(EquilibriumType type) {
         throw OpenMMException(msg.str());
     }
     equilibrium = type;
+}
+
+LBFluidForce::Precision LBFluidForce::getPrecision() const {
+    return precision;
+}
+
+void LBFluidForce::setPrecision(Precision precision) {
+    if (precision != Double && precision != Single) {
+        stringstream msg;
+        msg << "LBFluidForce::setPrecision: precision = " << (int) precision << " is not allowed: use LBFluidForce.Double (0) or LBFluidForce.Single (1)";
+        throw OpenMMException(msg.str());
+    }
+    this->precision = precision;
 }
 
 void LBFluidForce::checkAxis(const char* method, int axis) {
@@ -206,6 +219,10 @@ void LBFluidForce::getSolidField(Context& context, vector<int>& owners) const {
 
 void LBFluidForce::getSphereTorques(Context& context, vector<Vec3>& torques) const {
     fluidKernel(context).getSphereTorques(getContextImpl(context), torques);
+}
+
+string LBFluidForce::getKernelVariant(Context& context) const {
+    return fluidKernel(context).getKernelVariant(getContextImpl(context));
 }
 
 double LBFluidForce::getTotalMass(Context& context) const {

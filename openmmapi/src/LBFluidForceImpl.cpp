@@ -107,7 +107,7 @@ void LBFluidForceImpl::initialize(ContextImpl& context) {
                 throw OpenMMException(msg.str());
             }
     }
-    const double stepSize = integrator->getStepSize();
+    stepSize = integrator->getStepSize();
     const double tau = computeTau(owner, stepSize);
     checkWallSpeeds(owner, stepSize);
     kernel = context.getPlatform().createKernel(CalcLBFluidForceKernel::Name(), context);
@@ -128,7 +128,6 @@ vector<string> LBFluidForceImpl::getKernelNames() {
 
 void LBFluidForceImpl::updateParametersInContext(ContextImpl& context) {
     CalcLBFluidForceKernel& fluid = kernel.getAs<CalcLBFluidForceKernel>();
-    const double stepSize = fluid.getStepSize();
     const double tau = computeTau(owner, stepSize);
     checkWallSpeeds(owner, stepSize);
     fluid.copyParametersToContext(context, owner, tau);

@@ -10,12 +10,12 @@ import openmm as _openmm  # registers OpenMM's platforms first
 
 from . import analysis, scenes
 from . import core as _core
-from .core import FibreIntegrator, LBFluidForce
+from .core import FibreForces, FibreIntegrator, LBFluidForce
 from .fibres import Fibre, FibreBuilder
 from .scenes import couette_profile, fluid_box, tumbling_half_periods, tumbling_period
 
 __version__ = "0.1.0"
-__all__ = ["LBFluidForce", "FibreIntegrator", "FibreBuilder", "Fibre", "fluid_box", "couette_profile", "tumbling_period",
+__all__ = ["LBFluidForce", "FibreIntegrator", "FibreForces", "FibreBuilder", "Fibre", "fluid_box", "couette_profile", "tumbling_period",
            "tumbling_half_periods", "plugin_directory", "analysis", "scenes"]
 
 

@@ -185,7 +185,6 @@ def fibre_in_shear(platform, diameter, density_ratio, steps=1500, young_modulus=
     context.setPositions(builder.get_positions())
     fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
     shear = 2 * wall_speed / box
-    first, last = fibre.particles[0], fibre.particles[-1]
     bond_error, turned, previous = 0.0, 0.0, angle
     chunks = 30
     for _ in range(chunks):

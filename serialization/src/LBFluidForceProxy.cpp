@@ -9,13 +9,15 @@ using namespace OpenMMLB;
 using namespace OpenMM;
 using namespace std;
 
-static void checkVersion(const char* type, const SerializationNode& node) {
+/** The version of a node, which must lie in [1, newest]. */
+static int checkVersion(const char* type, const SerializationNode& node, int newest) {
     const int version = node.getIntProperty("version");
-    if (version != 1) {
+    if (version < 1 || version > newest) {
         stringstream msg;
-        msg << type << ": unsupported serialization version " << version << " (this build reads version 1)";
+        msg << type << ": unsupported serialization version " << version << " (this build reads versions 1 to " << newest << ")";
         throw OpenMMException(msg.str());
     }
+    return version;
 }
 
 static void setVec3(SerializationNode& node, const Vec3& v) {
@@ -29,8 +31,9 @@ static Vec3 getVec3(const SerializationNode& node) {
 LBFluidForceProxy::LBFluidForceProxy() : SerializationProxy("LBFluidForce") {
 }
 
+// Version 2 adds the precision (version 1 is read as double precision).
 void LBFluidForceProxy::serialize(const void* object, SerializationNode& node) const {
-    node.setIntProperty("version", 1);
+    node.setIntProperty("version", 2);
     const LBFluidForce& force = *reinterpret_cast<const LBFluidForce*>(object);
     int nx, ny, nz;
     force.getGridSize(nx, ny, nz);
@@ -39,6 +42,7 @@ void LBFluidForceProxy::serialize(const void* object, SerializationNode& node) c
     node.setDoubleProperty("viscosity", force.getViscosity());
     node.setDoubleProperty("density", force.getDensity());
     node.setIntProperty("equilibrium", (int) force.getEquilibrium());
+    node.setIntProperty("precision", (int) force.getPrecision());
     node.setIntProperty("forceGroup", force.getForceGroup());
     node.setStringProperty("name", force.getName());
     setVec3(node.createChildNode("BodyAcceleration"), force.getBodyAcceleration());
@@ -61,13 +65,15 @@ void LBFluidForceProxy::serialize(const void* object, SerializationNode& node) c
 }
 
 void* LBFluidForceProxy::deserialize(const SerializationNode& node) const {
-    checkVersion("LBFluidForce", node);
+    const int version = checkVersion("LBFluidForce", node, 2);
     LBFluidForce* force = new LBFluidForce(node.getIntProperty("nx"), node.getIntProperty("ny"), node.getIntProperty("nz"),
                                            node.getDoubleProperty("spacing"));
     try {
         force->setViscosity(node.getDoubleProperty("viscosity"));
         force->setDensity(node.getDoubleProperty("density"));
         force->setEquilibrium((LBFluidForce::EquilibriumType) node.getIntProperty("equilibrium"));
+        if (version >= 2)
+            force->setPrecision((LBFluidForce::Precision) node.getIntProperty("precision"));
         force->setForceGroup(node.getIntProperty("forceGroup", 0));
         force->setName(node.getStringProperty("name", force->getName()));
         force->setBodyAcceleration(getVec3(node.getChildNode("BodyAcceleration")));
@@ -108,7 +114,7 @@ void FibreIntegratorProxy::serialize(const void* object, SerializationNode& node
 }
 
 void* FibreIntegratorProxy::deserialize(const SerializationNode& node) const {
-    checkVersion("FibreIntegrator", node);
+    checkVersion("FibreIntegrator", node, 1);
     FibreIntegrator* integrator = new FibreIntegrator(node.getDoubleProperty("stepSize"));
     integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
     try {

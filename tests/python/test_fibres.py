@@ -1,5 +1,8 @@
-"""Fibres: bending forces, constraints, dry conservation laws, torsion, rigid bodies, tumbling,
-the builder's choice of forces, and trajectory output readable by mdtraj."""
+"""Fibres through the Python API: the builder's forces (bending as the gradient of its energy, the
+repulsion of eq. 18), rest shapes, a light fibre against Jeffery's orbit, the builder's choice of
+forces, errors and trajectory output readable by mdtraj. The integrator's physics (constraints,
+conservation laws, rigid bodies, torsion, the paper's tumbling periods) is tested in C++
+(tests/TestFibreIntegrator.h) on every platform."""
 
 import math
 
@@ -9,7 +12,6 @@ import pytest
 from openmm import app, unit
 
 import openmmlb
-from openmmlb import analysis
 
 
 def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt=1.0, box=400.0, rest_angle=0.0):
@@ -26,21 +28,8 @@ def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt
     return system, integrator, context, fibre
 
 
-def arc(n, diameter, curvature_angle, origin=(200.0, 200.0, 200.0)):
-    """Centres of a chain bent by the same angle at every joint, bonds exactly D long."""
-    points = [np.array(origin, dtype=float)]
-    for i in range(1, n):
-        angle = curvature_angle * (i - (n - 1) / 2)
-        points.append(points[-1] + diameter * np.array([math.cos(angle), math.sin(angle), 0.0]))
-    return np.array(points)
 
 
-def state_arrays(context, integrator):
-    state = context.getState(getPositions=True, getVelocities=True, getEnergy=True)
-    x = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
-    v = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
-    w = np.array([[a.x, a.y, a.z] for a in integrator.getAngularVelocities()])
-    return x, v, w, state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole)
 
 
 def joint_angles(x):
@@ -118,182 +107,6 @@ def test_curved_fibre_is_built_at_rest_and_relaxes_back_in_fluid(platform):
     integrator.step(1500)
     relaxed = context.getState(getPositions=True).getPositions(asNumpy=True)._value
     assert np.abs(joint_angles(relaxed) - rest).max() < 0.01 * max(rest)
-
-
-def test_straight_fibre_stays_straight_in_quiescent_fluid(platform):
-    system, fluid, integrator = openmmlb.fluid_box((40, 24, 24), tau=0.8)
-    builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_fibre(5, 6.0, (7.3, 11.6, 12.2), (1, 0.1, 0.05), 1.0, 3.75)  # off the lattice's symmetry
-    context = mm.Context(system, integrator, platform)
-    start = np.array(builder.get_positions().value_in_unit(unit.nanometer))
-    context.setPositions(builder.get_positions())
-    integrator.step(200)
-    x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-    # No force acts (fluid at rest and uniform): round-off only (the CPU platform's forces are single precision).
-    assert np.abs(x - start).max() < 1e-9 * 6.0
-    axis = (x[-1] - x[0]) / np.linalg.norm(x[-1] - x[0])
-    offsets = (x - x[0]) - np.outer((x - x[0]) @ axis, axis)
-    assert np.abs(offsets).max() < 1e-10 * 6.0
-
-
-def contact_slip(x0, x1, v, w, radii):
-    """|V_j - V_j+1| at each contact, with the mid-step bond direction (the integrator's definition)."""
-    slips = []
-    for j in range(len(x0) - 1):
-        e = (x0[j + 1] - x0[j]) + (x1[j + 1] - x1[j])
-        e /= np.linalg.norm(e)
-        left = v[j] + np.cross(w[j], radii[j] * e)
-        right = v[j + 1] + np.cross(w[j + 1], -radii[j + 1] * e)
-        slips.append(np.linalg.norm(left - right))
-    return np.array(slips)
-
-
-def test_bending_fibre_in_fluid_keeps_its_bonds_and_contacts(platform):
-    # An arc relaxing in fluid for 1000 steps: bonds within 1e-10 D, contacts slip < 1e-8 of the sphere speed.
-    D, n = 6.0, 5
-    system, fluid, integrator = openmmlb.fluid_box((40, 40, 24), tau=1.0)
-    builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_fibre(n, D, (0, 0, 0), (1, 0, 0), 1.0, 3.75)
-    context = mm.Context(system, integrator, platform)
-    context.setPositions([mm.Vec3(*p) for p in arc(n, D, 0.15, origin=(8.2, 17.3, 12.1))])
-    worst_bond = worst_slip = 0.0
-    moved = False
-    for step in range(1000):
-        x0 = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        integrator.step(1)
-        x1, v, w, _ = state_arrays(context, integrator)
-        worst_bond = max(worst_bond, np.abs(np.linalg.norm(np.diff(x1, axis=0), axis=1) - D).max() / D)
-        speed = np.abs(v).max() + 0.5 * D * np.abs(w).max()
-        worst_slip = max(worst_slip, contact_slip(x0, x1, v, w, [D / 2] * n).max() / speed)
-        moved = moved or speed > 1e-4
-    assert moved
-    assert worst_bond < 1e-10
-    assert worst_slip < 1e-8
-    # It relaxed towards straight.
-    ends = x1[-1] - x1[0]
-    assert np.linalg.norm(ends) > np.linalg.norm(arc(n, D, 0.15)[-1] - arc(n, D, 0.15)[0])
-
-
-def run_dry_flexible(platform, dt, total_time=400.0):
-    """Energy (synchronised at full steps) and angular momentum of a bent, spinning dry fibre."""
-    D, n = 8.0, 5
-    system, integrator, context, fibre = dry_scene(platform, n, dt=dt)
-    context.setPositions([mm.Vec3(*p) for p in arc(n, D, 0.05)])
-    rng = np.random.default_rng(7)
-    context.setVelocities([mm.Vec3(*u) for u in rng.normal(0, 0.002, (n, 3))])
-    integrator.setAngularVelocities([mm.Vec3(*u) for u in rng.normal(0, 0.0005, (n, 3))])
-    m = system.getParticleMass(0)._value
-    inertia = 0.4 * m * (D / 2) ** 2
-    integrator.step(1)  # the first step projects the random velocities onto the constraints
-    energies, momenta = [], []
-    for _ in range(int(total_time / dt / 10)):
-        x, v1, w1, potential = state_arrays(context, integrator)
-        integrator.step(1)
-        _, v2, w2, _ = state_arrays(context, integrator)
-        v, w = 0.5 * (v1 + v2), 0.5 * (w1 + w2)  # velocities at the full step
-        energies.append(0.5 * m * (v ** 2).sum() + 0.5 * inertia * (w ** 2).sum() + potential)
-        momenta.append((m * np.cross(x, v1)).sum(axis=0) + inertia * w1.sum(axis=0))
-        integrator.step(9)
-    return np.array(energies), np.array(momenta)
-
-
-def test_dry_flexible_fibre_conserves_energy_and_angular_momentum_as_leap_frog_allows(platform):
-    e1, l1 = run_dry_flexible(platform, 1.0)
-    e2, l2 = run_dry_flexible(platform, 0.5)
-    spread1 = np.ptp(e1) / e1.mean()
-    spread2 = np.ptp(e2) / e2.mean()
-    assert spread1 < 0.02
-    assert spread2 < spread1 / 3  # second order: halving the step quarters the energy error
-    for l in (l1, l2):
-        assert np.abs(l - l[0]).max() <= 1e-9 * np.abs(l[0]).max()
-
-
-@pytest.mark.parametrize("omega, rest_angle", [((0.0, 0.0, 0.003), 0.0), ((0.001, 0.0, 0.003), 0.0), ((0.0, 0.0, 0.003), 0.4)],
-                         ids=["tumbling", "precessing", "curved"])
-def test_dry_rigid_fibre_rotates_as_one_body(platform, omega, rest_angle):
-    # The curved body is planar, so its normal z is a principal axis and it tumbles steadily too.
-    D, n = 8.0, 5
-    system, integrator, context, fibre = dry_scene(platform, n, rigid=True, rest_angle=rest_angle)
-    start = np.array([[200.0 + D * i, 200.0, 200.0] for i in range(n)])
-    if rest_angle:
-        start = arc(n, D, rest_angle)
-        assert np.allclose(joint_angles(start), rest_angle)
-    context.setPositions([mm.Vec3(*p) for p in start])
-    # A torque-free rigid body: tumbling about z (a principal axis), or also spinning about its
-    # axis, so that the angular velocity precesses about the fixed angular momentum.
-    omega = np.array(omega)
-    centre = start.mean(axis=0)
-    context.setVelocities([mm.Vec3(*(np.array([0.001, 0.002, 0]) + np.cross(omega, p - centre))) for p in start])
-    integrator.setAngularVelocities([mm.Vec3(*omega)] * n)
-    m = system.getParticleMass(0)._value
-    inertia = 0.4 * m * (D / 2) ** 2
-    precessing = omega[0] != 0
-
-    def invariants():
-        x, v, w, _ = state_arrays(context, integrator)
-        c = x.mean(axis=0)
-        L = (m * np.cross(x - c, v - v.mean(axis=0))).sum(axis=0) + inertia * w.sum(axis=0)
-        E = 0.5 * m * (v ** 2).sum() + 0.5 * inertia * (w ** 2).sum()
-        distances = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
-        return L, E, distances, w
-
-    L0, E0, d0, _ = invariants()
-    for _ in range(10):
-        integrator.step(100)
-        L, E, d, w = invariants()
-        # Read off the state, L and E carry an O(|Omega| dt) error when Omega precesses; the
-        # integrator's own angular momentum is conserved exactly.
-        # measured: L 4.7e-4 and E 2.2e-7 (precessing), L and E 2e-14 (steady tumbling)
-        assert np.abs(L - L0).max() <= (1e-3 if precessing else 1e-12) * np.abs(L0).max()
-        assert abs(E - E0) <= (1e-6 if precessing else 1e-12) * E0
-        assert np.abs(d - d0).max() <= 1e-9 * D  # no internal deformation
-        assert np.abs(w - w[0]).max() == 0.0  # every sphere turns with the body
-    x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-    assert abs(math.degrees(math.atan2(*(x[-1] - x[0])[[1, 0]]))) > 20  # it did turn
-
-
-def test_torsion_oscillates_at_the_rotor_frequency(platform):
-    # Two spheres, relative spin about their bond: phi'' = -k_t (1/I1 + 1/I2) phi.
-    D = 8.0
-    system, integrator, context, fibre = dry_scene(platform, 2, shear=37.5 / 2.6, dt=0.05)
-    m = system.getParticleMass(0)._value
-    inertia = 0.4 * m * (D / 2) ** 2
-    k_t = fibre.torsional_stiffness
-    assert k_t == pytest.approx(37.5 / 2.6 * math.pi * (D / 2) ** 3 / 4)
-    omega_t = math.sqrt(2 * k_t / inertia)
-    integrator.setAngularVelocities([mm.Vec3(0.001, 0, 0), mm.Vec3(-0.001, 0, 0)])
-    twists = []
-    for _ in range(800):
-        integrator.step(1)
-        twists.append(integrator.getFibreTwists(0)[0])
-    twists = np.array(twists)
-    t = 0.05 * (np.arange(800) + 1)
-    crossings = t[1:][np.diff(np.sign(twists)) != 0]
-    period = 2 * np.mean(np.diff(crossings))
-    assert period == pytest.approx(2 * math.pi / omega_t, rel=2e-3)
-    assert np.abs(twists).max() == pytest.approx(0.002 / omega_t, rel=1e-2)
-
-
-def test_rigid_and_stiff_flexible_fibres_tumble_like_the_paper(platform):
-    # Case e1 (Qi 2007, section 3.2) at D = 4, R = 16 (tau = 0.8, U_w = 0.06, quadratic equilibrium).
-    # Independent bounds:
-    # - rigid: Jeffery's period with Cox's r_e = 1.24 r/sqrt(ln r) is T lambda = 31.99 in unbounded
-    #   flow, and the walls at 1.5 L can only slow the fibre; the paper's rigid-particle method gives
-    #   33.5, and +5% of it allows for D = 4 against the paper's D = 8: [31.99, 35.2] (measured 33.35);
-    # - flexible, E = 37.5: the paper's 35.16 +-5% (measured 35.53);
-    # - gap: the paper finds the flexible chain 5.0% slower than the rigid body; with an allowance of
-    #   half that for the resolution and for details of Qi's code the paper does not give, the gap
-    #   must lie in [2.5%, 7.5%] (measured 6.5%; 6.4-6.8% at D = 4-8 and tau = 1: its spheres
-    #   counter-rotate without slipping, gear modes). A flexible fibre that turns as fast as the
-    #   rigid one fails.
-    rigid, R = openmmlb.tumbling_period(platform, diameter=4.0, tau=0.8, wall_speed=0.06, rigid=True)
-    flexible, _ = openmmlb.tumbling_period(platform, diameter=4.0, tau=0.8, wall_speed=0.06, rigid=False)
-    jeffery = analysis.jeffery_period(analysis.cox_aspect_ratio(5))
-    assert jeffery == pytest.approx(31.99, abs=0.01)
-    assert R == pytest.approx(16.0)
-    assert jeffery <= rigid <= 1.05 * 33.5
-    assert 0.95 * 35.16 <= flexible <= 1.05 * 35.16
-    assert 0.025 <= flexible / rigid - 1 <= 0.075
 
 
 @pytest.mark.parametrize("ratio", [0.01, 1.0])
@@ -434,38 +247,3 @@ def test_integrator_with_fibres_round_trips_through_xml():
     assert copy.getFibreParticles(1) == [6, 7] and copy.getFibreRadii(1) == []
     assert copy.getFibreTorsionalStiffness(1) == 12.5
 
-
-def perturbed_chain(n, diameter, amplitude, seed=3, origin=200.0):
-    """A straight chain along x with random transverse kinks of the given size; bonds exactly D."""
-    rng = np.random.default_rng(seed)
-    x = np.array([[origin + i * diameter, origin, origin] for i in range(n)])
-    x[:, 1:] += rng.normal(0, amplitude, (n, 2))
-    chain = [x[0]]
-    for i in range(1, n):
-        d = x[i] - x[i - 1]
-        chain.append(chain[-1] + diameter * d / np.linalg.norm(d))
-    return np.array(chain)
-
-
-def test_long_fibre_keeps_constraints(platform):
-    # N = 50: the block-tridiagonal solve keeps bonds and contacts exact on a long, kinked chain.
-    D, n = 4.0, 50
-    system, integrator, context, fibre = dry_scene(platform, n, diameter=D, young=5.0, shear=5.0 / 2.6)
-    context.setPositions([mm.Vec3(*p) for p in perturbed_chain(n, D, 0.05 * D)])
-    for _ in range(100):
-        x0 = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        integrator.step(1)
-        x1, v, w, _ = state_arrays(context, integrator)
-    assert np.abs(np.linalg.norm(np.diff(x1, axis=0), axis=1) - D).max() < 1e-10 * D
-    speed = np.abs(v).max() + 0.5 * D * np.abs(w).max()
-    assert speed > 0
-    assert contact_slip(x0, x1, v, w, [D / 2] * n).max() < 1e-8 * speed
-
-
-def test_too_stiff_fibre_stops_with_a_message(platform):
-    # physics.md 4.1: at D = 4 the torsion mode of E = 250, G = E/2.6 has omega dt far above 2.
-    D, n = 4.0, 9
-    system, integrator, context, fibre = dry_scene(platform, n, diameter=D, young=250.0, shear=250.0 / 2.6)
-    context.setPositions([mm.Vec3(*p) for p in perturbed_chain(n, D, 0.01 * D)])
-    with pytest.raises(mm.OpenMMException, match=r"did not converge.*leap-frog needs omega dt < 2"):
-        integrator.step(3000)

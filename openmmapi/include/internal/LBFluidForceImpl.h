@@ -40,6 +40,7 @@ private:
     static void checkWallSpeeds(const LBFluidForce& force, double stepSize);
     const LBFluidForce& owner;
     OpenMM::Kernel kernel;
+    double stepSize = 0; // the LB step the relaxation time was derived from, ps
 };
 
 } // namespace OpenMMLB

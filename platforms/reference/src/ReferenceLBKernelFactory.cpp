@@ -10,15 +10,13 @@ extern "C" OPENMM_EXPORT void registerPlatforms() {
 }
 
 /*
- * Register the Reference kernels by platform name, never by dynamic_cast<ReferencePlatform*>
- * (CpuPlatform derives from ReferencePlatform, and the last registration of a name wins).
- * Until the CPU kernels exist the CPU platform runs these kernels too, registered here on purpose;
- * a CPU kernel library loaded after this one replaces them.
+ * Register the Reference kernels on the Reference platform only, found by name: CpuPlatform derives
+ * from ReferencePlatform, and the CPU platform has kernels of its own (libOpenMMLBCPU).
  */
 extern "C" OPENMM_EXPORT void registerKernelFactories() {
     for (int i = 0; i < Platform::getNumPlatforms(); i++) {
         Platform& platform = Platform::getPlatform(i);
-        if (platform.getName() == "Reference" || platform.getName() == "CPU") {
+        if (platform.getName() == "Reference") {
             ReferenceLBKernelFactory* factory = new ReferenceLBKernelFactory();
             platform.registerKernelFactory(CalcLBFluidForceKernel::Name(), factory);
             platform.registerKernelFactory(IntegrateFibreStepKernel::Name(), factory);

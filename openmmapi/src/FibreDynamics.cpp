@@ -1,4 +1,4 @@
-#include "ReferenceFibreDynamics.h"
+#include "internal/FibreDynamics.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
 #include <cmath>
@@ -209,7 +209,7 @@ FibreSolveResult OpenMMLB::updateFlexibleFibre(const vector<Vec3>& positions, co
     msg << "FibreIntegrator: the fibre constraints did not converge in " << maxIterations << " iterations (bond-length error "
         << result.bondError << ", contact slip " << result.slip << " nm/ps): the fibre bends or twists too far in one step. "
         << "This usually means an elastic mode is unstable at this step size: leap-frog needs omega dt < 2, roughly "
-        << "E < 2.7 rho_s D^2 (bending) and G < 0.5 rho_s D^2 (torsion) in lattice units (dx = dt = 1, physics.md 4.1); "
+        << "E < 2.7 rho_s D^2 (bending) and G < 0.5 rho_s D^2 (torsion) in lattice units (dx = dt = 1; docs/method.md, stiff fibres); "
         << "lower the step size or the Young's or shear modulus";
     throw OpenMMException(msg.str());
 }

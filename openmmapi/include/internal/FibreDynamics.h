@@ -1,5 +1,5 @@
-#ifndef OPENMMLB_REFERENCEFIBREDYNAMICS_H_
-#define OPENMMLB_REFERENCEFIBREDYNAMICS_H_
+#ifndef OPENMMLB_FIBREDYNAMICS_H_
+#define OPENMMLB_FIBREDYNAMICS_H_
 
 /*
  * The body updates of FibreIntegrator, one function per kind of body (Qi 2007, eqs. 19-40).

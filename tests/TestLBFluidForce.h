@@ -1,3 +1,6 @@
+#ifndef OPENMMLB_TESTLBFLUIDFORCE_H_
+#define OPENMMLB_TESTLBFLUIDFORCE_H_
+
 /*
  * The D3Q15 fluid against independent numbers: lattice moments, the exact Couette profile,
  * conservation laws, bit-identical checkpoints, XML round trip and input errors.
@@ -350,6 +353,86 @@ void testInstabilityIsReported(Platform& platform) {
     delete system;
 }
 
+/** Single-precision storage: Couette within 1e-5 of the wall speed (from rest, 30 e-folds). */
+void testSinglePrecisionCouette(Platform& platform, LBFluidForce::EquilibriumType equilibrium) {
+    const int H = 24;
+    const double U = 0.05, tau = 0.8;
+    LBFluidForce* fluid = new LBFluidForce(H, 2, 1, 1.0);
+    fluid->setViscosity(lattice::viscosityFromTau(tau));
+    fluid->setDensity(1.0);
+    fluid->setEquilibrium(equilibrium);
+    fluid->setPrecision(LBFluidForce::Single);
+    fluid->setWalls(0, Vec3(0, -U, 0), Vec3(0, U, 0));
+    System* system = fluidSystem(fluid);
+    FibreIntegrator integrator(1.0);
+    Context context(*system, integrator, platform);
+    context.setPositions(one);
+    integrator.step((int) (30.0*H*H/(PI*PI*lattice::viscosityFromTau(tau))));
+    vector<Vec3> u;
+    fluid->getVelocityField(context, u);
+    double worst = 0;
+    for (int i = 0; i < H; i++)
+        worst = max(worst, fabs(u[i*2][1] - 2*U/H*(i + 0.5 - 0.5*H)));
+    std::cout << "single-precision Couette, equilibrium " << equilibrium << ": max |u - u_exact| = " << worst/U << " U" << std::endl;
+    ASSERT(worst <= 1e-5*U);
+    delete system;
+}
+
+/** Single-precision storage: the shear-wave decay still gives the viscosity within 0.5%. */
+void testSinglePrecisionViscosity(Platform& platform) {
+    const int n = 64;
+    const double tau = 0.8, nu = lattice::viscosityFromTau(tau), k = 2*PI/n;
+    LBFluidForce* fluid = new LBFluidForce(n, 1, 1, 1.0);
+    fluid->setViscosity(nu);
+    fluid->setDensity(1.0);
+    fluid->setPrecision(LBFluidForce::Single);
+    System* system = fluidSystem(fluid);
+    FibreIntegrator integrator(1.0);
+    Context context(*system, integrator, platform);
+    context.setPositions(one);
+    vector<Vec3> u(n);
+    for (int i = 0; i < n; i++)
+        u[i] = Vec3(0, 1e-3*sin(k*(i + 0.5)), 0);
+    fluid->setVelocityField(context, u);
+    auto mode = [&]() {
+        fluid->getVelocityField(context, u);
+        double a = 0;
+        for (int i = 0; i < n; i++)
+            a += 2.0/n*u[i][1]*sin(k*(i + 0.5));
+        return a;
+    };
+    const int steps = (int) (0.25/(nu*k*k));
+    integrator.step(steps);
+    const double a1 = mode();
+    integrator.step(2*steps);
+    const double a2 = mode();
+    ASSERT_EQUAL_TOL(nu*k*k, log(a1/a2)/(2*steps), 5e-3);
+    delete system;
+}
+
+/** Single-precision storage: a periodic box keeps its mass to 1e-6 relative over 1e5 steps. */
+void testSinglePrecisionMass(Platform& platform) {
+    const int n = 8;
+    LBFluidForce* fluid = new LBFluidForce(n, n, n, 1.0);
+    fluid->setViscosity(lattice::viscosityFromTau(0.9));
+    fluid->setDensity(1.0);
+    fluid->setPrecision(LBFluidForce::Single);
+    System* system = fluidSystem(fluid);
+    FibreIntegrator integrator(1.0);
+    Context context(*system, integrator, platform);
+    context.setPositions(one);
+    vector<Vec3> u(n*n*n);
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++)
+            for (int k = 0; k < n; k++)
+                u[(i*n+j)*n+k] = Vec3(0.02*sin(2*PI*j/n), 0.015*cos(2*PI*(i+k)/n), 0.01*sin(2*PI*i/n));
+    fluid->setVelocityField(context, u);
+    const double mass0 = fluid->getTotalMass(context);
+    integrator.step(100000);
+    ASSERT_ABS_TOL(mass0, fluid->getTotalMass(context), 1e-6*mass0);
+    delete system;
+}
+
 void runTests(Platform& platform) {
     testLatticeMoments();
     for (double tau : {0.52, 0.6, 0.8, 1.0, 1.5})
@@ -363,4 +446,10 @@ void runTests(Platform& platform) {
     testSerialization();
     testBadInput(platform);
     testInstabilityIsReported(platform);
+    testSinglePrecisionCouette(platform, LBFluidForce::Linear);
+    testSinglePrecisionCouette(platform, LBFluidForce::Quadratic);
+    testSinglePrecisionViscosity(platform);
+    testSinglePrecisionMass(platform);
 }
+
+#endif

@@ -1,0 +1,153 @@
+#ifndef OPENMMLB_COMMONLBKERNELS_H_
+#define OPENMMLB_COMMONLBKERNELS_H_
+
+/*
+ * The kernels of openmm-lb as far as they do not depend on the platform: unit conversion, the
+ * bookkeeping of spheres between force and integrator, field queries, checkpoint framing and the
+ * integrator's step. A platform derives from them and supplies its fluid (createFluid) and, where it
+ * has threads, runs the fibres in parallel (forEachFibre).
+ */
+
+#include "OpenMMLBKernels.h"
+#include "internal/FibreDynamics.h"
+#include "internal/LBFluid.h"
+#include "internal/LatticeUnits.h"
+#include "openmm/Kernel.h"
+#include <functional>
+#include <memory>
+#include <vector>
+
+namespace OpenMMLB {
+
+/**
+ * The hydrodynamic wrench on one sphere during an LB step, as a linear function of the sphere's
+ * velocity (eq. 14 is linear in the boundary velocity): W = wrench - drag * (U, Omega).
+ * Units: force kJ/mol/nm, torque kJ/mol, U nm/ps, Omega 1/ps.
+ */
+struct SphereCoupling {
+    int particle;
+    /** force (0-2) and torque about the centre (3-5) that do not depend on the new velocity,
+     *  including the covering/uncovering impulses (eq. 15) of the previous step */
+    double wrench[6];
+    /** symmetric, positive semi-definite: sum over links of 6 w rho0 J^T J, J = (c, r x c) */
+    double drag[6][6];
+};
+
+class CommonCalcLBFluidForceKernel : public CalcLBFluidForceKernel {
+public:
+    CommonCalcLBFluidForceKernel(std::string name, const OpenMM::Platform& platform) : CalcLBFluidForceKernel(name, platform) {
+    }
+    void initialize(const OpenMM::System& system, const LBFluidForce& force, double stepSize, double tau);
+    double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy);
+    void getVelocityField(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& velocities);
+    void getDensityField(OpenMM::ContextImpl& context, std::vector<double>& densities);
+    void setVelocityField(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& velocities);
+    void getSolidField(OpenMM::ContextImpl& context, std::vector<int>& owners);
+    void getSphereTorques(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& torques);
+    void getTotals(OpenMM::ContextImpl& context, double& mass, OpenMM::Vec3& momentum);
+    std::string getKernelVariant(OpenMM::ContextImpl& context);
+    void copyParametersToContext(OpenMM::ContextImpl& context, const LBFluidForce& force, double tau);
+    void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream);
+    void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream);
+
+    // ---- for the integrator's kernel ----
+    /** Whether execute() adds the hydrodynamic forces of the last step (off while integrating). */
+    void setForcesReported(bool reported) {
+        forcesReported = reported;
+    }
+    /** The step size (ps) the relaxation time was derived from. */
+    double getStepSize() const {
+        return units.step();
+    }
+    /** The particle of each sphere, in the order of the LBFluidForce. */
+    const std::vector<int>& getSphereParticles() const {
+        return sphereParticles;
+    }
+    /** First half of an LB step: the move of the last step's spheres (eq. 15), the sweep, and the coupling of every sphere. */
+    void collide(OpenMM::ContextImpl& context, std::vector<SphereCoupling>& couplings);
+    /**
+     * Second half: bounce-back at walls and at spheres moving with the given velocities and spins
+     * (indexed by particle; eq. 13); the spheres' new positions in the Context are noted, and the
+     * next collide() covers and uncovers nodes for them (eq. 15).
+     */
+    void streamAndMoveSpheres(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& velocities,
+                              const std::vector<OpenMM::Vec3>& spins);
+    /** The spins of the spheres, indexed by particle (the integrator owns them; queries show them). */
+    void setSpins(const std::vector<OpenMM::Vec3>& spins);
+protected:
+    /**
+     * The platform's fluid: the sweep is the only part of the fluid that differs between platforms.
+     * @param single  whether the populations are stored in single precision
+     */
+    virtual LBFluid* createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) = 0;
+private:
+    /** The fluid parameters of a force, converted to lattice units. */
+    LBFluid::Parameters latticeParameters(const LBFluidForce& force, double tau) const;
+    /** The spheres at the Context's current positions and velocities (lattice units). */
+    std::vector<LBFluid::Sphere> spheresNow(OpenMM::ContextImpl& context) const;
+    /**
+     * Bring the solid map to the particles: after a step, move the spheres there with covering and
+     * uncovering (only at the start of the next step: allowMove); if anything else moved them, place
+     * them from scratch. Queries leave a pending move alone: between steps the map shows where the
+     * spheres were at the start of the last step.
+     */
+    void synchronizeSpheres(OpenMM::ContextImpl& context, bool allowMove);
+    LatticeUnits units;
+    LBGrid grid;
+    bool forcesReported = true;
+    std::vector<int> sphereParticles;
+    std::vector<double> sphereRadii;
+    std::vector<OpenMM::Vec3> sphereSpins; // per sphere, 1/ps
+    std::unique_ptr<LBFluid> fluid;
+    /** Where the last step moved the spheres to, with their velocities; the next step's collide() moves the map there. */
+    std::vector<LBFluid::Sphere> target;
+};
+
+class CommonIntegrateFibreStepKernel : public IntegrateFibreStepKernel {
+public:
+    CommonIntegrateFibreStepKernel(std::string name, const OpenMM::Platform& platform) : IntegrateFibreStepKernel(name, platform) {
+    }
+    void initialize(OpenMM::ContextImpl& context, const OpenMM::System& system, const FibreIntegrator& integrator,
+                    const LBFluidForce* fluid);
+    void execute(OpenMM::ContextImpl& context, const FibreIntegrator& integrator);
+    double computeKineticEnergy(OpenMM::ContextImpl& context, const FibreIntegrator& integrator);
+    void getAngularVelocities(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& angularVelocities);
+    void setAngularVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& angularVelocities);
+    void getFibreTwists(OpenMM::ContextImpl& context, int fibre, std::vector<double>& twists);
+    void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream);
+    void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream);
+    void stateChanged(OpenMM::ContextImpl& context);
+protected:
+    /** Run task(f) for every fibre f: serially here; a platform with threads runs them in parallel. */
+    virtual void forEachFibre(int count, const std::function<void(int)>& task);
+private:
+    struct Fibre {
+        std::vector<int> particles;
+        std::vector<double> radii;
+        bool rigid;
+        double torsionalStiffness;
+        std::vector<double> twist;    // per bond, rad
+        OpenMM::Vec3 angularMomentum; // rigid fibres: L about the centre of mass
+        bool angularMomentumKnown;    // false until derived from the particles' velocities
+    };
+    /** Forces of every Force but the fluid's hydrodynamic ones, at the current positions. */
+    void computeForces(OpenMM::ContextImpl& context, const FibreIntegrator& integrator);
+    /** Torsion torques of eq. 6 added to the explicit torques. */
+    void addTorsionTorques(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& torques) const;
+    /** One fibre's update; returns the surface twists the fluid sees. */
+    void updateFibre(Fibre& fibre, double dt, const std::vector<BodyTerms>& bodies, std::vector<OpenMM::Vec3>& positions,
+                     std::vector<OpenMM::Vec3>& velocities, std::vector<OpenMM::Vec3>& surfaceVelocities,
+                     std::vector<OpenMM::Vec3>& surfaceSpins);
+    std::vector<double> masses, radii;   // radius 0: not a sphere
+    std::vector<int> particleFibre;      // -1: not in a fibre
+    std::vector<Fibre> fibres;
+    std::vector<OpenMM::Vec3> angularVelocities;
+    OpenMM::Kernel fluidKernel;          // the LBFluidForce's kernel (the handle keeps it alive)
+    CommonCalcLBFluidForceKernel* fluid = NULL; // NULL without an LBFluidForce
+    double tolerance;
+    const LBFluidForce* fluidForce = NULL;
+};
+
+} // namespace OpenMMLB
+
+#endif

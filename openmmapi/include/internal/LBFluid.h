@@ -1,0 +1,228 @@
+#ifndef OPENMMLB_LBFLUID_H_
+#define OPENMMLB_LBFLUID_H_
+
+/*
+ * The D3Q15 BGK fluid with walls and resolved moving spheres, in lattice units: everything but
+ * the platform's sweep. Both platforms run this code; the Reference platform also uses its plain
+ * sweep (the readable specification), the CPU platform replaces the sweep with vectorised,
+ * threaded variants.
+ *
+ * One LB step (Qi 2007, eq. 7, with eqs. 13-15 at solids) is
+ *   moveSpheres()  the solid map at the spheres' positions after the last step: covered nodes give
+ *                  their momentum to the sphere, uncovered nodes are filled with equilibrium at the
+ *                  surface velocity and charge it (eq. 15);
+ *   sweep()        collision with forcing at every fluid node and periodic streaming, in place;
+ *   couple()       the linear response of each sphere's wrench to its velocity (eq. 14), with the
+ *                  impulses of the move;
+ *   (the integrator moves the bodies)
+ *   bounceBack()   every link that ends in a wall or a sphere bounces back from the moving
+ *                  surface (eq. 13), and the spheres take the momentum (eqs. 14, 16-17).
+ * Every population is read and written through PopulationLayout (LBLattice.h).
+ */
+
+#include "internal/LBLattice.h"
+#include <functional>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace OpenMM {
+class ThreadPool;
+}
+
+namespace OpenMMLB {
+
+class LBFluid {
+public:
+    struct Parameters {
+        double tau = 1.0;
+        bool quadratic = true;
+        /** wall velocities, lattice units: wallVelocity[axis][0 low / 1 high][component] */
+        double wallVelocity[3][2][3] = {};
+        /** body acceleration, lattice units */
+        double acceleration[3] = {0, 0, 0};
+        bool hasForce() const {
+            return acceleration[0] != 0 || acceleration[1] != 0 || acceleration[2] != 0;
+        }
+    };
+    /** A sphere in lattice units: centre in lattice coordinates (node i sits at i). */
+    struct Sphere {
+        double centre[3] = {0, 0, 0};
+        double radius = 0;
+        double velocity[3] = {0, 0, 0};
+        double angularVelocity[3] = {0, 0, 0};
+    };
+    /** Force (0-2) and torque about the centre (3-5) on a sphere during one LB step, lattice units. */
+    struct Wrench {
+        double w[6] = {0, 0, 0, 0, 0, 0};
+    };
+    /** The wrench of the coming bounce-back as a linear function of the sphere's twist xi = (U, Omega):
+     *  W = wrench - drag xi. */
+    struct Coupling {
+        double wrench[6];
+        double drag[6][6];
+    };
+    /**
+     * @param grid        the grid and which axes have walls
+     * @param parameters  the fluid parameters
+     * @param threads     threads for the passes over nodes and links (null: run them serially)
+     * @param valueSize   bytes per stored population (sets the layout's stride)
+     */
+    LBFluid(const LBGrid& grid, const Parameters& parameters, OpenMM::ThreadPool* threads, int valueSize);
+    virtual ~LBFluid();
+    const LBGrid& getGrid() const {
+        return grid;
+    }
+    const Parameters& getParameters() const {
+        return params;
+    }
+    /** Change tau, the equilibrium, the wall velocities or the body force (not which axes have walls). */
+    void setParameters(const Parameters& parameters);
+    long long getStepCount() const {
+        return stepCount;
+    }
+    virtual bool isSinglePrecision() const = 0;
+    /** Which sweep variant and passes a step runs, in words. */
+    virtual std::string describe() const;
+
+    // ---- spheres ----
+    int getNumSpheres() const {
+        return spheres.size();
+    }
+    const std::vector<Sphere>& getSpheres() const {
+        return spheres;
+    }
+    /** Put the spheres where they are without covering impulses (start of a run, or moved from outside);
+     *  nodes they leave get the fluid at rest. */
+    void placeSpheres(const std::vector<Sphere>& newSpheres);
+    /** Move the spheres to new centres (with their velocities), covering and uncovering nodes (eq. 15);
+     *  the impulses are handed to the spheres by the next couple(). */
+    void moveSpheres(const std::vector<Sphere>& newSpheres);
+    /** Change only the velocities the fluid sees for the spheres (state set from outside). */
+    void setSphereVelocities(const std::vector<Sphere>& moving);
+    /** Index of the sphere a node lies in, or -1. */
+    int getOwner(long long node) const {
+        return owner.empty() ? -1 : owner[node];
+    }
+    /** The wrench the fluid exerted on each sphere in the last step (links plus impulses). */
+    const std::vector<Wrench>& getAppliedWrenches() const {
+        return applied;
+    }
+    /** The velocity of the solid at a node inside a sphere, U + Omega x (x - R). */
+    void solidVelocity(long long node, double u[3]) const;
+
+    // ---- one LB step ----
+    /** Collision and streaming of every fluid node, in place; stops if the fluid went unstable. */
+    virtual void sweep() = 0;
+    /** The coupling of each sphere to the post-collision populations; consumes the pending impulses. */
+    virtual void couple(std::vector<Coupling>& couplings) = 0;
+    /** Bounce back every wall and sphere link, the spheres moving with the given velocities; ends the step. */
+    virtual void bounceBack(const std::vector<Sphere>& movingSpheres) = 0;
+
+    // ---- state ----
+    /** Density and velocity of a fluid node, u = (sum f c + F/2)/rho with F = rho a. */
+    virtual void nodeMoments(long long node, double& rho, double u[3]) const = 0;
+    /** Set every node to equilibrium at density 1 with velocities u (3 per node): nodeMoments() then returns u. */
+    virtual void setVelocities(const std::vector<double>& u) = 0;
+    /** Mass and momentum of the fluid nodes. */
+    virtual void totals(double& mass, double momentum[3]) const = 0;
+    void writeState(std::ostream& stream) const;
+    void readState(std::istream& stream);
+protected:
+    /**
+     * Split [0, count) into contiguous ranges, one per thread, and run body(begin, end) on each; with
+     * fewer than grain elements per thread, run it here on the whole range.
+     */
+    void forRanges(long long count, const std::function<void(long long begin, long long end)>& body,
+                   long long grain = 4096) const;
+    /** Whether a sweep over the whole grid is worth the threads. */
+    bool threadedSweep() const {
+        return numThreads() > 1 && grid.numNodes() >= 16384;
+    }
+    int numThreads() const;
+    /** Set a node to equilibrium at density rho and equilibrium velocity u (pre-collision layout). */
+    virtual void setNodeEquilibrium(long long node, double rho, const double u[3]) = 0;
+    virtual void writePopulations(std::ostream& stream) const = 0;
+    virtual void readPopulations(std::istream& stream) = 0;
+    /** Throw the error of an unstable fluid at a node. */
+    void stopUnstable(long long node, double rho, double speed) const;
+    int parity() const {
+        return (int) (stepCount & 1);
+    }
+    /** Number of solid nodes in a row (i, j) of the grid (empty without spheres). */
+    const std::vector<int>& solidRows() const {
+        return rowSolid;
+    }
+
+    /** A link from a fluid node into a wall: bounces with the constant shift 6 w c.U_wall. */
+    struct WallLink {
+        long long node;
+        long long slot[2];   // where the post-collision population is after an even sweep, and where it goes
+        double shift;
+    };
+    /** A link from a fluid node x into a sphere, with its lever arm r = (x + c/2) - R. */
+    struct SphereLink {
+        long long node;
+        long long slot[2];
+        int q;
+        double r[3];
+    };
+    /** The layout of the populations for a parity (that of the coming sweep, unless stated). */
+    PopulationLayout layout(int parity) const {
+        return PopulationLayout(grid, parity, stride);
+    }
+    LBGrid grid;
+    long long stride;
+    Parameters params;
+    long long stepCount;
+    OpenMM::ThreadPool* threads;
+    std::vector<Sphere> spheres;
+    std::vector<int> owner;               // per node; empty (all fluid) when there are no spheres
+    std::vector<WallLink> wallLinks;
+    std::vector<double> wallBuffer;       // the bounced values, between the read and the write pass
+    std::vector<SphereLink> sphereLinks;  // grouped by sphere
+    std::vector<int> sphereLinkStart;     // links of sphere s: [sphereLinkStart[s], sphereLinkStart[s+1])
+    std::vector<Wrench> pending, applied;
+private:
+    void buildWallLinks();
+    void buildSphereLinks();
+    /** The solid map of a set of spheres over the nodes they may touch; returns the nodes it set. */
+    void mapSpheres(const std::vector<Sphere>& s, std::vector<long long>& touched);
+    void updateSolidMap(const std::vector<Sphere>& newSpheres, bool impulses);
+    /** Displacement x - R along one axis, by minimum image on periodic axes. */
+    double separation(int axis, double x, double R) const;
+    double nodeDensity(long long node) const;
+    std::vector<int> mapScratch;          // per node: the new owner while the map is rebuilt, else -1
+    std::vector<long long> solidNodes;    // the solid nodes, ascending
+    std::vector<int> rowSolid;
+};
+
+/**
+ * The populations of one precision, with the plain sweep that is the readable specification of
+ * the scheme: one node at a time, D3Q15.h's formulas, every location from PopulationLayout.
+ */
+template <class Real>
+class LBFluidT : public LBFluid {
+public:
+    LBFluidT(const LBGrid& grid, const Parameters& parameters, OpenMM::ThreadPool* threads);
+    ~LBFluidT();
+    bool isSinglePrecision() const {
+        return sizeof(Real) == sizeof(float);
+    }
+    void sweep();
+    void couple(std::vector<Coupling>& couplings);
+    void bounceBack(const std::vector<Sphere>& movingSpheres);
+    void nodeMoments(long long node, double& rho, double u[3]) const;
+    void setVelocities(const std::vector<double>& u);
+    void totals(double& mass, double momentum[3]) const;
+protected:
+    void setNodeEquilibrium(long long node, double rho, const double u[3]);
+    void writePopulations(std::ostream& stream) const;
+    void readPopulations(std::istream& stream);
+    /** 15 arrays of zero-centred populations, g[q*stride + node] (64-byte aligned). */
+    Real* g;
+};
+
+} // namespace OpenMMLB
+
+#endif

@@ -1,0 +1,641 @@
+#include "internal/CommonLBKernels.h"
+#include "internal/LBFluidForceImpl.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/internal/ContextImpl.h"
+#include "ReferencePlatform.h"
+#include <algorithm>
+#include <cmath>
+#include <istream>
+#include <ostream>
+#include <sstream>
+
+using namespace OpenMMLB;
+using namespace OpenMM;
+using namespace std;
+
+static ReferencePlatform::PlatformData& platformData(ContextImpl& context) {
+    return *reinterpret_cast<ReferencePlatform::PlatformData*>(context.getPlatformData());
+}
+
+// ---- checkpoint framing --------------------------------------------------------------------------
+
+static void writeString(ostream& stream, const string& text) {
+    const int length = text.size();
+    stream.write((const char*) &length, sizeof(length));
+    stream.write(text.data(), length);
+}
+
+static string readString(istream& stream) {
+    int length = 0;
+    stream.read((char*) &length, sizeof(length));
+    if (!stream || length < 0 || length > 1000)
+        return "";
+    string text(length, ' ');
+    stream.read(&text[0], length);
+    return text;
+}
+
+/** Each section of a checkpoint starts with its name, its version and the platform that wrote it. */
+static void writeSectionHeader(ostream& stream, const string& section, int version, const Platform& platform) {
+    writeString(stream, section);
+    stream.write((const char*) &version, sizeof(version));
+    writeString(stream, platform.getName());
+}
+
+static void readSectionHeader(istream& stream, const string& section, int version, const Platform& platform) {
+    const string name = readString(stream);
+    int stored = 0;
+    stream.read((char*) &stored, sizeof(stored));
+    const string from = readString(stream);
+    if (name != section || stored != version) {
+        stringstream msg;
+        msg << section << ": the checkpoint does not hold a version " << version << " '" << section
+            << "' section here (found '" << name << "', version " << stored << "); it was written by another version of openmm-lb";
+        throw OpenMMException(msg.str());
+    }
+    if (from != platform.getName())
+        throw OpenMMException(section + ": the checkpoint was written on the " + from + " platform; this Context runs on " +
+                              platform.getName() + ". Load it into a Context on the same platform");
+}
+
+// ---- the fluid -------------------------------------------------------------------------------
+
+LBFluid::Parameters CommonCalcLBFluidForceKernel::latticeParameters(const LBFluidForce& force, double tau) const {
+    LBFluid::Parameters p;
+    p.tau = tau;
+    p.quadratic = (force.getEquilibrium() == LBFluidForce::Quadratic);
+    for (int axis = 0; axis < 3; axis++) {
+        Vec3 low, high;
+        force.getWallVelocities(axis, low, high);
+        for (int d = 0; d < 3; d++) {
+            p.wallVelocity[axis][0][d] = low[d]/units.velocity();
+            p.wallVelocity[axis][1][d] = high[d]/units.velocity();
+        }
+    }
+    const Vec3 a = force.getBodyAcceleration();
+    for (int d = 0; d < 3; d++)
+        p.acceleration[d] = a[d]/units.acceleration();
+    return p;
+}
+
+void CommonCalcLBFluidForceKernel::initialize(const System& system, const LBFluidForce& force, double stepSize, double tau) {
+    units = LatticeUnits(force.getSpacing(), stepSize, force.getDensity());
+    force.getGridSize(grid.n[0], grid.n[1], grid.n[2]);
+    for (int axis = 0; axis < 3; axis++)
+        grid.walls[axis] = force.hasWalls(axis);
+    sphereParticles.resize(force.getNumSpheres());
+    sphereRadii.resize(force.getNumSpheres());
+    for (int s = 0; s < force.getNumSpheres(); s++)
+        force.getSphereParameters(s, sphereParticles[s], sphereRadii[s]);
+    sphereSpins.assign(sphereParticles.size(), Vec3());
+    fluid.reset(createFluid(grid, latticeParameters(force, tau), force.getPrecision() == LBFluidForce::Single));
+}
+
+vector<LBFluid::Sphere> CommonCalcLBFluidForceKernel::spheresNow(ContextImpl& context) const {
+    // Node i sits at (i + 1/2) dx: lattice coordinate = position/dx - 1/2.
+    const vector<Vec3>& positions = *platformData(context).positions;
+    const vector<Vec3>& velocities = *platformData(context).velocities;
+    vector<LBFluid::Sphere> spheres(sphereParticles.size());
+    for (size_t s = 0; s < spheres.size(); s++) {
+        const int p = sphereParticles[s];
+        spheres[s].radius = sphereRadii[s]/units.spacing();
+        for (int d = 0; d < 3; d++) {
+            spheres[s].centre[d] = positions[p][d]/units.spacing() - 0.5;
+            spheres[s].velocity[d] = velocities[p][d]/units.velocity();
+            spheres[s].angularVelocity[d] = sphereSpins[s][d]*units.step();
+        }
+    }
+    return spheres;
+}
+
+static bool sameCentres(const vector<LBFluid::Sphere>& a, const vector<LBFluid::Sphere>& b) {
+    if (a.size() != b.size())
+        return false;
+    for (size_t s = 0; s < a.size(); s++)
+        for (int d = 0; d < 3; d++)
+            if (a[s].centre[d] != b[s].centre[d])
+                return false;
+    return true;
+}
+
+void CommonCalcLBFluidForceKernel::synchronizeSpheres(ContextImpl& context, bool allowMove) {
+    if (sphereParticles.empty())
+        return;
+    const vector<LBFluid::Sphere> now = spheresNow(context);
+    if (sameCentres(now, target)) {
+        // The last step moved the spheres here; the move of the solid map (with its covering
+        // impulses, eq. 15) is the first thing of the next step, so that fluid plus spheres hold
+        // their momentum at every step's end.
+        if (allowMove) {
+            fluid->moveSpheres(target);
+            target.clear();
+        }
+        else
+            fluid->setSphereVelocities(now);
+        return;
+    }
+    target.clear();
+    if (!sameCentres(now, fluid->getSpheres()))
+        fluid->placeSpheres(now); // first step, or setPositions(): no covering impulses
+    else
+        fluid->setSphereVelocities(now);
+}
+
+double CommonCalcLBFluidForceKernel::execute(ContextImpl& context, bool includeForces, bool includeEnergy) {
+    // Report the hydrodynamic force of the last step; the fluid itself never advances here.
+    if (!includeForces || !forcesReported || fluid->getNumSpheres() != (int) sphereParticles.size())
+        return 0.0;
+    vector<Vec3>& forces = *platformData(context).forces;
+    const vector<LBFluid::Wrench>& applied = fluid->getAppliedWrenches();
+    for (size_t s = 0; s < sphereParticles.size(); s++)
+        forces[sphereParticles[s]] += Vec3(applied[s].w[0], applied[s].w[1], applied[s].w[2])*units.force();
+    return 0.0;
+}
+
+void CommonCalcLBFluidForceKernel::collide(ContextImpl& context, vector<SphereCoupling>& couplings) {
+    synchronizeSpheres(context, true);
+    fluid->sweep();
+    vector<LBFluid::Coupling> lattice;
+    fluid->couple(lattice);
+    // Lattice wrench -> OpenMM units; W = -drag xi with xi_lattice = (U dt/dx, Omega dt).
+    const double uf = units.force(), dx = units.spacing(), dt = units.step();
+    const double wrenchScale[2] = {uf, uf*dx};
+    const double dragScale[2][2] = {{uf*dt/dx, uf*dt}, {uf*dt, uf*dx*dt}};
+    couplings.resize(lattice.size());
+    for (size_t s = 0; s < lattice.size(); s++) {
+        couplings[s].particle = sphereParticles[s];
+        for (int a = 0; a < 6; a++) {
+            couplings[s].wrench[a] = lattice[s].wrench[a]*wrenchScale[a/3];
+            for (int b = 0; b < 6; b++)
+                couplings[s].drag[a][b] = lattice[s].drag[a][b]*dragScale[a/3][b/3];
+        }
+    }
+}
+
+void CommonCalcLBFluidForceKernel::streamAndMoveSpheres(ContextImpl& context, const vector<Vec3>& velocities, const vector<Vec3>& spins) {
+    // Bounce back with the spheres where they were, moving at their new velocities ...
+    vector<LBFluid::Sphere> moving = fluid->getSpheres();
+    for (size_t s = 0; s < moving.size(); s++) {
+        sphereSpins[s] = spins[sphereParticles[s]];
+        for (int d = 0; d < 3; d++) {
+            moving[s].velocity[d] = velocities[sphereParticles[s]][d]/units.velocity();
+            moving[s].angularVelocity[d] = spins[sphereParticles[s]][d]*units.step();
+        }
+    }
+    fluid->bounceBack(moving);
+    if (sphereParticles.empty())
+        return;
+    // ... then note where the integrator put them: the next step covers and uncovers nodes accordingly.
+    vector<LBFluid::Sphere> moved = spheresNow(context);
+    for (size_t s = 0; s < moved.size(); s++) {
+        double shift2 = 0;
+        for (int d = 0; d < 3; d++) {
+            moved[s].velocity[d] = moving[s].velocity[d];
+            double shift = moved[s].centre[d] - moving[s].centre[d];
+            if (!grid.walls[d])
+                shift -= grid.n[d]*floor(shift/grid.n[d] + 0.5);
+            shift2 += shift*shift;
+        }
+        if (!(shift2 <= 1.0)) {
+            stringstream msg;
+            msg << "LBFluidForce: the sphere of particle " << sphereParticles[s] << " moved " << sqrt(shift2)*units.spacing()
+                << " nm in one step, more than the lattice spacing " << units.spacing()
+                << " nm; the method needs spheres to move less than one node per step. Lower the step size, or check the forces on it";
+            throw OpenMMException(msg.str());
+        }
+    }
+    target = moved;
+}
+
+void CommonCalcLBFluidForceKernel::setSpins(const vector<Vec3>& spins) {
+    for (size_t s = 0; s < sphereParticles.size(); s++)
+        sphereSpins[s] = spins[sphereParticles[s]];
+}
+
+void CommonCalcLBFluidForceKernel::getVelocityField(ContextImpl& context, vector<Vec3>& velocities) {
+    synchronizeSpheres(context, false);
+    velocities.resize(grid.numNodes());
+    for (long long node = 0; node < grid.numNodes(); node++) {
+        double rho, u[3];
+        if (fluid->getOwner(node) >= 0)
+            fluid->solidVelocity(node, u);
+        else
+            fluid->nodeMoments(node, rho, u);
+        velocities[node] = Vec3(u[0], u[1], u[2])*units.velocity();
+    }
+}
+
+void CommonCalcLBFluidForceKernel::getDensityField(ContextImpl& context, vector<double>& densities) {
+    synchronizeSpheres(context, false);
+    densities.resize(grid.numNodes());
+    for (long long node = 0; node < grid.numNodes(); node++) {
+        double rho = 0, u[3];
+        if (fluid->getOwner(node) < 0)
+            fluid->nodeMoments(node, rho, u);
+        densities[node] = rho*units.density();
+    }
+}
+
+void CommonCalcLBFluidForceKernel::getSolidField(ContextImpl& context, vector<int>& owners) {
+    synchronizeSpheres(context, false);
+    owners.resize(grid.numNodes());
+    for (long long node = 0; node < grid.numNodes(); node++)
+        owners[node] = fluid->getOwner(node);
+}
+
+void CommonCalcLBFluidForceKernel::getSphereTorques(ContextImpl& context, vector<Vec3>& torques) {
+    torques.assign(sphereParticles.size(), Vec3());
+    if (fluid->getNumSpheres() != (int) sphereParticles.size())
+        return;
+    const vector<LBFluid::Wrench>& applied = fluid->getAppliedWrenches();
+    for (size_t s = 0; s < sphereParticles.size(); s++)
+        torques[s] = Vec3(applied[s].w[3], applied[s].w[4], applied[s].w[5])*(units.force()*units.spacing());
+}
+
+void CommonCalcLBFluidForceKernel::setVelocityField(ContextImpl& context, const vector<Vec3>& velocities) {
+    vector<double> u(3*velocities.size());
+    for (size_t node = 0; node < velocities.size(); node++)
+        for (int d = 0; d < 3; d++)
+            u[3*node+d] = velocities[node][d]/units.velocity();
+    fluid->setVelocities(u);
+}
+
+void CommonCalcLBFluidForceKernel::getTotals(ContextImpl& context, double& mass, Vec3& momentum) {
+    synchronizeSpheres(context, false);
+    double m, p[3];
+    fluid->totals(m, p);
+    mass = m*units.mass();
+    momentum = Vec3(p[0], p[1], p[2])*units.momentum();
+}
+
+string CommonCalcLBFluidForceKernel::getKernelVariant(ContextImpl& context) {
+    synchronizeSpheres(context, false);
+    return getPlatform().getName() + " platform: " + fluid->describe();
+}
+
+void CommonCalcLBFluidForceKernel::copyParametersToContext(ContextImpl& context, const LBFluidForce& force, double tau) {
+    int n[3];
+    force.getGridSize(n[0], n[1], n[2]);
+    if (n[0] != grid.n[0] || n[1] != grid.n[1] || n[2] != grid.n[2] || force.getSpacing() != units.spacing() ||
+            force.getDensity() != units.density())
+        throw OpenMMException("LBFluidForce::updateParametersInContext: the grid, the spacing or the density has changed; "
+                              "these are fixed when the Context is created (create a new Context, or call reinitialize())");
+    if ((force.getPrecision() == LBFluidForce::Single) != fluid->isSinglePrecision())
+        throw OpenMMException("LBFluidForce::updateParametersInContext: the precision has changed; it is fixed when the Context "
+                              "is created (call reinitialize())");
+    for (int axis = 0; axis < 3; axis++)
+        if (force.hasWalls(axis) != grid.walls[axis]) {
+            stringstream msg;
+            msg << "LBFluidForce::updateParametersInContext: walls were " << (grid.walls[axis] ? "removed from" : "added to")
+                << " axis " << axis << "; which axes have walls is fixed when the Context is created (call reinitialize())";
+            throw OpenMMException(msg.str());
+        }
+    if (force.getNumSpheres() != (int) sphereParticles.size())
+        throw OpenMMException("LBFluidForce::updateParametersInContext: the number of spheres has changed; spheres are fixed when the Context is created");
+    for (int s = 0; s < force.getNumSpheres(); s++) {
+        int particle;
+        double radius;
+        force.getSphereParameters(s, particle, radius);
+        if (particle != sphereParticles[s] || radius != sphereRadii[s])
+            throw OpenMMException("LBFluidForce::updateParametersInContext: a sphere's particle or radius has changed; spheres are fixed when the Context is created");
+    }
+    fluid->setParameters(latticeParameters(force, tau));
+}
+
+void CommonCalcLBFluidForceKernel::createCheckpoint(ContextImpl& context, ostream& stream) {
+    writeSectionHeader(stream, "LBFluidForce", 2, getPlatform());
+    fluid->writeState(stream);
+    stream.write((const char*) sphereSpins.data(), sizeof(Vec3)*sphereSpins.size());
+    const long long size = target.size();
+    stream.write((const char*) &size, sizeof(size));
+    stream.write((const char*) target.data(), sizeof(LBFluid::Sphere)*target.size());
+}
+
+void CommonCalcLBFluidForceKernel::loadCheckpoint(ContextImpl& context, istream& stream) {
+    readSectionHeader(stream, "LBFluidForce", 2, getPlatform());
+    fluid->readState(stream);
+    stream.read((char*) sphereSpins.data(), sizeof(Vec3)*sphereSpins.size());
+    long long size = 0;
+    stream.read((char*) &size, sizeof(size));
+    target.resize(size);
+    stream.read((char*) target.data(), sizeof(LBFluid::Sphere)*target.size());
+}
+
+// ---- the integrator --------------------------------------------------------------------------
+
+void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const System& system, const FibreIntegrator& integrator,
+                                                const LBFluidForce* fluidForce) {
+    const int numParticles = system.getNumParticles();
+    masses.resize(numParticles);
+    radii.assign(numParticles, 0.0);
+    particleFibre.assign(numParticles, -1);
+    angularVelocities.assign(numParticles, Vec3());
+    tolerance = integrator.getConstraintTolerance();
+    for (int i = 0; i < numParticles; i++)
+        masses[i] = system.getParticleMass(i);
+    fluid = NULL;
+    if (fluidForce != NULL) {
+        for (ForceImpl* impl : context.getForceImpls()) {
+            LBFluidForceImpl* fluidImpl = dynamic_cast<LBFluidForceImpl*>(impl);
+            if (fluidImpl != NULL && &fluidImpl->getOwner() == fluidForce) {
+                fluidKernel = fluidImpl->getKernel();
+                fluid = &fluidKernel.getAs<CommonCalcLBFluidForceKernel>();
+            }
+        }
+        if (fluid == NULL)
+            throw OpenMMException("FibreIntegrator: the LBFluidForce of the System has no kernel in this Context");
+        for (int s = 0; s < fluidForce->getNumSpheres(); s++) {
+            int particle;
+            double radius;
+            fluidForce->getSphereParameters(s, particle, radius);
+            radii[particle] = radius;
+        }
+    }
+    this->fluidForce = fluidForce;
+    fibres.clear();
+    for (int f = 0; f < integrator.getNumFibres(); f++) {
+        Fibre fibre;
+        fibre.particles = integrator.getFibreParticles(f);
+        fibre.rigid = integrator.getFibreRigid(f);
+        fibre.torsionalStiffness = integrator.getFibreTorsionalStiffness(f);
+        fibre.twist.assign(fibre.particles.size()-1, 0.0);
+        fibre.angularMomentumKnown = false;
+        const vector<double>& given = integrator.getFibreRadii(f);
+        for (size_t i = 0; i < fibre.particles.size(); i++) {
+            const int p = fibre.particles[i];
+            if (p >= numParticles) {
+                stringstream msg;
+                msg << "FibreIntegrator: fibre " << f << " names particle " << p << ", but the System has " << numParticles << " particles";
+                throw OpenMMException(msg.str());
+            }
+            if (masses[p] == 0.0) {
+                stringstream msg;
+                msg << "FibreIntegrator: particle " << p << " of fibre " << f << " is massless; fibre spheres need a mass";
+                throw OpenMMException(msg.str());
+            }
+            if (!given.empty()) {
+                if (radii[p] != 0.0 && fabs(radii[p] - given[i]) > 1e-12*given[i]) {
+                    stringstream msg;
+                    msg << "FibreIntegrator: fibre " << f << " gives particle " << p << " radius " << given[i]
+                        << " nm, but its sphere in the LBFluidForce has radius " << radii[p] << " nm";
+                    throw OpenMMException(msg.str());
+                }
+                radii[p] = given[i];
+            }
+            if (radii[p] == 0.0) {
+                stringstream msg;
+                msg << "FibreIntegrator: particle " << p << " of fibre " << f
+                    << " has no radius: make it a sphere with LBFluidForce.addSphere, or give radii to addFibre";
+                throw OpenMMException(msg.str());
+            }
+            fibre.radii.push_back(radii[p]);
+            particleFibre[p] = f;
+        }
+        fibres.push_back(fibre);
+    }
+}
+
+void CommonIntegrateFibreStepKernel::computeForces(ContextImpl& context, const FibreIntegrator& integrator) {
+    const System& system = context.getSystem();
+    bool otherForces = false;
+    for (int i = 0; i < system.getNumForces(); i++)
+        if (&system.getForce(i) != fluidForce && (integrator.getIntegrationForceGroups() & (1 << system.getForce(i).getForceGroup())) != 0)
+            otherForces = true;
+    if (!otherForces) {
+        // Only the fluid acts (its forces come from collide()): nothing to compute, and a platform's
+        // force pass (threads, buffers) would cost more than a small fluid's whole step.
+        vector<Vec3>& forces = *platformData(context).forces;
+        fill(forces.begin(), forces.end(), Vec3());
+        return;
+    }
+    if (fluid != NULL)
+        fluid->setForcesReported(false);
+    try {
+        context.updateContextState();
+        context.calcForcesAndEnergy(true, false, integrator.getIntegrationForceGroups());
+    }
+    catch (...) {
+        if (fluid != NULL)
+            fluid->setForcesReported(true);
+        throw;
+    }
+    if (fluid != NULL)
+        fluid->setForcesReported(true);
+}
+
+void CommonIntegrateFibreStepKernel::addTorsionTorques(const vector<Vec3>& positions, vector<Vec3>& torques) const {
+    // Eq. 6: sphere j+1 gets -k_t (phi_j - phi0) e_j, sphere j the opposite (phi0 = 0).
+    for (const Fibre& fibre : fibres) {
+        if (fibre.rigid || fibre.torsionalStiffness == 0.0)
+            continue;
+        for (size_t j = 0; j+1 < fibre.particles.size(); j++) {
+            const int a = fibre.particles[j], b = fibre.particles[j+1];
+            Vec3 e = positions[b] - positions[a];
+            e /= sqrt(e.dot(e));
+            const Vec3 torque = e*(fibre.torsionalStiffness*fibre.twist[j]);
+            torques[b] -= torque;
+            torques[a] += torque;
+        }
+    }
+}
+
+void CommonIntegrateFibreStepKernel::forEachFibre(int count, const function<void(int)>& task) {
+    for (int f = 0; f < count; f++)
+        task(f);
+}
+
+void CommonIntegrateFibreStepKernel::updateFibre(Fibre& fibre, double dt, const vector<BodyTerms>& bodies, vector<Vec3>& positions,
+                                                 vector<Vec3>& velocities, vector<Vec3>& surfaceVelocities, vector<Vec3>& surfaceSpins) {
+    const int N = fibre.particles.size();
+    vector<Vec3> R(N);
+    vector<BodyTerms> fb(N);
+    vector<Twist> old(N), next;
+    for (int k = 0; k < N; k++) {
+        const int p = fibre.particles[k];
+        R[k] = positions[p];
+        fb[k] = bodies[p];
+        old[k] = Twist{velocities[p], angularVelocities[p]};
+    }
+    if (fibre.rigid) {
+        vector<Vec3> v(N), spins(N);
+        for (int k = 0; k < N; k++) {
+            v[k] = old[k].U;
+            spins[k] = old[k].Omega;
+        }
+        if (!fibre.angularMomentumKnown) {
+            fibre.angularMomentum = rigidAngularMomentum(R, v, spins, fb);
+            fibre.angularMomentumKnown = true;
+        }
+        updateRigidFibre(R, fb, fibre.angularMomentum, dt, v, next);
+        for (int k = 0; k < N; k++) {
+            const int p = fibre.particles[k];
+            positions[p] = R[k];
+            velocities[p] = v[k];
+            angularVelocities[p] = next[k].Omega;
+            surfaceVelocities[p] = next[k].U;
+            surfaceSpins[p] = next[k].Omega;
+        }
+        return;
+    }
+    for (int j = 0; j+1 < N; j++) {
+        const Vec3 d = R[j+1] - R[j];
+        const double D = fibre.radii[j] + fibre.radii[j+1], length = sqrt(d.dot(d));
+        if (fabs(length - D) > 1e-6*D) {
+            stringstream msg;
+            msg << "FibreIntegrator: bond " << j << " (particles " << fibre.particles[j] << ", " << fibre.particles[j+1]
+                << ") is " << length << " nm long, but the spheres' radii add up to " << D
+                << " nm; fibre spheres must touch (place them at distance a_i + a_j)";
+            throw OpenMMException(msg.str());
+        }
+    }
+    vector<Vec3> midBonds;
+    updateFlexibleFibre(R, fibre.radii, fb, old, dt, tolerance, next, midBonds);
+    for (int k = 0; k < N; k++) {
+        const int p = fibre.particles[k];
+        velocities[p] = next[k].U;
+        angularVelocities[p] = next[k].Omega;
+        positions[p] += velocities[p]*dt;
+        surfaceVelocities[p] = next[k].U;
+        surfaceSpins[p] = next[k].Omega;
+    }
+    // The twist of each bond grows with the relative spin about its mid-step direction (eq. 6).
+    if (fibre.torsionalStiffness != 0.0)
+        for (int j = 0; j+1 < N; j++)
+            fibre.twist[j] += dt*(next[j+1].Omega - next[j].Omega).dot(midBonds[j]);
+}
+
+void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIntegrator& integrator) {
+    const double dt = integrator.getStepSize();
+    if (fluid != NULL && dt != fluid->getStepSize()) {
+        stringstream msg;
+        msg << "FibreIntegrator: the step size was changed from " << fluid->getStepSize() << " ps to " << dt
+            << " ps after the Context was created, but the fluid's relaxation time was derived from the old step; "
+            << "call context.reinitialize(True) after changing the step size";
+        throw OpenMMException(msg.str());
+    }
+    computeForces(context, integrator);
+    ReferencePlatform::PlatformData& data = platformData(context);
+    vector<Vec3>& positions = *data.positions;
+    vector<Vec3>& velocities = *data.velocities;
+    const vector<Vec3>& forces = *data.forces;
+    const int numParticles = positions.size();
+
+    // Explicit wrench and implicit drag of every particle.
+    vector<BodyTerms> bodies(numParticles);
+    vector<Vec3> torques(numParticles);
+    addTorsionTorques(positions, torques);
+    for (int i = 0; i < numParticles; i++) {
+        bodies[i].mass = masses[i];
+        bodies[i].inertia = 0.4*masses[i]*radii[i]*radii[i];
+        for (int d = 0; d < 3; d++) {
+            bodies[i].wrench[d] = forces[i][d];
+            bodies[i].wrench[3+d] = torques[i][d];
+        }
+    }
+    if (fluid != NULL) {
+        vector<SphereCoupling> couplings;
+        fluid->collide(context, couplings);
+        for (const SphereCoupling& c : couplings) {
+            BodyTerms& b = bodies[c.particle];
+            for (int a = 0; a < 6; a++) {
+                b.wrench[a] += c.wrench[a];
+                for (int k = 0; k < 6; k++)
+                    b.drag.m[a][k] += c.drag[a][k];
+            }
+        }
+    }
+    // What the fluid sees: the new surface twist of every sphere (zero for fixed ones).
+    vector<Vec3> surfaceVelocities(numParticles), surfaceSpins(numParticles);
+
+    // Particles outside fibres: leap-frog (eqs. 25-26), spheres also turn (eq. 20).
+    for (int i = 0; i < numParticles; i++) {
+        if (particleFibre[i] >= 0)
+            continue;
+        if (masses[i] == 0.0) {
+            angularVelocities[i] = Vec3();
+            continue; // fixed
+        }
+        const BodyTerms& b = bodies[i];
+        if (radii[i] > 0.0) {
+            const Twist next = updateFreeSphere(b, Twist{velocities[i], angularVelocities[i]}, dt);
+            velocities[i] = next.U;
+            angularVelocities[i] = next.Omega;
+        }
+        else
+            velocities[i] += Vec3(b.wrench[0], b.wrench[1], b.wrench[2])*(dt/masses[i]);
+        positions[i] += velocities[i]*dt;
+        surfaceVelocities[i] = velocities[i];
+        surfaceSpins[i] = angularVelocities[i];
+    }
+
+    // Fibres are independent of each other: each updates only its own particles.
+    forEachFibre(fibres.size(), [&](int f) {
+        updateFibre(fibres[f], dt, bodies, positions, velocities, surfaceVelocities, surfaceSpins);
+    });
+    if (fluid != NULL)
+        fluid->streamAndMoveSpheres(context, surfaceVelocities, surfaceSpins);
+    data.time += dt;
+    data.stepCount++;
+}
+
+double CommonIntegrateFibreStepKernel::computeKineticEnergy(ContextImpl& context, const FibreIntegrator& integrator) {
+    // Translation at the full step, v(t) = v(t-dt/2) + (dt/2) F(t)/m (exact for free particles),
+    // plus the spin energy (1/2) I omega^2 of every sphere at the half step.
+    ReferencePlatform::PlatformData& data = platformData(context);
+    const vector<Vec3>& velocities = *data.velocities;
+    const vector<Vec3>& forces = *data.forces;
+    const double dt = integrator.getStepSize();
+    double energy = 0.0;
+    for (size_t i = 0; i < velocities.size(); i++)
+        if (masses[i] != 0.0) {
+            const Vec3 v = velocities[i] + forces[i]*(0.5*dt/masses[i]);
+            energy += 0.5*masses[i]*v.dot(v) + 0.5*0.4*masses[i]*radii[i]*radii[i]*angularVelocities[i].dot(angularVelocities[i]);
+        }
+    return energy;
+}
+
+void CommonIntegrateFibreStepKernel::getAngularVelocities(ContextImpl& context, vector<Vec3>& result) {
+    result = angularVelocities;
+}
+
+void CommonIntegrateFibreStepKernel::setAngularVelocities(ContextImpl& context, const vector<Vec3>& values) {
+    for (size_t i = 0; i < values.size(); i++)
+        angularVelocities[i] = (masses[i] == 0.0 || radii[i] == 0.0 ? Vec3() : values[i]);
+    if (fluid != NULL)
+        fluid->setSpins(angularVelocities);
+}
+
+void CommonIntegrateFibreStepKernel::stateChanged(ContextImpl& context) {
+    for (Fibre& fibre : fibres)
+        fibre.angularMomentumKnown = false;
+}
+
+void CommonIntegrateFibreStepKernel::getFibreTwists(ContextImpl& context, int fibre, vector<double>& twists) {
+    twists = fibres[fibre].twist;
+}
+
+void CommonIntegrateFibreStepKernel::createCheckpoint(ContextImpl& context, ostream& stream) {
+    writeSectionHeader(stream, "FibreIntegrator", 2, getPlatform());
+    stream.write((const char*) angularVelocities.data(), sizeof(Vec3)*angularVelocities.size());
+    for (const Fibre& fibre : fibres) {
+        stream.write((const char*) fibre.twist.data(), sizeof(double)*fibre.twist.size());
+        stream.write((const char*) &fibre.angularMomentum, sizeof(Vec3));
+        stream.write((const char*) &fibre.angularMomentumKnown, sizeof(bool));
+    }
+    if (fluid != NULL)
+        fluid->createCheckpoint(context, stream);
+}
+
+void CommonIntegrateFibreStepKernel::loadCheckpoint(ContextImpl& context, istream& stream) {
+    readSectionHeader(stream, "FibreIntegrator", 2, getPlatform());
+    stream.read((char*) angularVelocities.data(), sizeof(Vec3)*angularVelocities.size());
+    for (Fibre& fibre : fibres) {
+        stream.read((char*) fibre.twist.data(), sizeof(double)*fibre.twist.size());
+        stream.read((char*) &fibre.angularMomentum, sizeof(Vec3));
+        stream.read((char*) &fibre.angularMomentumKnown, sizeof(bool));
+    }
+    if (fluid != NULL) {
+        fluid->loadCheckpoint(context, stream);
+        fluid->setSpins(angularVelocities);
+    }
+}

@@ -1,0 +1,37 @@
+#include "CpuLBKernels.h"
+#include "CpuLBFluid.h"
+#include "openmm/internal/ThreadPool.h"
+#include <exception>
+
+using namespace OpenMMLB;
+using namespace std;
+
+LBFluid* CpuCalcLBFluidForceKernel::createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) {
+    if (single)
+        return new CpuLBFluid<float>(grid, parameters, threads);
+    return new CpuLBFluid<double>(grid, parameters, threads);
+}
+
+void CpuIntegrateFibreStepKernel::forEachFibre(int count, const function<void(int)>& task) {
+    // Fibres in turn, one thread each; an error (an unstable fibre) is rethrown after all have finished.
+    const int T = threads.getNumThreads();
+    if (T == 1 || count < 2) {
+        CommonIntegrateFibreStepKernel::forEachFibre(count, task);
+        return;
+    }
+    vector<exception_ptr> errors(count);
+    threads.execute([&](OpenMM::ThreadPool&, int t) {
+        for (int f = t; f < count; f += T) {
+            try {
+                task(f);
+            }
+            catch (...) {
+                errors[f] = current_exception();
+            }
+        }
+    });
+    threads.waitForThreads();
+    for (const exception_ptr& error : errors)
+        if (error)
+            rethrow_exception(error);
+}
