@@ -1,19 +1,35 @@
-"""Whole-step throughput of the fluid, in million lattice updates per second (MLUPS), next to the
-machine's memory bandwidth measured in the same run.
+"""Whole-step throughput of the fluid in million lattice updates per second (MLUPS), next to the
+machine's memory bandwidth measured in the same run, and what the coupling to spheres and fibres costs.
 
-    python benchmarks/fluid_throughput.py [--platforms Reference CPU] [--sizes 32 64] [--repeats 5]
+    python benchmarks/fluid_throughput.py [--threads 1 2] [--precisions double single] [--size 128]
+                                          [--platform CPU] [--repeats 5] [--parts fluid coupling]
+                                          [--json results.json]
 
-Each case is a cube with Couette walls on x (quadratic equilibrium, tau = 0.8), timed over whole
-FibreIntegrator steps; the fibre cases put a rigid or a flexible 5-sphere fibre (D = 4) into the
-30 x 42 x 42 Couette cell of the main example, to show what the coupling costs. Machines are shared and noisy: medians of several repeats are reported,
-and the ratio of effective bandwidth (at the minimal traffic of a D3Q15 update) to the measured
-copy bandwidth says how close a kernel is to the memory limit.
+fluid:    a periodic box of size^3 nodes (linear equilibrium, no body force: the leanest variant;
+          and the quadratic one), timed over whole FibreIntegrator steps, on 1 and 2 threads, in
+          double and single precision. The in-place streaming of one lattice moves 240 bytes per
+          node and step in double (read and write 15 populations of 8 bytes) and 120 in single, so
+          the roofline is bandwidth/240 B (or /120 B), with the bandwidth of an in-place update
+          a[i] = s a[i] + t over 1 GiB measured just before, on as many threads.
+coupling: the fluid-only step of the e1 Couette cell (60 x 84 x 84) against the same cell with one
+          5-sphere fibre of D = 8 (rigid, and flexible with E = 37.5), and a 96^3 Couette cell with
+          20 flexible 5-sphere fibres of D = 4; the overhead is the ratio of step times minus 1, the
+          scenes of a comparison timed in turn.
+
+Machines are shared and noisy: every figure is the median of several repeats, and ratios (to the
+roofline, between thread counts, with and without fibres) are taken between measurements made next
+to each other.
 """
 
 import argparse
+import ctypes
 import json
+import math
+import os
 import platform as _platform
 import statistics
+import subprocess
+import tempfile
 import time
 
 import numpy as np
@@ -21,77 +37,164 @@ import openmm as mm
 
 import openmmlb
 
-# Minimal memory traffic of one D3Q15 update in double precision: read 15 and write 15 doubles.
-BYTES_PER_UPDATE = 2 * 15 * 8
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def copy_bandwidth(megabytes=512, repeats=5):
-    """Median copy bandwidth in GB/s (bytes read + written), numpy.copyto on one core."""
-    a = np.ones(megabytes * 2 ** 20 // 8)
-    b = np.empty_like(a)
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        np.copyto(b, a)
-        times.append(time.perf_counter() - t0)
-    return 2 * a.nbytes / statistics.median(times) / 1e9
+def bandwidth_probe():
+    """The in-place bandwidth function of bandwidth.c, compiled for this machine."""
+    library = os.path.join(tempfile.mkdtemp(), "bandwidth.so")
+    subprocess.run(["cc", "-O3", "-march=native", "-shared", "-fPIC", "-pthread", os.path.join(HERE, "bandwidth.c"),
+                    "-o", library], check=True)
+    probe = ctypes.CDLL(library).inPlaceBandwidth
+    probe.restype = ctypes.c_double
+    probe.argtypes = [ctypes.c_long, ctypes.c_int, ctypes.c_int]
+    return probe
 
 
-def scene(kind, n):
-    """(system, fluid, integrator, positions) for a plain cube or a fibre in a Couette cell."""
-    if kind == "fluid":
-        shape = (n, n, n)
-    else:
-        shape = (30, 42, 42)
-    system, fluid, integrator = openmmlb.fluid_box(shape, tau=0.8, density=1.0, wall_speed=0.02)
-    if kind == "fluid":
-        system.addParticle(0.0)  # OpenMM needs a particle
-        return system, integrator, [mm.Vec3(0, 0, 0)], shape
-    builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_fibre(5, 4.0, (7, 21, 21), (1, 0.3, 0), 1.0, 37.5, rigid=(kind == "rigid fibre"))
-    return system, integrator, builder.get_positions(), shape
+def bandwidth(probe, threads, repeats=3):
+    """Median GB/s (bytes read + written) of in-place updates over 1 GiB."""
+    return statistics.median(probe(1 << 30, threads, 1) for _ in range(repeats))
 
 
-def fluid_mlups(platform_name, kind, n, repeats, min_seconds=1.0):
-    system, integrator, positions, shape = scene(kind, n)
-    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name))
-    context.setPositions(positions)
-    nodes = shape[0] * shape[1] * shape[2]
+def timed(integrator, nodes, repeats, min_seconds=1.0):
+    """Median MLUPS of whole steps, with enough steps per repeat to last min_seconds."""
     integrator.step(2)  # warm up
     t0 = time.perf_counter()
-    integrator.step(1)
-    steps = max(1, int(min_seconds / max(time.perf_counter() - t0, 1e-6)))
+    integrator.step(2)
+    steps = max(2, 2 * int(min_seconds / max(time.perf_counter() - t0, 1e-6)))
     rates = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         integrator.step(steps)
         rates.append(nodes * steps / (time.perf_counter() - t0) / 1e6)
-    return statistics.median(rates), rates, steps, shape
+    return statistics.median(rates), rates
+
+
+def context_for(system, integrator, platform, threads):
+    properties = {"Threads": str(threads)} if platform.getName() == "CPU" else {}
+    return mm.Context(system, integrator, platform, properties)
+
+
+def periodic_box(n, equilibrium, precision):
+    system, fluid, integrator = openmmlb.fluid_box((n, n, n), tau=0.8, equilibrium=equilibrium)
+    fluid.setPrecision(precision)
+    system.addParticle(0.0)  # OpenMM needs a particle
+    return system, fluid, integrator, [mm.Vec3(0, 0, 0)]
+
+
+def couette_scene(shape, fibres):
+    """A Couette cell (tau = 1, walls at -/+0.05, quadratic) with the given fibres: (n, D, centre, direction, rigid)."""
+    system, fluid, integrator = openmmlb.fluid_box(shape, tau=1.0, wall_speed=0.05)
+    if not fibres:
+        system.addParticle(0.0)
+        return system, fluid, integrator, [mm.Vec3(0, 0, 0)]
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    for n, D, centre, direction, rigid in fibres:
+        direction = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+        builder.add_fibre(n, D, np.asarray(centre) - 0.5 * (n - 1) * D * direction, direction, 1.0, 37.5, rigid=rigid)
+    return system, fluid, integrator, builder.get_positions()
+
+
+def make_scene(build, platform, threads, couette=None):
+    system, fluid, integrator, positions = build()
+    context = context_for(system, integrator, platform, threads)
+    context.setPositions(positions)
+    if couette is not None:
+        fluid.setVelocityField(context, openmmlb.couette_profile(fluid, couette))
+    integrator.step(2)  # warm up
+    return dict(context=context, integrator=integrator, fluid=fluid, keep=system, nodes=fluid.getNumNodes(),
+                variant=fluid.getKernelVariant(context))
+
+
+def run_scene(build, platform, threads, repeats, couette=None):
+    scene = make_scene(build, platform, threads, couette)
+    median, rates = timed(scene["integrator"], scene["nodes"], repeats)
+    return median, rates, scene["variant"]
+
+
+def interleaved(scenes, repeats, seconds=1.0):
+    """Median MLUPS of each scene, timed in turn (one repeat of each, then the next round), so that
+    the machine's changing load falls on all of them alike."""
+    steps = []
+    for scene in scenes:
+        t0 = time.perf_counter()
+        scene["integrator"].step(2)
+        steps.append(max(2, 2 * int(seconds / max(time.perf_counter() - t0, 1e-6))))
+    rates = [[] for _ in scenes]
+    for _ in range(repeats):
+        for scene, n, r in zip(scenes, steps, rates):
+            t0 = time.perf_counter()
+            scene["integrator"].step(n)
+            r.append(scene["nodes"] * n / (time.perf_counter() - t0) / 1e6)
+    return [(statistics.median(r), r) for r in rates]
+
+
+def fluid_part(args, platform, probe, results):
+    print(f"{'threads':>7} {'precision':>9} {'equilibrium':>11} {'grid':>9} {'MLUPS':>8} {'min..max':>15} "
+          f"{'bandwidth':>10} {'roofline':>9} {'of roofline':>11}")
+    for threads in args.threads:
+        for name in args.precisions:
+            precision = openmmlb.LBFluidForce.Double if name == "double" else openmmlb.LBFluidForce.Single
+            bytes_per_node = 240 if name == "double" else 120
+            for equilibrium, label in ((openmmlb.LBFluidForce.Linear, "linear"), (openmmlb.LBFluidForce.Quadratic, "quadratic")):
+                bw = bandwidth(probe, threads)
+                median, rates, variant = run_scene(lambda: periodic_box(args.size, equilibrium, precision), platform, threads,
+                                                   args.repeats)
+                roofline = bw * 1e3 / bytes_per_node
+                print(f"{threads:>7} {name:>9} {label:>11} {args.size:>4}^3 {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
+                      f"{bw:>6.1f} GB/s {roofline:>9.1f} {median / roofline:>11.1%}", flush=True)
+                results.append(dict(part="fluid", threads=threads, precision=name, equilibrium=label, grid=args.size,
+                                    mlups=median, mlups_repeats=rates, bandwidth_GBs=bw, roofline_mlups=roofline,
+                                    fraction=median / roofline, variant=variant))
+
+
+def coupling_part(args, platform, results):
+    e1 = (60, 84, 84)
+    centre = (30, 42, 42)
+    axis = (math.cos(math.radians(95)), math.sin(math.radians(95)), 0)
+    rng = np.random.default_rng(5)
+    slots = [(16 + 32 * i, 16 + 32 * j, 16 + 32 * k) for i in range(3) for j in range(3) for k in range(3)][:20]
+    many = [(5, 4.0, slot, rng.normal(size=3), False) for slot in slots]
+    groups = [[("e1 cell 60x84x84, fluid only", e1, []), ("  + rigid fibre D = 8", e1, [(5, 8.0, centre, axis, True)]),
+               ("  + flexible fibre D = 8", e1, [(5, 8.0, centre, axis, False)])],
+              [("cell 96^3, fluid only", (96, 96, 96), []), ("  + 20 flexible fibres D = 4", (96, 96, 96), many)]]
+    print(f"{'threads':>7} {'scene':>30} {'MLUPS':>8} {'min..max':>15} {'overhead':>9}")
+    for threads in args.threads:
+        for group in groups:
+            scenes = [make_scene(lambda shape=shape, fibres=fibres: couette_scene(shape, fibres), platform, threads, couette=0.05)
+                      for _, shape, fibres in group]
+            measured = interleaved(scenes, args.repeats)
+            base = measured[0][0]
+            for (label, shape, fibres), scene, (median, rates) in zip(group, scenes, measured):
+                overhead = base / median - 1 if fibres else None
+                print(f"{threads:>7} {label:>30} {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
+                      f"{'' if overhead is None else f'{overhead:.1%}':>9}", flush=True)
+                results.append(dict(part="coupling", threads=threads, scene=label.strip(), grid=list(shape), mlups=median,
+                                    mlups_repeats=rates, overhead=overhead, variant=scene["variant"]))
+            del scenes
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--platforms", nargs="+", default=["Reference", "CPU"])
-    parser.add_argument("--sizes", nargs="+", type=int, default=[32, 64])
+    parser.add_argument("--platform", default="CPU")
+    parser.add_argument("--threads", nargs="+", type=int, default=[1, 2])
+    parser.add_argument("--precisions", nargs="+", choices=["double", "single"], default=["double", "single"])
+    parser.add_argument("--size", type=int, default=128)
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--scenes", nargs="+", default=["fluid", "rigid fibre", "flexible fibre"])
+    parser.add_argument("--parts", nargs="+", choices=["fluid", "coupling"], default=["fluid", "coupling"])
+    parser.add_argument("--json", help="write the results here")
     args = parser.parse_args()
-    bandwidth = copy_bandwidth()
-    print(f"machine: {_platform.machine()}, copy bandwidth (median of 5) {bandwidth:.1f} GB/s")
-    print(f"{'platform':>10} {'scene':>15} {'grid':>10} {'steps':>6} {'MLUPS (median)':>15} {'min..max':>14} "
-          f"{'eff. GB/s':>10} {'of copy bw':>10}")
+    platform = mm.Platform.getPlatformByName(args.platform)
+    probe = bandwidth_probe()
+    print(f"machine: {_platform.machine()}, {os.cpu_count()} cores; platform {args.platform}; openmm-lb {openmmlb.__version__}")
     results = []
-    for name in args.platforms:
-        for kind in args.scenes:
-            for n in (args.sizes if kind == "fluid" else [None]):
-                median, rates, steps, shape = fluid_mlups(name, kind, n, args.repeats)
-                effective = median * 1e6 * BYTES_PER_UPDATE / 1e9
-                grid = "x".join(str(v) for v in shape)
-                print(f"{name:>10} {kind:>15} {grid:>10} {steps:>6} {median:>15.2f} {min(rates):>6.2f}..{max(rates):<6.2f} "
-                      f"{effective:>10.2f} {effective / bandwidth:>10.1%}")
-                results.append(dict(platform=name, scene=kind, grid=shape, steps=steps, mlups_median=median, mlups=rates,
-                                    copy_bandwidth_GBs=bandwidth, effective_GBs=effective))
-    print(json.dumps(results))
+    if "fluid" in args.parts:
+        fluid_part(args, platform, probe, results)
+    if "coupling" in args.parts:
+        coupling_part(args, platform, results)
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump(results, handle, indent=1)
 
 
 if __name__ == "__main__":

@@ -340,9 +340,9 @@ void testSphereMomentumConservation(Platform& platform) {
     delete system;
 }
 
-/** A fluid driven past Mach 1 stops with a message instead of producing NaN. */
-void testInstabilityIsReported(Platform& platform) {
-    LBFluidForce* fluid = new LBFluidForce(6, 4, 1, 1.0);
+/** A fluid driven past Mach 1 stops with a message instead of producing NaN (short rows and long ones). */
+void testInstabilityIsReported(Platform& platform, int nz) {
+    LBFluidForce* fluid = new LBFluidForce(6, 4, nz, 1.0);
     fluid->setViscosity(0.01);
     fluid->setBodyAcceleration(Vec3(0, 0.05, 0));
     System* system = fluidSystem(fluid);
@@ -445,7 +445,8 @@ void runTests(Platform& platform) {
     testSphereMomentumConservation(platform);
     testSerialization();
     testBadInput(platform);
-    testInstabilityIsReported(platform);
+    testInstabilityIsReported(platform, 1);
+    testInstabilityIsReported(platform, 40);
     testSinglePrecisionCouette(platform, LBFluidForce::Linear);
     testSinglePrecisionCouette(platform, LBFluidForce::Quadratic);
     testSinglePrecisionViscosity(platform);

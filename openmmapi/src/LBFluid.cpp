@@ -72,7 +72,7 @@ string LBFluid::describe() const {
     if (spheres.empty())
         s << ", no solids";
     else
-        s << ", " << spheres.size() << " spheres (" << sphereLinks.size() << " links, " << solidNodes.size() << " solid nodes)";
+        s << ", " << spheres.size() << " spheres (" << numSphereLinks << " links, " << solidNodes.size() << " solid nodes)";
     return s.str();
 }
 
@@ -172,18 +172,20 @@ void LBFluid::mapSpheres(const vector<Sphere>& s, vector<long long>& touched) {
     for (int index = 0; index < (int) s.size(); index++) {
         const Sphere& sphere = s[index];
         int lo[3], hi[3];
-        for (int d = 0; d < 3; d++)
-            axisRange(sphere.centre[d], sphere.radius, grid.n[d], grid.walls[d], lo[d], hi[d]);
+        double centre[3];
+        for (int d = 0; d < 3; d++) {
+            centre[d] = onGrid(sphere.centre[d], d);
+            axisRange(centre[d], sphere.radius, grid.n[d], grid.walls[d], lo[d], hi[d]);
+        }
         for (int i = lo[0]; i <= hi[0]; i++)
             for (int j = lo[1]; j <= hi[1]; j++)
                 for (int k = lo[2]; k <= hi[2]; k++) {
                     const int x[3] = {i, j, k};
-                    int y[3];
+                    const int y[3] = {wrapInto(i, 0), wrapInto(j, 1), wrapInto(k, 2)};
                     double r2 = 0;
                     for (int d = 0; d < 3; d++) {
-                        const double dx = x[d] - sphere.centre[d];
+                        const double dx = x[d] - centre[d];
                         r2 += dx*dx;
-                        y[d] = ((x[d] % grid.n[d]) + grid.n[d]) % grid.n[d];
                     }
                     if (!(r2 < sphere.radius*sphere.radius))
                         continue;
@@ -237,15 +239,32 @@ void LBFluid::updateSolidMap(const vector<Sphere>& newSpheres, bool impulses) {
         mapScratch.assign(N, -1);
         rowSolid.assign(grid.n[0]*grid.n[1], 0);
     }
-    vector<long long> touched;
+    vector<long long>& touched = touchedScratch;
     mapSpheres(newSpheres, touched);
-    vector<long long> candidates;
+    vector<long long>& candidates = candidateScratch;
+    candidates.clear();
     set_union(solidNodes.begin(), solidNodes.end(), touched.begin(), touched.end(), back_inserter(candidates));
     vector<Wrench> impulse(newSpheres.size());
+    // The spheres whose links change: those that gain or lose a node, and those next to a node that
+    // turns from fluid to solid or back (its links into them appear or go).
+    const bool resized = (newSpheres.size() != spheres.size());
+    vector<char> relink(newSpheres.size(), resized);
     for (long long node : candidates) {
         const int before = owner[node], after = mapScratch[node];
+        if (before == after)
+            continue;
+        if (before >= 0 && before < (int) relink.size())
+            relink[before] = true;
+        if (after >= 0)
+            relink[after] = true;
         if ((before < 0) == (after < 0))
             continue;
+        for (int q = 1; q < lattice::Q; q++) {
+            const long long next = grid.neighbour(node, q, +1);
+            const int nearBy = mapScratch[next]; // the new owner of a neighbour: x links into it
+            if (nearBy >= 0)
+                relink[nearBy] = true;
+        }
         int x[3];
         grid.coordinates(node, x);
         if (after >= 0) {
@@ -309,51 +328,95 @@ void LBFluid::updateSolidMap(const vector<Sphere>& newSpheres, bool impulses) {
         owner[node] = after;
         mapScratch[node] = -1;
     }
-    solidNodes.swap(touched);
+    solidNodes.swap(touchedScratch);
     spheres = newSpheres;
     pending.resize(spheres.size());
     applied.resize(spheres.size());
     for (size_t s = 0; s < spheres.size(); s++)
         for (int a = 0; a < 6; a++)
             pending[s].w[a] += impulse[s].w[a];
-    buildSphereLinks();
+    // The links follow the map; a sphere whose part of it did not change keeps its links, with new lever arms.
+    if (resized || sphereLinks.size() != spheres.size())
+        buildSphereLinks();
+    else {
+        const long long grain = (numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
+        forRanges(spheres.size(), [&](long long begin, long long end) {
+            for (long long s = begin; s < end; s++) {
+                if (relink[s])
+                    buildSphereLinks(s);
+                else
+                    updateLeverArms(s);
+            }
+        }, grain);
+        numSphereLinks = 0;
+        for (const vector<SphereLink>& links : sphereLinks)
+            numSphereLinks += links.size();
+    }
 }
 
 void LBFluid::buildSphereLinks() {
-    // Every link from a fluid node x into a solid node x + c_q (not through a wall) belongs to the
-    // owner of that node; the boundary point is half-way along it, lever arm r = x + c_q/2 - R.
-    sphereLinks.clear();
-    sphereLinkStart.assign(spheres.size()+1, 0);
-    const PopulationLayout even = layout(0);
+    sphereLinks.assign(spheres.size(), vector<SphereLink>());
+    numSphereLinks = 0;
     for (int s = 0; s < (int) spheres.size(); s++) {
-        sphereLinkStart[s] = sphereLinks.size();
-        const Sphere& sphere = spheres[s];
-        int lo[3], hi[3];
-        for (int d = 0; d < 3; d++)
-            axisRange(sphere.centre[d], sphere.radius + 1.0, grid.n[d], grid.walls[d], lo[d], hi[d]);
-        for (int i = lo[0]; i <= hi[0]; i++)
-            for (int j = lo[1]; j <= hi[1]; j++)
-                for (int k = lo[2]; k <= hi[2]; k++) {
-                    const int x[3] = {((i % grid.n[0]) + grid.n[0]) % grid.n[0], ((j % grid.n[1]) + grid.n[1]) % grid.n[1],
-                                      ((k % grid.n[2]) + grid.n[2]) % grid.n[2]};
-                    const long long node = grid.index(x[0], x[1], x[2]);
-                    if (owner[node] >= 0)
-                        continue;
-                    for (int q = 1; q < lattice::Q; q++) {
-                        if (grid.crossesWall(node, q) || owner[grid.neighbour(x[0], x[1], x[2], q, +1)] != s)
-                            continue;
-                        SphereLink link;
-                        link.node = node;
-                        link.q = q;
-                        link.slot[0] = even.post(q, node, x[0], x[1], x[2]);
-                        link.slot[1] = even.bounced(q, node, x[0], x[1], x[2]);
-                        for (int d = 0; d < 3; d++)
-                            link.r[d] = separation(d, x[d] + 0.5*lattice::c[q][d], sphere.centre[d]);
-                        sphereLinks.push_back(link);
-                    }
-                }
+        buildSphereLinks(s);
+        numSphereLinks += sphereLinks[s].size();
     }
-    sphereLinkStart[spheres.size()] = sphereLinks.size();
+}
+
+void LBFluid::buildSphereLinks(int s) {
+    // Every link from a fluid node x into a solid node y = x + c_q (not through a wall) belongs to
+    // the owner of y; the boundary point is half-way along it, lever arm r = x + c_q/2 - R. Found
+    // from the sphere's solid nodes, each looking back along every c_q.
+    vector<SphereLink>& links = sphereLinks[s];
+    links.clear();
+    const PopulationLayout even = layout(0);
+    const Sphere& sphere = spheres[s];
+    int lo[3], hi[3];
+    double centre[3]; // on the grid
+    for (int d = 0; d < 3; d++) {
+        centre[d] = onGrid(sphere.centre[d], d);
+        axisRange(centre[d], sphere.radius, grid.n[d], grid.walls[d], lo[d], hi[d]);
+    }
+    for (int iu = lo[0]; iu <= hi[0]; iu++)
+        for (int ju = lo[1]; ju <= hi[1]; ju++)
+            for (int ku = lo[2]; ku <= hi[2]; ku++) {
+                const int y[3] = {wrapInto(iu, 0), wrapInto(ju, 1), wrapInto(ku, 2)};
+                if (owner[grid.index(y[0], y[1], y[2])] != s)
+                    continue;
+                for (int q = 1; q < lattice::Q; q++) {
+                    int x[3];
+                    bool beyondWall = false;
+                    for (int d = 0; d < 3; d++) {
+                        x[d] = y[d] - lattice::c[q][d];
+                        beyondWall = beyondWall || (grid.walls[d] && (x[d] < 0 || x[d] >= grid.n[d]));
+                        x[d] = grid.wrap(x[d], d);
+                    }
+                    const long long node = grid.index(x[0], x[1], x[2]);
+                    if (beyondWall || owner[node] >= 0)
+                        continue;
+                    SphereLink link;
+                    link.node = node;
+                    link.q = q;
+                    link.slot[0] = even.post(q, node, x[0], x[1], x[2]);
+                    link.slot[1] = even.bounced(q, node, x[0], x[1], x[2]);
+                    for (int d = 0; d < 3; d++) {
+                        // the boundary point in the sphere's periodic image, so that r = point - R
+                        double r = (x[d] + 0.5*lattice::c[q][d]) - centre[d];
+                        if (!grid.walls[d])
+                            r = (2*r > grid.n[d] ? r - grid.n[d] : (2*r < -grid.n[d] ? r + grid.n[d] : r));
+                        link.point[d] = sphere.centre[d] + r;
+                        link.r[d] = link.point[d] - sphere.centre[d];
+                    }
+                    links.push_back(link);
+                }
+            }
+}
+
+void LBFluid::updateLeverArms(int s) {
+    const double* centre = spheres[s].centre;
+    for (SphereLink& link : sphereLinks[s])
+        for (int d = 0; d < 3; d++)
+            link.r[d] = link.point[d] - centre[d];
 }
 
 // ---- checkpoints -------------------------------------------------------------------------------
@@ -492,7 +555,7 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
     // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega).
     const int P = parity();
     couplings.resize(spheres.size());
-    const long long grain = (sphereLinks.size() >= 8192 ? 1 : spheres.size()+1); // threads only for many links
+    const long long grain = (numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
             Coupling& coupling = couplings[s];
@@ -501,20 +564,24 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
                 for (int b = 0; b < 6; b++)
                     coupling.drag[a][b] = 0;
             }
-            for (int l = sphereLinkStart[s]; l < sphereLinkStart[s+1]; l++) {
-                const SphereLink& link = sphereLinks[l];
+            for (SphereLink& link : sphereLinks[s]) {
                 const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
                 double rxc[3];
                 cross(link.r, c, rxc);
                 const double J[6] = {c[0], c[1], c[2], rxc[0], rxc[1], rxc[2]};
-                const double exchanged = lattice::exchangedMomentum(link.q, g[link.slot[P]], 0.0);
+                link.post = g[link.slot[P]]; // for bounceBack(), which comes before any change to it
+                const double exchanged = lattice::exchangedMomentum(link.q, link.post, 0.0);
                 const double k = 6.0*lattice::w[link.q];
                 for (int a = 0; a < 6; a++) {
                     coupling.wrench[a] += exchanged*J[a];
-                    for (int b = 0; b < 6; b++)
-                        coupling.drag[a][b] += k*J[a]*J[b];
+                    const double kJ = k*J[a];
+                    for (int b = a; b < 6; b++)
+                        coupling.drag[a][b] += kJ*J[b];
                 }
             }
+            for (int a = 0; a < 6; a++)
+                for (int b = 0; b < a; b++)
+                    coupling.drag[a][b] = coupling.drag[b][a]; // symmetric
         }
     }, grain);
     applied = pending;
@@ -537,16 +604,15 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
     // Spheres: bounce back from the moving surface (eq. 13); the momentum given to the sphere
     // (eq. 14) and its torque r x dP (eqs. 16-17).
     setSphereVelocities(movingSpheres);
-    const long long grain = (sphereLinks.size() >= 8192 ? 1 : spheres.size()+1); // threads only for many links
+    const long long grain = (numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
             Wrench& w = applied[s];
-            for (int l = sphereLinkStart[s]; l < sphereLinkStart[s+1]; l++) {
-                const SphereLink& link = sphereLinks[l];
+            for (const SphereLink& link : sphereLinks[s]) {
                 double ub[3];
                 rigidVelocity(spheres[s], link.r, ub);
                 const double cu = lattice::cdot(link.q, ub);
-                const double gPost = g[link.slot[P]];
+                const double gPost = link.post;
                 g[link.slot[1-P]] = (Real) lattice::movingWallBounceBack(link.q, gPost, cu);
                 const double exchanged = lattice::exchangedMomentum(link.q, gPost, cu);
                 const double dP[3] = {exchanged*lattice::c[link.q][0], exchanged*lattice::c[link.q][1], exchanged*lattice::c[link.q][2]};

@@ -21,6 +21,7 @@
  */
 
 #include "internal/LBLattice.h"
+#include <cmath>
 #include <functional>
 #include <iosfwd>
 #include <string>
@@ -160,12 +161,18 @@ protected:
         long long slot[2];   // where the post-collision population is after an even sweep, and where it goes
         double shift;
     };
-    /** A link from a fluid node x into a sphere, with its lever arm r = (x + c/2) - R. */
+    /**
+     * A link from a fluid node x into a sphere, with its boundary point b = x + c/2 (in the sphere's
+     * periodic image) and lever arm r = b - R; post keeps the post-collision population between
+     * couple() and bounceBack().
+     */
     struct SphereLink {
         long long node;
         long long slot[2];
         int q;
+        double point[3];
         double r[3];
+        double post;
     };
     /** The layout of the populations for a parity (that of the coming sweep, unless stated). */
     PopulationLayout layout(int parity) const {
@@ -180,19 +187,33 @@ protected:
     std::vector<int> owner;               // per node; empty (all fluid) when there are no spheres
     std::vector<WallLink> wallLinks;
     std::vector<double> wallBuffer;       // the bounced values, between the read and the write pass
-    std::vector<SphereLink> sphereLinks;  // grouped by sphere
-    std::vector<int> sphereLinkStart;     // links of sphere s: [sphereLinkStart[s], sphereLinkStart[s+1])
+    std::vector<std::vector<SphereLink>> sphereLinks; // per sphere
+    long long numSphereLinks = 0;
     std::vector<Wrench> pending, applied;
 private:
     void buildWallLinks();
+    /** The links of one sphere, from the solid map. */
+    void buildSphereLinks(int sphere);
+    /** The links of every sphere. */
     void buildSphereLinks();
+    /** The lever arms of a sphere's links (it moved without changing its part of the map). */
+    void updateLeverArms(int sphere);
     /** The solid map of a set of spheres over the nodes they may touch; returns the nodes it set. */
     void mapSpheres(const std::vector<Sphere>& s, std::vector<long long>& touched);
     void updateSolidMap(const std::vector<Sphere>& newSpheres, bool impulses);
     /** Displacement x - R along one axis, by minimum image on periodic axes. */
     double separation(int axis, double x, double R) const;
     double nodeDensity(long long node) const;
+    /** A centre coordinate brought into [0, n) on a periodic axis (the particles' positions are not wrapped). */
+    double onGrid(double x, int axis) const {
+        return grid.walls[axis] ? x : x - grid.n[axis]*std::floor(x/grid.n[axis]);
+    }
+    /** A coordinate of a box around a sphere (within one box length of the grid) on the grid. */
+    int wrapInto(int x, int axis) const {
+        return x < 0 ? x + grid.n[axis] : (x >= grid.n[axis] ? x - grid.n[axis] : x);
+    }
     std::vector<int> mapScratch;          // per node: the new owner while the map is rebuilt, else -1
+    std::vector<long long> touchedScratch, candidateScratch;
     std::vector<long long> solidNodes;    // the solid nodes, ascending
     std::vector<int> rowSolid;
 };

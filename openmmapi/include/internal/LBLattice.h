@@ -54,6 +54,9 @@ struct LBGrid {
     bool crossesWall(long long node, int q) const {
         int x[3];
         coordinates(node, x);
+        return crossesWall(x, q);
+    }
+    bool crossesWall(const int x[3], int q) const {
         for (int d = 0; d < 3; d++) {
             const int y = x[d] + D3Q15::c[q][d];
             if (walls[d] && (y < 0 || y >= n[d]))

@@ -264,6 +264,8 @@ struct Row {
     Real* rhoRow;
     Real* mmRow;
     const Collision<Real>* k;
+    typedef typename Lanes<Real>::mask Mask;
+    Mask bad;           // lanes that met an unstable node (all bits set)
     bool aligned;       // whether the rows start on 64-byte boundaries
 
     static constexpr int shift(int q) {
@@ -271,11 +273,19 @@ struct Row {
     }
     /** The lanes of a vector at z0 whose node is fluid (a solid node computes the fluid at rest). */
     unsigned fluidLanes(int z0, unsigned lanes) const {
+        if (owner == NULL)
+            return lanes;
+#if defined(__AVX512F__)
+        if (lanes == all) {
+            if (W == 8)
+                return _mm256_cmplt_epi32_mask(_mm256_loadu_si256((const __m256i*) (owner + z0)), _mm256_setzero_si256());
+            return _mm512_cmplt_epi32_mask(_mm512_loadu_si512(owner + z0), _mm512_setzero_si512());
+        }
+#endif
         unsigned fluid = lanes;
-        if (owner != NULL)
-            for (int l = 0; l < W; l++)
-                if (((lanes >> l) & 1) && owner[z0+l] >= 0)
-                    fluid &= ~(1u << l);
+        for (int l = 0; l < W; l++)
+            if (((lanes >> l) & 1) && owner[z0+l] >= 0)
+                fluid &= ~(1u << l);
         return fluid;
     }
     /**
@@ -315,6 +325,8 @@ struct Row {
         }
         V rho, mm;
         collideNode<Real, V, Quadratic, Force>(f, *k, rho, mm);
+        // !(rho > 0) or !(mm < cs2 rho^2), NaN included (inactive lanes hold the fluid at rest)
+        bad |= ~((rho > Real(0)) & (mm < (Real(lattice::cs2)*rho)*rho));
         if (Full && Edge == 0) {
             store(rhoRow + z0, rho);
             store(mmRow + z0, mm);
@@ -353,11 +365,24 @@ struct Row {
         if (owner == NULL && aligned)
             for (; z+W <= zEnd; z += W)
                 vector<3, true>(z, all);
+        if (owner != NULL && aligned)
+            for (; z+W <= zEnd; z += W) {
+                // a row with solid nodes: most of its vectors are still all fluid
+                if (fluidLanes(z, all) == all)
+                    vector<3, true>(z, all);
+                else
+                    vector<0, false>(z, all);
+            }
         if (owner == NULL)
             for (; z+W <= zEnd; z += W)
                 vector<0, true>(z, all);
-        for (; z+W <= zEnd; z += W)
-            vector<0, false>(z, all);
+        for (; z+W <= zEnd; z += W) {
+            // a row with solid nodes: most of its vectors are still all fluid
+            if (fluidLanes(z, all) == all)
+                vector<0, true>(z, all);
+            else
+                vector<0, false>(z, all);
+        }
         if (z < zEnd)
             vector<0, false>(z, (1u << (zEnd-z)) - 1);
     }
@@ -371,19 +396,23 @@ struct Row {
         collideNode<Real, Real, Quadratic, Force>(f, *k, rho, mm);
         rhoRow[z] = rho;
         mmRow[z] = mm;
+        if (unstable(rho, mm))
+            bad[0] = -1;
         for (int q = 0; q < lattice::Q; q++)
             out[q][((z + shift(q)) % nz + nz) % nz] = f[q];
     }
-    void run() {
+    /** Run the row; returns whether it met an unstable node. */
+    bool run() {
+        bad = Mask{};
         if (Parity == 0)
             inside(0, nz);
         else if (nz >= 2*W) {
-            if (owner == NULL)
+            if (fluidLanes(0, all) == all)
                 vector<1, true>(0, all);
             else
                 vector<1, false>(0, all);
             inside(W, nz-W);
-            if (owner == NULL)
+            if (fluidLanes(nz-W, all) == all)
                 vector<2, true>(nz-W, all);
             else
                 vector<2, false>(nz-W, all);
@@ -391,6 +420,10 @@ struct Row {
         else
             for (int z = 0; z < nz; z++)
                 node(z);
+        for (int l = 0; l < W; l++)
+            if (bad[l] != 0)
+                return true;
+        return false;
     }
 };
 
@@ -445,6 +478,7 @@ void CpuLBFluid<Real>::sweepRows(long long begin, long long end, vector<Real>& s
         const int i = (int) (row/ny), j = (int) (row%ny);
         const long long base = row*nz;
         const int* solid = (owner != NULL && rows[row] > 0 ? owner + base : NULL);
+        bool unstableRow;
         if (parity == 0) {
             for (int q = 0; q < lattice::Q; q++) {
                 even.in[q] = g + q*N + base;
@@ -456,7 +490,7 @@ void CpuLBFluid<Real>::sweepRows(long long begin, long long end, vector<Real>& s
             even.mmRow = scratch.data() + nz;
             even.k = &k;
             even.aligned = false;
-            even.run();
+            unstableRow = even.run();
         }
         else {
             // the rows (i + a, j + b), a, b = -1, 0, 1, wrapped
@@ -475,14 +509,11 @@ void CpuLBFluid<Real>::sweepRows(long long begin, long long end, vector<Real>& s
             odd.mmRow = scratch.data() + nz;
             odd.k = &k;
             odd.aligned = (nz % Vector<Real>::width == 0);
-            odd.run();
+            unstableRow = odd.run();
         }
         const Real* rhoRow = scratch.data();
         const Real* mmRow = scratch.data() + nz;
-        int bad = 0;
-        for (int z = 0; z < nz; z++)
-            bad |= (int) unstable(rhoRow[z], mmRow[z]);
-        if (bad && badNode < 0)
+        if (unstableRow && badNode < 0)
             for (int z = 0; z < nz; z++)
                 if (unstable(rhoRow[z], mmRow[z])) {
                     badNode = base + z;
