@@ -8,7 +8,7 @@ in a Couette cell 1.5 L x 2.1 L x 2.1 L, as a rigid body and as a flexible fibre
 The paper's case is D = 8, tau = 1, U_w = 0.05 (lambda = 1/600, R = lambda L^2/nu = 16), quadratic
 equilibrium: T lambda = 33.5 (rigid-particle method) and 35.16 (flexible). The period is twice the
 steps between the end-to-end vector passing 110 and 290 degrees from the gradient axis (the
-orientation repeats every half period). D = 8 takes about 20 minutes per kind on one core.
+orientation repeats every half period). --half-periods 6 runs to t lambda = 110 (66,000 steps at D = 8).
 """
 
 import argparse
@@ -29,18 +29,21 @@ def main():
     parser.add_argument("--young-modulus", type=float, default=37.5, help="E of the flexible fibre (lattice units)")
     parser.add_argument("--half-periods", type=int, default=1,
                         help="measure this many successive half periods (shows that the first is not a start-up transient)")
-    parser.add_argument("--platform", default="Reference")
+    parser.add_argument("--platform", default="CPU")
+    parser.add_argument("--threads", type=int, default=None, help="CPU platform threads (default: all cores)")
     args = parser.parse_args()
     equilibrium = openmmlb.LBFluidForce.Quadratic if args.equilibrium == "quadratic" else openmmlb.LBFluidForce.Linear
     results = {}
     for kind in args.kind:
         t0 = time.perf_counter()
-        periods, R = openmmlb.tumbling_half_periods(mm.Platform.getPlatformByName(args.platform), args.half_periods,
-                                                    args.diameter, args.tau, args.wall_speed, equilibrium,
-                                                    rigid=(kind == "rigid"), young_modulus=args.young_modulus)
+        periods, R, steps = openmmlb.tumbling_half_periods(mm.Platform.getPlatformByName(args.platform), args.half_periods,
+                                                           args.diameter, args.tau, args.wall_speed, equilibrium,
+                                                           rigid=(kind == "rigid"), young_modulus=args.young_modulus,
+                                                           threads=args.threads, return_steps=True)
         results[kind] = periods[0]
-        print(f"{kind:>9}: T lambda = {results[kind]:.3f}  (D = {args.diameter:g}, R = {R:.1f}, "
-              f"{args.equilibrium}, {time.perf_counter() - t0:.0f} s)", flush=True)
+        seconds = time.perf_counter() - t0
+        print(f"{kind:>9}: T lambda = {results[kind]:.3f}  (D = {args.diameter:g}, R = {R:.1f}, {args.equilibrium}, "
+              f"{steps} steps in {seconds:.0f} s on {args.platform}, {steps / seconds:.0f} steps/s)", flush=True)
         if len(periods) > 1:
             print(f"{'':>9}  successive half periods: {' '.join(f'{p:.3f}' for p in periods)}")
     if len(results) == 2:

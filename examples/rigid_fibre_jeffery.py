@@ -1,15 +1,16 @@
 """A rigid 5-sphere fibre tumbling in a Couette cell at R = 0: its period against Jeffery's.
 
-A fibre of 5 touching spheres of diameter D (4 nm by default: length L = 20 nm, aspect ratio r = 5)
-sits at the centre of a Couette cell 1.5 L x 2.1 L x 2.1 L (walls at x = 0 and 1.5 L moving at
--/+0.05 nm/ps along y; --diameter 8 is the paper's resolution), in paper-style lattice units (dx = 1 nm, dt = 1 ps, rho = 1 amu/nm^3, tau = 1) with the
-linear equilibrium (Stokes, R = 0). It tumbles in Jeffery orbits; the orientation repeats every
+A fibre of 5 touching spheres of diameter D (8 nm by default, the paper's resolution: length
+L = 40 nm, aspect ratio r = 5) sits at the centre of a Couette cell 1.5 L x 2.1 L x 2.1 L (walls at
+x = 0 and 1.5 L moving at -/+0.05 nm/ps along y; --diameter 4 is a quick run), in paper-style
+lattice units (dx = 1 nm, dt = 1 ps, rho = 1 amu/nm^3, tau = 1) with the linear equilibrium
+(Stokes, R = 0). It tumbles in Jeffery orbits; the orientation repeats every
 half period, so the time between two passages through the gradient direction is T/2. Jeffery's
 period for a spheroid is T = 2 pi (r_e + 1/r_e)/lambda; Cox's equivalent aspect ratio of a
 cylinder is r_e = 1.24 r/sqrt(ln r). The trajectory is written as PDB + DCD and read back with
 mdtraj, which gives the orientations.
 
-    python examples/rigid_fibre_jeffery.py [--output out/jeffery] [--diameter 4] [--platform CPU]
+    python examples/rigid_fibre_jeffery.py [--output out/jeffery] [--diameter 8] [--platform CPU]
 
 The run lasts until the fibre has passed the gradient direction twice (about 0.75 of a period).
 """
@@ -30,7 +31,7 @@ from openmmlb import analysis
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", default=os.path.join("out", "jeffery"), help="prefix of the PDB and DCD files")
-    parser.add_argument("--diameter", type=float, default=4.0, help="sphere diameter D in lattice spacings")
+    parser.add_argument("--diameter", type=float, default=8.0, help="sphere diameter D in lattice spacings (8: the paper's resolution)")
     parser.add_argument("--platform", default="CPU")
     parser.add_argument("--interval", type=int, default=20, help="steps between DCD frames")
     args = parser.parse_args()
@@ -103,8 +104,8 @@ def main():
     measured = period * shear
     r_e = analysis.aspect_ratio_from_period(measured)
     print(f"measured   period T lambda = {measured:.2f} (T = {period:.0f} steps), equivalent aspect ratio r_e = {r_e:.3f}")
-    print(f"ratio measured/Jeffery-Cox = {measured / jeffery:.3f} (walls at 1.5 L slow it; "
-          f"the paper's 5-sphere fibre gives 33.5 at R = 16, D = 8)")
+    print(f"ratio measured/Jeffery-Cox = {measured / jeffery:.3f} (Cox's r_e estimates a slender cylinder in unbounded "
+          f"flow; the paper's 5-sphere fibre gives 33.5 at R = 16, D = 8)")
 
 
 if __name__ == "__main__":

@@ -70,9 +70,10 @@ def tumbling_period(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibriu
 
 
 def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
-                          rigid=False, young_modulus=37.5, n_spheres=5, max_periods=1.2):
+                          rigid=False, young_modulus=37.5, n_spheres=5, max_periods=1.2, threads=None, return_steps=False):
     """As :func:`tumbling_period`, for ``count`` successive half periods (between the end-to-end
-    vector passing 110 + 180 k degrees, k = 0..count); returns ([T lambda of each], R)."""
+    vector passing 110 + 180 k degrees, k = 0..count); returns ([T lambda of each], R), and the
+    number of steps run if return_steps. threads: the CPU platform's thread count (default: all)."""
     from .fibres import FibreBuilder
 
     length = n_spheres * diameter
@@ -83,7 +84,8 @@ def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.0
     centre = np.array([H / 2, W / 2, W / 2])
     fibre = builder.add_fibre(n_spheres, diameter, centre - (n_spheres - 1) / 2 * diameter * axis, axis, 1.0,
                               young_modulus, rigid=rigid)
-    context = mm.Context(system, integrator, platform)
+    properties = {"Threads": str(threads)} if threads is not None and platform.getName() == "CPU" else {}
+    context = mm.Context(system, integrator, platform, properties)
     context.setPositions(builder.get_positions())
     fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
     shear = 2 * wall_speed / H
@@ -102,7 +104,10 @@ def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.0
             crossings.append(step - 10 * (turned - target) / (turned - turned_before))
         previous, turned_before = angle, turned
     nu = (tau - 0.5) / 3
-    return [2 * (b - a) * shear for a, b in zip(crossings[:-1], crossings[1:])], shear * length * length / nu
+    periods = [2 * (b - a) * shear for a, b in zip(crossings[:-1], crossings[1:])]
+    if return_steps:
+        return periods, shear * length * length / nu, step
+    return periods, shear * length * length / nu
 
 
 # ---- small validation scenes (shared by the tests and benchmarks/stability_scan.py) ----------------

@@ -42,12 +42,13 @@ def test_sphere_in_shear_example(tmp_path):
 
 def test_rigid_fibre_jeffery_example(tmp_path):
     pytest.importorskip("mdtraj")
-    # Jeffery's period with Cox's r_e = 1.24 r/sqrt(ln r) = 4.887 is T lambda = 31.99 in unbounded flow;
-    # the walls at 1.5 L slow the fibre (the paper's rigid 5-sphere fibre: 33.5, 4.7% above it).
-    # Measured at D = 4: 33.53 (+4.8%); a bound of +10% allows twice the paper's wall effect.
-    output = run_example("rigid_fibre_jeffery.py", "--output", str(tmp_path / "fibre"))
+    # Jeffery's period with Cox's r_e = 1.24 r/sqrt(ln r) = 4.887 is T lambda = 31.99 for a slender
+    # cylinder in unbounded flow; Cox's r_e is an estimate for a cylinder, not for a chain of
+    # spheres in walls 1.5 L apart, so the bound allows 5% below and 10% above it (measured: 33.53 at
+    # D = 4, +4.8%; 31.99 at D = 8, the example's default).
+    output = run_example("rigid_fibre_jeffery.py", "--output", str(tmp_path / "fibre"), "--diameter", "4")
     jeffery = number(r"Jeffery period T lambda = ([0-9.]+)", output)
     assert jeffery == pytest.approx(31.99, abs=0.01)
     measured = number(r"measured   period T lambda = ([0-9.]+)", output)
-    assert 1.0 < measured / jeffery < 1.10
+    assert 0.95 < measured / jeffery < 1.10
     assert re.search(r"read \d+ frames of 5 spheres with mdtraj", output)
