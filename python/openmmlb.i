@@ -246,6 +246,12 @@ public:
     bool getFibreRigid(int fibre) const;
     void setFibreTorsionalStiffness(int fibre, double stiffness);
     double getFibreTorsionalStiffness(int fibre) const;
+    void setFibreSubsteps(int fibre, int substeps);
+    int getFibreSubsteps(int fibre) const;
+    int getSubsteps() const;
+    double getFibreModeFrequency(int fibre) const;
+    void setSubstepForceGroups(int groups);
+    int getSubstepForceGroups() const;
     void getAngularVelocities(std::vector<Vec3>& angularVelocities) const;
     void setAngularVelocities(const std::vector<Vec3>& angularVelocities);
     %extend {

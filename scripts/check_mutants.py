@@ -31,9 +31,12 @@ GUO_CPU = ("platforms/cpu/src/CpuLBFluid.cpp", "const double forcing = 1.0 - 0.5
 QUADRATIC_REFERENCE = ("openmmapi/include/internal/D3Q15.h",
                        "return w[q]*(drho + rho*(3.0*cu + 4.5*cu*cu - 1.5*uu));",
                        "return w[q]*(drho + rho*(3.0*cu + 1.02*(4.5*cu*cu - 1.5*uu)));")
-QUADRATIC_CPU = ("platforms/cpu/src/CpuLBFluid.cpp",
-                 "square = (Real(4.5)*cu)*cu, uu15 = Real(1.5)*uu;",
-                 "square = Real(1.02)*((Real(4.5)*cu)*cu), uu15 = Real(1.02)*(Real(1.5)*uu);")
+QUADRATIC_CPU = [("platforms/cpu/src/CpuLBFluid.cpp",  # the moving populations, then the rest population
+                  "square = (Real(4.5)*cu)*cu, uu15 = Real(1.5)*uu;",
+                  "square = Real(1.02)*((Real(4.5)*cu)*cu), uu15 = Real(1.02)*(Real(1.5)*uu);"),
+                 ("platforms/cpu/src/CpuLBFluid.cpp",
+                  "eq0 = w0*(drho - rho*(Real(1.5)*uu));",
+                  "eq0 = w0*(drho - rho*(Real(1.02)*(Real(1.5)*uu)));")]
 MUTANTS = {
     "wall moving-wall term x0.9": [("openmmapi/src/LBFluid.cpp",
                                     "link.shift = 6.0*lattice::w[q]*lattice::cdot(q, U);",
@@ -43,8 +46,8 @@ MUTANTS = {
                                       "return gPost - 0.9*6.0*w[q]*cU;")],
     "Guo prefactor x1.1": [GUO_REFERENCE, GUO_CPU],
     "Guo prefactor x1.1, CPU only": [GUO_CPU],
-    "quadratic term x1.02": [QUADRATIC_REFERENCE, QUADRATIC_CPU],
-    "quadratic term x1.02, CPU only": [QUADRATIC_CPU],
+    "quadratic term x1.02": [QUADRATIC_REFERENCE, *QUADRATIC_CPU],
+    "quadratic term x1.02, CPU only": QUADRATIC_CPU,
 }
 
 
@@ -104,6 +107,7 @@ def main():
         for lib in ("libOpenMMLB.so", *[n for n in os.listdir(build) if n.startswith("_core")]):
             shutil.copy2(os.path.join(build, lib), os.path.join(pkg, "openmmlb", lib))
         shutil.copytree(os.path.join(build, "plugins"), os.path.join(pkg, "openmmlb", "plugins"))
+        shutil.copy2(os.path.join(build, "python", "core.py"), os.path.join(pkg, "openmmlb", "core.py"))  # made by SWIG
         rc, out = run(["ctest", "--test-dir", build, "-j2", "--output-on-failure"], ROOT, env=env, log=log)
         if rc != 0:
             caught = "ctest: " + first_failure(out, "***Failed").split()[-4] + ", " + first_failure(out, "exception:")

@@ -105,6 +105,9 @@ inline int addFibre(Scene& scene, int n, double D, Vec3 start, Vec3 dir, double 
         if (scene.bending == NULL) {
             scene.bending = new CustomCompoundBondForce(3, FibreForces::bendingEnergy(false));
             scene.bending->addPerBondParameter("kb");
+            // As FibreBuilder does: bending in its own group, evaluated at every substep; the rest once per LB step.
+            scene.bending->setForceGroup(1);
+            scene.integrator.setSubstepForceGroups(1 << 1);
             scene.system->addForce(scene.bending);
         }
         for (int i = 1; i+1 < n; i++)

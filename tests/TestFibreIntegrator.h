@@ -144,11 +144,12 @@ void testBendingFibreKeepsBondsAndContacts(Platform& platform) {
 }
 
 /** Energy (synchronised at full steps) spread and angular-momentum drift of a bent, spinning dry fibre. */
-static void runDryFlexible(Platform& platform, double dt, double& spread, double& momentumDrift) {
+static void runDryFlexible(Platform& platform, double dt, double& spread, double& momentumDrift, int substeps = 1) {
     const double D = 8.0, totalTime = 400.0;
     Scene scene;
     makeBox(scene, 0, 0, 0, 0, -1, LBFluidForce::Linear, 400.0, dt);
     addFibre(scene, 5, D, Vec3(), Vec3(1, 0, 0), 1.0, 37.5);
+    scene.integrator.setFibreSubsteps(0, substeps);
     scene.positions = arc(5, D, 0.05);
     Context& context = makeContext(scene, platform);
     Normal normal(7);
@@ -203,6 +204,41 @@ void testDryFlexibleFibreConservesAsLeapFrogAllows(Platform& platform) {
     ASSERT(spread1 < 0.02);
     ASSERT(spread2 < spread1/3);
     ASSERT(drift1 <= 1e-9 && drift2 <= 1e-9);
+}
+
+/**
+ * Without fluid, k substeps of an LB step dt are leap-frog at the step dt/k: a bent, spinning dry fibre
+ * with (dt = 1, k = 2 and 4) follows (dt = 1/2 and 1/4, k = 1) to round-off, so the energy error is
+ * second order in the substep, as testDryFlexibleFibreConservesAsLeapFrogAllows shows for dt.
+ */
+void testSubstepsAreLeapFrogAtTheSubstep(Platform& platform) {
+    const double D = 8.0;
+    auto run = [&](double dt, int substeps, int steps) {
+        Scene scene;
+        makeBox(scene, 0, 0, 0, 0, -1, LBFluidForce::Linear, 400.0, dt);
+        addFibre(scene, 5, D, Vec3(), Vec3(1, 0, 0), 1.0, 37.5, 37.5/2.6, false, false);
+        scene.integrator.setFibreSubsteps(0, substeps);
+        scene.positions = arc(5, D, 0.05);
+        Context& context = makeContext(scene, platform);
+        Normal normal(7);
+        vector<Vec3> v(5), w(5);
+        for (int i = 0; i < 5; i++) {
+            v[i] = Vec3(normal(0.002), normal(0.002), normal(0.002));
+            w[i] = Vec3(normal(0.0005), normal(0.0005), normal(0.0005));
+        }
+        context.setVelocities(v);
+        scene.integrator.setAngularVelocities(w);
+        ASSERT_EQUAL(substeps, scene.integrator.getSubsteps());
+        scene.integrator.step(steps);
+        return positionsOf(context);
+    };
+    for (int k : {2, 4}) {
+        const vector<Vec3> sub = run(1.0, k, 50), fine = run(1.0/k, 1, 50*k);
+        double worst = 0;
+        for (int i = 0; i < 5; i++)
+            worst = max(worst, norm(sub[i] - fine[i]));
+        ASSERT(worst < 1e-12*D);
+    }
 }
 
 /**
@@ -303,7 +339,7 @@ void testTorsionRotorFrequency(Platform& platform) {
  * Case e1 (Qi 2007, section 3.2): the 5-sphere fibre in a Couette cell 1.5 L x 2.1 L x 2.1 L tumbles;
  * the period is twice the time between its end-to-end vector passing 110 and 290 degrees. Returns T lambda.
  */
-static double tumblingPeriod(Platform& platform, double D, double tau, double U, bool rigid) {
+static double tumblingPeriod(Platform& platform, double D, double tau, double U, bool rigid, double E = 37.5) {
     const int n = 5;
     const double L = n*D;
     const int H = (int) round(1.5*L), W = (int) round(2.1*L);
@@ -311,7 +347,7 @@ static double tumblingPeriod(Platform& platform, double D, double tau, double U,
     makeBox(scene, H, W, W, tau, U, LBFluidForce::Quadratic);
     const Vec3 axis(cos(95*PI/180), sin(95*PI/180), 0);
     const Vec3 centre(0.5*H, 0.5*W, 0.5*W);
-    addFibre(scene, n, D, centre - axis*(0.5*(n-1)*D), axis, 1.0, 37.5, 0, rigid);
+    addFibre(scene, n, D, centre - axis*(0.5*(n-1)*D), axis, 1.0, E, 0, rigid);
     Context& context = makeContext(scene, platform);
     setCouette(scene, U);
     const double shear = 2*U/H;
@@ -354,6 +390,11 @@ void testTumblingLikeThePaper(Platform& platform) {
     ASSERT(jeffery <= rigid && rigid <= 1.05*33.5);
     ASSERT(0.95*35.16 <= flexible && flexible <= 1.05*35.16);
     ASSERT(0.025 <= flexible/rigid - 1 && flexible/rigid - 1 <= 0.075);
+    // A straight chain tumbles alike whatever its stiffness (measured E = 9.4 to 150 without substeps):
+    // at E = 1e3 (10 substeps) the period equals the one at E = 37.5 within 1%.
+    const double stiff = tumblingPeriod(platform, 4.0, 0.8, 0.06, false, 1e3);
+    std::cout << "e1 at D = 4, R = 16, E = 1e3: T lambda = " << stiff << std::endl;
+    ASSERT_EQUAL_TOL(flexible, stiff, 0.01);
 }
 
 /** N = 50: the block-tridiagonal solve keeps bonds and contacts exact on a long, kinked chain. */
@@ -379,14 +420,104 @@ void testLongFibreKeepsConstraints(Platform& platform) {
     ASSERT(contactSlip(x0, x1, state.getVelocities(), w, scene.fibres[0], 0.5*D) < 1e-8*speed);
 }
 
-/** At D = 4 the torsion mode of E = 250, G = E/2.6 has omega dt far above 2: the step stops and says why. */
+/** The largest offset of a chain's spheres from its principal axis, nm. */
+static double offsetFromAxis(const vector<Vec3>& x, const vector<int>& fibre) {
+    Vec3 c;
+    for (int p : fibre)
+        c += x[p]/fibre.size();
+    Vec3 axis = x[fibre.back()] - x[fibre.front()];
+    axis /= norm(axis);
+    double worst = 0;
+    for (int p : fibre) {
+        const Vec3 r = x[p] - c;
+        worst = max(worst, norm(r - axis*r.dot(axis)));
+    }
+    return worst;
+}
+
+/**
+ * At D = 4 the torsion mode of E = 250, G = E/2.6 has omega dt = 5.7 (4 k_t/I), far above leap-frog's
+ * 2. With one forced substep the step stops with a message that names the fibre, omega h and the
+ * fix; with the automatic count (6) the kinked chain keeps its bonds and its small kinks.
+ */
 void testTooStiffFibreStopsWithAMessage(Platform& platform) {
-    Scene scene;
-    makeBox(scene, 0, 0, 0, 0, -1, LBFluidForce::Linear);
-    addFibre(scene, 9, 4.0, Vec3(), Vec3(1, 0, 0), 1.0, 250.0, 250.0/2.6);
-    scene.positions = kinkedChain(9, 4.0, 0.01*4.0, 5);
-    makeContext(scene, platform);
-    ASSERT_THROWS_WITH(scene.integrator.step(3000), "did not converge", "leap-frog needs omega dt < 2");
+    for (int substeps : {1, 0}) {
+        Scene scene;
+        makeBox(scene, 0, 0, 0, 0, -1, LBFluidForce::Linear);
+        addFibre(scene, 9, 4.0, Vec3(), Vec3(1, 0, 0), 1.0, 250.0, 250.0/2.6);
+        scene.integrator.setFibreSubsteps(0, substeps);
+        scene.positions = kinkedChain(9, 4.0, 0.01*4.0, 5);
+        Context& context = makeContext(scene, platform);
+        const double m = PI*64/6, kt = 250.0/2.6*PI*8/4, omega = sqrt(4*kt/(0.4*m*4));
+        ASSERT_EQUAL_TOL(omega, scene.integrator.getFibreModeFrequency(0), 1e-12);
+        if (substeps == 1) {
+            ASSERT_EQUAL(1, scene.integrator.getSubsteps());
+            ASSERT_THROWS_WITH(scene.integrator.step(3000), "fibre 0 (particles 0..8) went unstable", "setFibreSubsteps(0, 0)");
+        }
+        else {
+            ASSERT_EQUAL((int) ceil(omega), scene.integrator.getSubsteps());
+            const double start = offsetFromAxis(scene.positions, scene.fibres[0]);
+            scene.integrator.step(3000);
+            const vector<Vec3> x = positionsOf(context);
+            ASSERT(bondError(x, scene.fibres[0], 4.0) < 1e-10);
+            ASSERT(offsetFromAxis(x, scene.fibres[0]) < 3*start);
+        }
+    }
+}
+
+/**
+ * Stiff fibres in shear (D = 4, rho_s = rho_f, G = E/2.6): E = 37.5, 1e3 and 1e4 take 3, 14 and 43
+ * substeps and run 4000 steps with bonds exact, straight within 1 degree, all turning with the flow
+ * alike (a straight chain's turning does not depend on its stiffness): within 1% of the E = 37.5
+ * fibre's angle, and that on a Jeffery orbit whose period lies between Jeffery-Cox's and 25% above it
+ * (the flexible chain tumbles 11% slower than Jeffery-Cox in the e1 cell, see testTumblingLikeThePaper).
+ */
+void testStiffFibresTakeSubsteps(Platform& platform) {
+    const double D = 4.0, U = 0.05;
+    const int H = 24, W = 32, n = 5;
+    vector<double> turnedAngles;
+    for (double E : {37.5, 1e3, 1e4}) {
+        Scene scene;
+        makeBox(scene, H, W, W, 1.0, U, LBFluidForce::Quadratic);
+        const Vec3 axis(cos(80*PI/180), sin(80*PI/180), 0), centre(0.5*H, 0.5*W, 0.5*W);
+        addFibre(scene, n, D, centre - axis*(0.5*(n-1)*D), axis, 1.0, E, E/2.6);
+        Context& context = makeContext(scene, platform);
+        setCouette(scene, U);
+        const double m = PI*D*D*D/6, kt = E/2.6*PI*8/4, kb = E*PI*16/4/D;
+        const double omega = sqrt(max(16*kb/(D*D*m), 4*kt/(0.4*m*4)));
+        ASSERT_EQUAL((int) ceil(omega), scene.integrator.getSubsteps());
+        double worstBond = 0, worstBend = 0, turned = 0, previous = atan2(axis[1], axis[0]);
+        for (int block = 0; block < 40; block++) {
+            scene.integrator.step(100);
+            const vector<Vec3> x = positionsOf(context);
+            worstBond = max(worstBond, bondError(x, scene.fibres[0], D));
+            for (int j = 1; j+1 < n; j++) {
+                const Vec3 a = x[j] - x[j-1], b = x[j+1] - x[j];
+                worstBend = max(worstBend, acos(min(1.0, a.dot(b)/(norm(a)*norm(b)))));
+            }
+            const double angle = atan2(x[n-1][1] - x[0][1], x[n-1][0] - x[0][0]);
+            turned += fmod(angle - previous + 3*PI, 2*PI) - PI;
+            previous = angle;
+        }
+        std::cout << "E = " << E << ": " << scene.integrator.getSubsteps() << " substeps, bond error " << worstBond
+                  << ", largest joint angle " << worstBend*180/PI << " deg, turned " << turned*180/PI << " deg" << std::endl;
+        ASSERT(worstBond < 1e-10);
+        ASSERT(worstBend < PI/180);
+        turnedAngles.push_back(turned);
+    }
+    // Jeffery's orbit from phi0 = 80 degrees (from the gradient axis x toward the flow y) over the strain
+    // lambda t = (2U/H) 4000: tan phi = r_e tan(psi), psi advancing at r_e/(r_e^2 + 1) per unit strain.
+    // The band: periods from Jeffery-Cox's (r_e = 4.887, T lambda = 31.99) to 25% above it (r_e = 6.20).
+    auto jefferyTurn = [](double re, double strain) {
+        const double phi0 = 80*PI/180, psi = atan(tan(phi0)/re) + strain*re/(re*re + 1);
+        const double k = floor(psi/PI + 0.5);
+        return atan(re*tan(psi - k*PI)) + k*PI - phi0;
+    };
+    const double strain = 2*U/H*4000, fast = jefferyTurn(1.24*5/sqrt(log(5.0)), strain), slow = jefferyTurn(6.20, strain);
+    std::cout << "Jeffery turns " << slow*180/PI << " to " << fast*180/PI << " deg" << std::endl;
+    for (double t : turnedAngles)
+        ASSERT_EQUAL_TOL(turnedAngles[0], t, 0.01);
+    ASSERT(slow <= turnedAngles[0] && turnedAngles[0] <= fast);
 }
 
 /**
@@ -426,12 +557,14 @@ void runTests(Platform& platform) {
     testStraightFibreStaysStraight(platform);
     testBendingFibreKeepsBondsAndContacts(platform);
     testDryFlexibleFibreConservesAsLeapFrogAllows(platform);
+    testSubstepsAreLeapFrogAtTheSubstep(platform);
     testDryRigidFibreRotatesAsOneBody(platform, Vec3(0, 0, 0.003), 0.0);
     testDryRigidFibreRotatesAsOneBody(platform, Vec3(0.001, 0, 0.003), 0.0);
     testDryRigidFibreRotatesAsOneBody(platform, Vec3(0, 0, 0.003), 0.4);
     testTorsionRotorFrequency(platform);
     testLongFibreKeepsConstraints(platform);
     testTooStiffFibreStopsWithAMessage(platform);
+    testStiffFibresTakeSubsteps(platform);
     testMomentumOfFluidAndMovingFibre(platform);
     testTumblingLikeThePaper(platform);
 }

@@ -27,7 +27,8 @@ namespace OpenMMLB {
  * eqs. 23-28) and the contact points moving together (the tangential no-slip constraint,
  * eqs. 29-40), both with the bond direction at mid-step, iterated to the integrator's constraint
  * tolerance (default 1e-10 of the bond length). A fibre can carry a torsional stiffness (eq. 6) or be
- * made rigid (it then moves as one rigid body).
+ * made rigid (it then moves as one rigid body). Stiff flexible fibres take several substeps per LB
+ * step (setFibreSubsteps; chosen automatically by default).
  *
  * The fluid's state is part of the Context: createCheckpoint()/loadCheckpoint() continue a run
  * bit-identically. Changing the step size of a Context's integrator is an error, because the fluid's
@@ -78,6 +79,44 @@ public:
     /** Get the torsional stiffness of a fibre's bonds, measured in kJ/mol/rad (0: no torsion). */
     double getFibreTorsionalStiffness(int fibre) const;
     /**
+     * Set how many substeps a flexible fibre's internal dynamics takes per LB step: the elastic
+     * forces (the substep force groups, see setSubstepForceGroups, and the torsion of eq. 6) and the
+     * radial and tangential constraints are advanced with h = dt/k, while the hydrodynamic coupling
+     * of the LB step is held (its part linear in the sphere's own velocity stays implicit in every
+     * substep, so light spheres stay stable); the fluid takes one step and sees the mean surface
+     * velocity of the substeps. 0 (the default) chooses k from the fibre's stiffest elastic mode
+     * (getFibreModeFrequency) so that omega h <= 1, half of leap-frog's limit 2. All flexible fibres
+     * of a Context take the largest k any of them needs (the System's forces are evaluated together).
+     * With k > 1, velocities lag positions by h/2. Rigid fibres need no substeps.
+     *
+     * @param substeps  0 (automatic) or the number of substeps, 1 or more
+     */
+    void setFibreSubsteps(int fibre, int substeps);
+    /** Get the substeps set for a fibre (0: chosen automatically). */
+    int getFibreSubsteps(int fibre) const;
+    /**
+     * Get the substeps per LB step the Context takes: the largest of its flexible fibres' (1 without
+     * any). Needs a Context.
+     */
+    int getSubsteps() const;
+    /**
+     * Get the estimated angular frequency (1/ps) of a fibre's stiffest elastic mode, from which the
+     * automatic substep count is chosen (0 for a rigid fibre). Bending is known from forces made with
+     * FibreForces::bendingEnergy (as FibreBuilder makes them), torsion from the torsional stiffness;
+     * for other elastic forces set the substeps yourself. Needs a Context.
+     */
+    double getFibreModeFrequency(int fibre) const;
+    /**
+     * Set the force groups evaluated at every substep: the stiff forces that hold fibres together
+     * (bending). The other integration force groups (repulsion, external forces) are evaluated once
+     * per LB step and held over its substeps, like the hydrodynamic force. Default: all groups.
+     *
+     * @param groups  a bit mask, bit g for force group g
+     */
+    void setSubstepForceGroups(int groups);
+    /** Get the force groups evaluated at every substep (a bit mask). */
+    int getSubstepForceGroups() const;
+    /**
      * Get the angular velocity of every particle, measured in 1/ps (zero for particles that are not
      * spheres). Like velocities, they lag positions by half a step. Needs a Context.
      */
@@ -112,7 +151,9 @@ private:
         std::vector<double> radii;
         bool rigid = false;
         double torsionalStiffness = 0;
+        int substeps = 0;
     };
+    int substepGroups = -1;
     std::vector<Fibre> fibres;
     OpenMM::Kernel kernel;
 };

@@ -71,6 +71,10 @@ public:
     virtual void getAngularVelocities(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& angularVelocities) = 0;
     virtual void setAngularVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& angularVelocities) = 0;
     virtual void getFibreTwists(OpenMM::ContextImpl& context, int fibre, std::vector<double>& twists) = 0;
+    /** The substeps per LB step in use (the largest of the flexible fibres'). */
+    virtual int getSubsteps(OpenMM::ContextImpl& context) = 0;
+    /** The estimated angular frequency (1/ps) of a fibre's stiffest elastic mode (0: rigid). */
+    virtual double getFibreModeFrequency(OpenMM::ContextImpl& context, int fibre) = 0;
     /** Velocities or positions were set from outside: rigid bodies re-derive their angular momentum. */
     virtual void stateChanged(OpenMM::ContextImpl& context) = 0;
     virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) = 0;

@@ -1,5 +1,7 @@
 #include "internal/CommonLBKernels.h"
 #include "internal/LBFluidForceImpl.h"
+#include "FibreForces.h"
+#include "openmm/CustomCompoundBondForce.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include "ReferencePlatform.h"
@@ -393,15 +395,86 @@ void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const Syst
         }
         fibres.push_back(fibre);
     }
+    // Substeps: each flexible fibre's stiffest elastic mode, estimated for a chain of spheres of mass m,
+    // moment of inertia I = (2/5) m a^2 and bond length D (docs/method.md, "Stiff fibres"):
+    //   zig-zag bending  omega_b^2 = 16 kb/(D^2 m)  (kb = EI/D of eqs. 2-5),
+    //   alternating twist omega_t^2 = 4 k_t/I      (k_t of eq. 6).
+    // Automatic k makes omega h <= 1 with h = dt/k (leap-frog is stable below 2).
+    const int groups = integrator.getIntegrationForceGroups();
+    findBendingConstants(system, groups);
+    const double dt = integrator.getStepSize();
+    substeps = 1;
+    for (int f = 0; f < (int) fibres.size(); f++) {
+        Fibre& fibre = fibres[f];
+        fibre.modeFrequency = 0;
+        fibre.substeps = 1;
+        if (fibre.rigid)
+            continue;
+        double mass = masses[fibre.particles[0]], inertia = 0.4*mass*fibre.radii[0]*fibre.radii[0], bond = 1e300;
+        for (size_t i = 0; i < fibre.particles.size(); i++) {
+            const double m = masses[fibre.particles[i]];
+            mass = min(mass, m);
+            inertia = min(inertia, 0.4*m*fibre.radii[i]*fibre.radii[i]);
+            if (i > 0)
+                bond = min(bond, fibre.radii[i-1] + fibre.radii[i]);
+        }
+        const double bending = 16*fibre.bendingConstant/(bond*bond*mass);
+        const double torsion = 4*fibre.torsionalStiffness/inertia;
+        fibre.modeFrequency = sqrt(max(bending, torsion));
+        const int requested = integrator.getFibreSubsteps(f);
+        fibre.substeps = (requested > 0 ? requested : max(1, (int) ceil(fibre.modeFrequency*dt*(1 - 1e-12))));
+        substeps = max(substeps, fibre.substeps);
+    }
+    if (substeps > 1) {
+        // A bending force evaluated once per LB step would not be sub-cycled: refuse it.
+        const int inner = groups & integrator.getSubstepForceGroups();
+        for (int i = 0; i < system.getNumForces(); i++) {
+            const CustomCompoundBondForce* force = dynamic_cast<const CustomCompoundBondForce*>(&system.getForce(i));
+            const int bit = 1 << system.getForce(i).getForceGroup();
+            if (force != NULL && (groups & bit) != 0 && (inner & bit) == 0 && force->getNumParticlesPerBond() == 3 &&
+                    (force->getEnergyFunction() == FibreForces::bendingEnergy(false) || force->getEnergyFunction() == FibreForces::bendingEnergy(true))) {
+                stringstream msg;
+                msg << "FibreIntegrator: the fibres take " << substeps << " substeps per LB step, but the bending force '" << force->getName()
+                    << "' is in force group " << force->getForceGroup() << ", which setSubstepForceGroups (" << integrator.getSubstepForceGroups()
+                    << ") does not evaluate at every substep; include its group";
+                throw OpenMMException(msg.str());
+            }
+        }
+    }
 }
 
-void CommonIntegrateFibreStepKernel::computeForces(ContextImpl& context, const FibreIntegrator& integrator) {
+void CommonIntegrateFibreStepKernel::findBendingConstants(const System& system, int groups) {
+    const string straight = FibreForces::bendingEnergy(false), curved = FibreForces::bendingEnergy(true);
+    for (int i = 0; i < system.getNumForces(); i++) {
+        const CustomCompoundBondForce* force = dynamic_cast<const CustomCompoundBondForce*>(&system.getForce(i));
+        if (force == NULL || force->getNumParticlesPerBond() != 3 || (groups & (1 << force->getForceGroup())) == 0)
+            continue;
+        if (force->getEnergyFunction() != straight && force->getEnergyFunction() != curved)
+            continue;
+        int kb = -1;
+        for (int k = 0; k < force->getNumPerBondParameters(); k++)
+            if (force->getPerBondParameterName(k) == "kb")
+                kb = k;
+        if (kb < 0)
+            continue;
+        vector<int> particles;
+        vector<double> parameters;
+        for (int b = 0; b < force->getNumBonds(); b++) {
+            force->getBondParameters(b, particles, parameters);
+            const int f = particleFibre[particles[0]];
+            if (f >= 0 && particleFibre[particles[1]] == f && particleFibre[particles[2]] == f)
+                fibres[f].bendingConstant = max(fibres[f].bendingConstant, fabs(parameters[kb]));
+        }
+    }
+}
+
+void CommonIntegrateFibreStepKernel::computeForces(ContextImpl& context, int groups) {
     const System& system = context.getSystem();
-    bool otherForces = false;
+    bool any = false;
     for (int i = 0; i < system.getNumForces(); i++)
-        if (&system.getForce(i) != fluidForce && (integrator.getIntegrationForceGroups() & (1 << system.getForce(i).getForceGroup())) != 0)
-            otherForces = true;
-    if (!otherForces) {
+        if (&system.getForce(i) != fluidForce && (groups & (1 << system.getForce(i).getForceGroup())) != 0)
+            any = true;
+    if (!any) {
         // Only the fluid acts (its forces come from collide()): nothing to compute, and a platform's
         // force pass (threads, buffers) would cost more than a small fluid's whole step.
         vector<Vec3>& forces = *platformData(context).forces;
@@ -412,7 +485,7 @@ void CommonIntegrateFibreStepKernel::computeForces(ContextImpl& context, const F
         fluid->setForcesReported(false);
     try {
         context.updateContextState();
-        context.calcForcesAndEnergy(true, false, integrator.getIntegrationForceGroups());
+        context.calcForcesAndEnergy(true, false, groups);
     }
     catch (...) {
         if (fluid != NULL)
@@ -423,20 +496,22 @@ void CommonIntegrateFibreStepKernel::computeForces(ContextImpl& context, const F
         fluid->setForcesReported(true);
 }
 
-void CommonIntegrateFibreStepKernel::addTorsionTorques(const vector<Vec3>& positions, vector<Vec3>& torques) const {
-    // Eq. 6: sphere j+1 gets -k_t (phi_j - phi0) e_j, sphere j the opposite (phi0 = 0).
-    for (const Fibre& fibre : fibres) {
-        if (fibre.rigid || fibre.torsionalStiffness == 0.0)
-            continue;
-        for (size_t j = 0; j+1 < fibre.particles.size(); j++) {
-            const int a = fibre.particles[j], b = fibre.particles[j+1];
-            Vec3 e = positions[b] - positions[a];
-            e /= sqrt(e.dot(e));
-            const Vec3 torque = e*(fibre.torsionalStiffness*fibre.twist[j]);
-            torques[b] -= torque;
-            torques[a] += torque;
-        }
-    }
+string CommonIntegrateFibreStepKernel::unstableFibreMessage(int index, double h, const string& what) const {
+    const Fibre& fibre = fibres[index];
+    const double omegaH = fibre.modeFrequency*h;
+    stringstream msg;
+    msg << "FibreIntegrator: fibre " << index << " (particles " << fibre.particles.front() << ".." << fibre.particles.back()
+        << ") went unstable: " << what << ". Its stiffest elastic mode (bending constant kb = " << fibre.bendingConstant
+        << " kJ/mol, torsional stiffness k_t = " << fibre.torsionalStiffness << " kJ/mol/rad) has omega h = " << omegaH
+        << " with " << substeps << " substep(s) per LB step, h = " << h << " ps";
+    if (omegaH > 1)
+        msg << "; leap-frog needs omega h < 2 (the bending estimate errs on the safe side by up to 2). Take more substeps "
+            << "(setFibreSubsteps(" << index << ", 0) chooses them from omega, or give at least " << (int) ceil(fibre.modeFrequency*h*substeps)
+            << "), make the fibre rigid, or lower its moduli";
+    else
+        msg << ", within leap-frog's limit, so something else drives it: check the forces on it (e.g. overlapping spheres), "
+            << "elastic forces the estimate does not know (set the substeps yourself), and the flow speed";
+    return msg.str();
 }
 
 void CommonIntegrateFibreStepKernel::forEachFibre(int count, const function<void(int)>& task) {
@@ -444,8 +519,10 @@ void CommonIntegrateFibreStepKernel::forEachFibre(int count, const function<void
         task(f);
 }
 
-void CommonIntegrateFibreStepKernel::updateFibre(Fibre& fibre, double dt, const vector<BodyTerms>& bodies, vector<Vec3>& positions,
-                                                 vector<Vec3>& velocities, vector<Vec3>& surfaceVelocities, vector<Vec3>& surfaceSpins) {
+void CommonIntegrateFibreStepKernel::updateFibre(int index, double h, const vector<BodyTerms>& bodies, const vector<Vec3>& forces,
+                                                 vector<Vec3>& positions, vector<Vec3>& velocities, double weight,
+                                                 vector<Vec3>& surfaceVelocities, vector<Vec3>& surfaceSpins) {
+    Fibre& fibre = fibres[index];
     const int N = fibre.particles.size();
     vector<Vec3> R(N);
     vector<BodyTerms> fb(N);
@@ -454,6 +531,8 @@ void CommonIntegrateFibreStepKernel::updateFibre(Fibre& fibre, double dt, const 
         const int p = fibre.particles[k];
         R[k] = positions[p];
         fb[k] = bodies[p];
+        for (int d = 0; d < 3; d++)
+            fb[k].wrench[d] += forces[p][d];
         old[k] = Twist{velocities[p], angularVelocities[p]};
     }
     if (fibre.rigid) {
@@ -466,14 +545,14 @@ void CommonIntegrateFibreStepKernel::updateFibre(Fibre& fibre, double dt, const 
             fibre.angularMomentum = rigidAngularMomentum(R, v, spins, fb);
             fibre.angularMomentumKnown = true;
         }
-        updateRigidFibre(R, fb, fibre.angularMomentum, dt, v, next);
+        updateRigidFibre(R, fb, fibre.angularMomentum, h, v, next);
         for (int k = 0; k < N; k++) {
             const int p = fibre.particles[k];
             positions[p] = R[k];
             velocities[p] = v[k];
             angularVelocities[p] = next[k].Omega;
-            surfaceVelocities[p] = next[k].U;
-            surfaceSpins[p] = next[k].Omega;
+            surfaceVelocities[p] += next[k].U*weight;
+            surfaceSpins[p] += next[k].Omega*weight;
         }
         return;
     }
@@ -487,21 +566,54 @@ void CommonIntegrateFibreStepKernel::updateFibre(Fibre& fibre, double dt, const 
                 << " nm; fibre spheres must touch (place them at distance a_i + a_j)";
             throw OpenMMException(msg.str());
         }
+        // Eq. 6: sphere j+1 gets -k_t (phi_j - phi0) e_j, sphere j the opposite (phi0 = 0).
+        if (fibre.torsionalStiffness != 0.0) {
+            const Vec3 torque = d*(fibre.torsionalStiffness*fibre.twist[j]/length);
+            for (int e = 0; e < 3; e++) {
+                fb[j+1].wrench[3+e] -= torque[e];
+                fb[j].wrench[3+e] += torque[e];
+            }
+        }
     }
     vector<Vec3> midBonds;
-    updateFlexibleFibre(R, fibre.radii, fb, old, dt, tolerance, next, midBonds);
+    try {
+        updateFlexibleFibre(R, fibre.radii, fb, old, h, tolerance, next, midBonds);
+    }
+    catch (const OpenMMException& e) {
+        throw OpenMMException(unstableFibreMessage(index, h, e.what()));
+    }
+    // A runaway elastic mode shows as neighbours spinning apart (a rigid motion has equal spins); stop
+    // before the fluid next to it does. Where the mode's omega h exceeds 1 (substeps forced below
+    // the automatic count) the limits are tight: 0.05 rad per substep or a surface speed of 0.1 dx/dt.
+    // Otherwise they are loose (1 rad, 0.5 dx/dt): an undamped bent chain oscillating at omega h =
+    // 0.95 reaches 0.26 rad per step.
+    const double dxPerDt = (fluid != NULL ? fluid->getSpacing()/fluid->getStepSize() : 0.0);
+    const bool tight = (fibre.modeFrequency*h > 1);
+    const double maxTurn = (tight ? 0.05 : 1.0), maxSpeed = (tight ? 0.1 : 0.5)*dxPerDt;
+    for (int j = 0; j+1 < N; j++) {
+        const Vec3 spin = next[j+1].Omega - next[j].Omega;
+        const double rate = sqrt(spin.dot(spin)), speed = rate*0.5*(fibre.radii[j] + fibre.radii[j+1]);
+        if (rate*h > maxTurn || (fluid != NULL && speed > maxSpeed)) {
+            stringstream what;
+            what << "spheres " << j << " and " << j+1 << " spin apart at " << rate << " rad/ps (" << rate*h << " rad per substep";
+            if (fluid != NULL)
+                what << ", surface speed " << speed/dxPerDt << " dx/dt";
+            what << ")";
+            throw OpenMMException(unstableFibreMessage(index, h, what.str()));
+        }
+    }
     for (int k = 0; k < N; k++) {
         const int p = fibre.particles[k];
         velocities[p] = next[k].U;
         angularVelocities[p] = next[k].Omega;
-        positions[p] += velocities[p]*dt;
-        surfaceVelocities[p] = next[k].U;
-        surfaceSpins[p] = next[k].Omega;
+        positions[p] += velocities[p]*h;
+        surfaceVelocities[p] += next[k].U*weight;
+        surfaceSpins[p] += next[k].Omega*weight;
     }
     // The twist of each bond grows with the relative spin about its mid-step direction (eq. 6).
     if (fibre.torsionalStiffness != 0.0)
         for (int j = 0; j+1 < N; j++)
-            fibre.twist[j] += dt*(next[j+1].Omega - next[j].Omega).dot(midBonds[j]);
+            fibre.twist[j] += h*(next[j+1].Omega - next[j].Omega).dot(midBonds[j]);
 }
 
 void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIntegrator& integrator) {
@@ -513,24 +625,32 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
             << "call context.reinitialize(True) after changing the step size";
         throw OpenMMException(msg.str());
     }
-    computeForces(context, integrator);
     ReferencePlatform::PlatformData& data = platformData(context);
     vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
-    const vector<Vec3>& forces = *data.forces;
+    vector<Vec3>& forces = *data.forces;
     const int numParticles = positions.size();
+    const int groups = integrator.getIntegrationForceGroups(), inner = groups & integrator.getSubstepForceGroups();
+    const bool sub = (substeps > 1);
+    // The explicit forces at x(t); with substeps split into the groups held over the LB step and
+    // those evaluated at every substep.
+    if (sub) {
+        computeForces(context, groups & ~inner);
+        heldForces = forces;
+        computeForces(context, inner);
+        firstForces = forces;
+        for (int i = 0; i < numParticles; i++)
+            firstForces[i] += heldForces[i];
+    }
+    else
+        computeForces(context, groups);
+    const vector<Vec3>& start = (sub ? firstForces : forces);
 
-    // Explicit wrench and implicit drag of every particle.
+    // The hydrodynamic terms of this LB step: explicit wrench and implicit drag of every sphere.
     vector<BodyTerms> bodies(numParticles);
-    vector<Vec3> torques(numParticles);
-    addTorsionTorques(positions, torques);
     for (int i = 0; i < numParticles; i++) {
         bodies[i].mass = masses[i];
         bodies[i].inertia = 0.4*masses[i]*radii[i]*radii[i];
-        for (int d = 0; d < 3; d++) {
-            bodies[i].wrench[d] = forces[i][d];
-            bodies[i].wrench[3+d] = torques[i][d];
-        }
     }
     if (fluid != NULL) {
         vector<SphereCoupling> couplings;
@@ -544,8 +664,27 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
             }
         }
     }
-    // What the fluid sees: the new surface twist of every sphere (zero for fixed ones).
+    // What the fluid sees: the surface twist of every sphere over the step (zero for fixed ones).
     vector<Vec3> surfaceVelocities(numParticles), surfaceSpins(numParticles);
+
+    // Flexible fibres with substeps go first, while every other particle stays at x(t); the fluid
+    // sees their mean surface twist, which is also what the implicit drag acted on, so the momentum
+    // of fluid plus fibres is kept.
+    if (sub) {
+        const double h = dt/substeps;
+        for (int s = 0; s < substeps; s++) {
+            if (s > 0) {
+                computeForces(context, inner);
+                for (int i = 0; i < numParticles; i++)
+                    forces[i] += heldForces[i];
+            }
+            const vector<Vec3>& now = (s == 0 ? firstForces : forces);
+            forEachFibre(fibres.size(), [&](int f) {
+                if (!fibres[f].rigid)
+                    updateFibre(f, h, bodies, now, positions, velocities, 1.0/substeps, surfaceVelocities, surfaceSpins);
+            });
+        }
+    }
 
     // Particles outside fibres: leap-frog (eqs. 25-26), spheres also turn (eq. 20).
     for (int i = 0; i < numParticles; i++) {
@@ -555,7 +694,9 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
             angularVelocities[i] = Vec3();
             continue; // fixed
         }
-        const BodyTerms& b = bodies[i];
+        BodyTerms b = bodies[i];
+        for (int d = 0; d < 3; d++)
+            b.wrench[d] += start[i][d];
         if (radii[i] > 0.0) {
             const Twist next = updateFreeSphere(b, Twist{velocities[i], angularVelocities[i]}, dt);
             velocities[i] = next.U;
@@ -568,9 +709,11 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
         surfaceSpins[i] = angularVelocities[i];
     }
 
-    // Fibres are independent of each other: each updates only its own particles.
+    // Rigid fibres (and flexible ones without substeps): one step. Fibres are independent of each
+    // other: each updates only its own particles.
     forEachFibre(fibres.size(), [&](int f) {
-        updateFibre(fibres[f], dt, bodies, positions, velocities, surfaceVelocities, surfaceSpins);
+        if (!sub || fibres[f].rigid)
+            updateFibre(f, dt, bodies, start, positions, velocities, 1.0, surfaceVelocities, surfaceSpins);
     });
     if (fluid != NULL)
         fluid->streamAndMoveSpheres(context, surfaceVelocities, surfaceSpins);

@@ -57,6 +57,11 @@ double FibreIntegrator::computeKineticEnergy() {
 
 void FibreIntegrator::step(int steps) {
     requireContext("step");
+    if (steps < 0) {
+        stringstream msg;
+        msg << "FibreIntegrator::step: steps = " << steps << " is not allowed: it must be 0 or more";
+        throw OpenMMException(msg.str());
+    }
     // The kernel computes the forces itself (the hydrodynamic ones are implicit in the new velocity).
     for (int i = 0; i < steps; ++i)
         kernel.getAs<IntegrateFibreStepKernel>().execute(*context, *this);
@@ -163,6 +168,42 @@ void FibreIntegrator::setFibreTorsionalStiffness(int fibre, double stiffness) {
 double FibreIntegrator::getFibreTorsionalStiffness(int fibre) const {
     checkFibre("getFibreTorsionalStiffness", fibre);
     return fibres[fibre].torsionalStiffness;
+}
+
+void FibreIntegrator::setFibreSubsteps(int fibre, int substeps) {
+    checkFibre("setFibreSubsteps", fibre);
+    if (substeps < 0) {
+        stringstream msg;
+        msg << "FibreIntegrator::setFibreSubsteps: substeps = " << substeps << " is not allowed: use 0 (automatic) or 1 or more";
+        throw OpenMMException(msg.str());
+    }
+    requireNoContext("setFibreSubsteps");
+    fibres[fibre].substeps = substeps;
+}
+
+int FibreIntegrator::getFibreSubsteps(int fibre) const {
+    checkFibre("getFibreSubsteps", fibre);
+    return fibres[fibre].substeps;
+}
+
+int FibreIntegrator::getSubsteps() const {
+    requireContext("getSubsteps");
+    return const_cast<Kernel&>(kernel).getAs<IntegrateFibreStepKernel>().getSubsteps(*context);
+}
+
+double FibreIntegrator::getFibreModeFrequency(int fibre) const {
+    checkFibre("getFibreModeFrequency", fibre);
+    requireContext("getFibreModeFrequency");
+    return const_cast<Kernel&>(kernel).getAs<IntegrateFibreStepKernel>().getFibreModeFrequency(*context, fibre);
+}
+
+void FibreIntegrator::setSubstepForceGroups(int groups) {
+    requireNoContext("setSubstepForceGroups");
+    substepGroups = groups;
+}
+
+int FibreIntegrator::getSubstepForceGroups() const {
+    return substepGroups;
 }
 
 void FibreIntegrator::getAngularVelocities(vector<Vec3>& angularVelocities) const {

@@ -68,9 +68,15 @@ class FibreBuilder:
         K of eq. 18 in kJ/mol/nm; default: 1 lattice force unit, rho dx^4/dt^2, as in the paper.
     repulsion_range : float
         H of eq. 18 (dimensionless; the paper's 10).
+    bending_force_group : int
+        the force group of the bending forces (0-31; default 1). The integrator evaluates it at every
+        fibre substep (``setSubstepForceGroups``) and the other groups (repulsion, your own forces)
+        once per LB step; stiff fibres take several substeps per LB step (see
+        ``FibreIntegrator.setFibreSubsteps``). Put any other stiff internal force in this group too.
     """
 
-    def __init__(self, system, integrator, fluid=None, repulsion_strength=None, repulsion_range=10.0):
+    def __init__(self, system, integrator, fluid=None, repulsion_strength=None, repulsion_range=10.0,
+                 bending_force_group=1):
         if not FibreIntegrator.isinstance(integrator):
             raise TypeError("FibreBuilder: integrator must be an openmmlb.FibreIntegrator")
         self.system = system
@@ -85,6 +91,10 @@ class FibreBuilder:
         if not repulsion_strength > 0 or not repulsion_range > 0:
             raise ValueError("FibreBuilder: repulsion_strength = %r and repulsion_range = %r must be positive"
                              % (repulsion_strength, repulsion_range))
+        if bending_force_group != int(bending_force_group) or not 0 <= bending_force_group <= 31:
+            raise ValueError("FibreBuilder: bending_force_group = %r is not allowed: use an integer 0 to 31"
+                             % (bending_force_group,))
+        self.bending_force_group = int(bending_force_group)
         self.repulsion_strength = float(repulsion_strength)
         self.repulsion_range = float(repulsion_range)
         self.topology = app.Topology()
@@ -203,6 +213,9 @@ class FibreBuilder:
             if rest:
                 force.addPerBondParameter("theta0")
             force.setName("FibreBendingRest" if rest else "FibreBending")
+            force.setForceGroup(self.bending_force_group)
+            mask = 1 << self.bending_force_group
+            self.integrator.setSubstepForceGroups(mask - (1 << 32) if mask >= 1 << 31 else mask)  # a C int
             self.system.addForce(force)
             self._bending[rest] = force
         return self._bending[rest]

@@ -59,6 +59,10 @@ public:
     double getStepSize() const {
         return units.step();
     }
+    /** The lattice spacing, nm. */
+    double getSpacing() const {
+        return units.spacing();
+    }
     /** The particle of each sphere, in the order of the LBFluidForce. */
     const std::vector<int>& getSphereParticles() const {
         return sphereParticles;
@@ -114,6 +118,12 @@ public:
     void getAngularVelocities(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& angularVelocities);
     void setAngularVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& angularVelocities);
     void getFibreTwists(OpenMM::ContextImpl& context, int fibre, std::vector<double>& twists);
+    int getSubsteps(OpenMM::ContextImpl& context) {
+        return substeps;
+    }
+    double getFibreModeFrequency(OpenMM::ContextImpl& context, int fibre) {
+        return fibres[fibre].modeFrequency;
+    }
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream);
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream);
     void stateChanged(OpenMM::ContextImpl& context);
@@ -129,15 +139,27 @@ private:
         std::vector<double> twist;    // per bond, rad
         OpenMM::Vec3 angularMomentum; // rigid fibres: L about the centre of mass
         bool angularMomentumKnown;    // false until derived from the particles' velocities
+        double bendingConstant = 0;   // the largest kb = EI/D of its joints (kJ/mol), from FibreForces' bending
+        double modeFrequency = 0;     // estimated omega of the stiffest elastic mode, 1/ps
+        int substeps = 1;             // what this fibre needs (set or automatic)
     };
-    /** Forces of every Force but the fluid's hydrodynamic ones, at the current positions. */
-    void computeForces(OpenMM::ContextImpl& context, const FibreIntegrator& integrator);
-    /** Torsion torques of eq. 6 added to the explicit torques. */
-    void addTorsionTorques(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& torques) const;
-    /** One fibre's update; returns the surface twists the fluid sees. */
-    void updateFibre(Fibre& fibre, double dt, const std::vector<BodyTerms>& bodies, std::vector<OpenMM::Vec3>& positions,
-                     std::vector<OpenMM::Vec3>& velocities, std::vector<OpenMM::Vec3>& surfaceVelocities,
-                     std::vector<OpenMM::Vec3>& surfaceSpins);
+    /**
+     * Forces of the Forces in these groups, but for the fluid's hydrodynamic ones, at the current
+     * positions, into the platform's force array (zero if no Force is in the groups).
+     */
+    void computeForces(OpenMM::ContextImpl& context, int groups);
+    /** The largest bending constant kb of each fibre's joints, from the System's FibreForces bending forces. */
+    void findBendingConstants(const OpenMM::System& system, int groups);
+    /**
+     * One fibre's (sub)step of length h with the hydrodynamic terms `bodies` and the explicit forces
+     * `forces` (the fibre's torsion is added here); adds weight times the new surface twists to what
+     * the fluid sees.
+     */
+    void updateFibre(int index, double h, const std::vector<BodyTerms>& bodies, const std::vector<OpenMM::Vec3>& forces,
+                     std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, double weight,
+                     std::vector<OpenMM::Vec3>& surfaceVelocities, std::vector<OpenMM::Vec3>& surfaceSpins);
+    /** The error for a fibre whose internal motion ran away, naming its stiffness and omega h. */
+    std::string unstableFibreMessage(int index, double h, const std::string& what) const;
     std::vector<double> masses, radii;   // radius 0: not a sphere
     std::vector<int> particleFibre;      // -1: not in a fibre
     std::vector<Fibre> fibres;
@@ -146,6 +168,8 @@ private:
     CommonCalcLBFluidForceKernel* fluid = NULL; // NULL without an LBFluidForce
     double tolerance;
     const LBFluidForce* fluidForce = NULL;
+    int substeps = 1;                    // per LB step, the largest of the flexible fibres'
+    std::vector<OpenMM::Vec3> firstForces, heldForces; // with substeps: the forces at x(t), all and held groups
 };
 
 } // namespace OpenMMLB
