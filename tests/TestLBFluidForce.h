@@ -167,6 +167,44 @@ void testConservation(Platform& platform, LBFluidForce::EquilibriumType equilibr
     delete system;
 }
 
+/**
+ * A closed box (walls on all three axes) keeps its mass to round-off however its walls move: a
+ * lid-driven cavity (the lid y = 16 moving along x, into the side wall x = 16), and the same with the
+ * side wall x = 16 also moving, along z, and the floor along x and z. The links through edges and
+ * corners meet walls of different velocities.
+ */
+void testClosedBoxKeepsItsMass(Platform& platform, LBFluidForce::EquilibriumType equilibrium, bool allMoving) {
+    const int n = 16;
+    LBFluidForce* fluid = new LBFluidForce(n, n, n, 1.0);
+    fluid->setViscosity(lattice::viscosityFromTau(0.8));
+    fluid->setDensity(1.0);
+    fluid->setEquilibrium(equilibrium);
+    fluid->setWalls(0, Vec3(), allMoving ? Vec3(0, 0, 0.03) : Vec3());
+    fluid->setWalls(1, allMoving ? Vec3(0.02, 0, -0.01) : Vec3(), Vec3(0.05, 0, 0));
+    fluid->setWalls(2, Vec3(), Vec3());
+    System* system = fluidSystem(fluid);
+    FibreIntegrator integrator(1.0);
+    Context context(*system, integrator, platform);
+    context.setPositions(one);
+    const double mass0 = fluid->getTotalMass(context);
+    // Locally too: from rest, one step changes a node's density only by the moving-wall terms of its
+    // links, which must cancel at every node, edges and corners included (giving edge links the mean
+    // velocity of the walls they cross leaves 6 w U = 0.0042 at edge nodes, measured).
+    integrator.step(1);
+    vector<double> rho;
+    fluid->getDensityField(context, rho);
+    double worst = 0;
+    for (double r : rho)
+        worst = max(worst, fabs(r - 1.0));
+    ASSERT(worst < 1e-15);
+    integrator.step(4999);
+    vector<Vec3> u;
+    fluid->getVelocityField(context, u);
+    ASSERT(fabs(u[((n/2)*n + n-1)*n + n/2][0]) > 1e-3); // the lid drags the fluid below it
+    ASSERT_ABS_TOL(mass0, fluid->getTotalMass(context), 1e-12*mass0);
+    delete system;
+}
+
 /** createCheckpoint/loadCheckpoint continue a run bit-identically, fluid and particles alike. */
 void testCheckpoint(Platform& platform) {
     const int nx = 10, ny = 4, nz = 3;
@@ -441,6 +479,10 @@ void runTests(Platform& platform) {
         testCouetteIsExact(platform, tau, LBFluidForce::Quadratic);
     testConservation(platform, LBFluidForce::Quadratic);
     testConservation(platform, LBFluidForce::Linear);
+    for (bool allMoving : {false, true}) {
+        testClosedBoxKeepsItsMass(platform, LBFluidForce::Quadratic, allMoving);
+        testClosedBoxKeepsItsMass(platform, LBFluidForce::Linear, allMoving);
+    }
     testCheckpoint(platform);
     testSphereMomentumConservation(platform);
     testSerialization();

@@ -113,8 +113,14 @@ void LBFluid::stopUnstable(long long node, double rho, double speed) const {
 // ---- walls -------------------------------------------------------------------------------
 
 void LBFluid::buildWallLinks() {
-    // Every link that leaves the box through a wall bounces back from it (eq. 13); a link through
-    // an edge or a corner sees the mean velocity of the walls it crosses.
+    // Every link that leaves the box through a wall bounces back from it (eq. 13). A link through an
+    // edge or a corner crosses several walls; each component t of the velocity it sees is the mean,
+    // over the walls it crosses that are not normal to t, of their t-components. That keeps the mass
+    // at every node: the links of a node through one wall W are symmetric under the reflection
+    // c_t -> -c_t along each axis t of W, so sum_q w_q c_q,t U_W,t vanishes over them, provided each
+    // pair of mirror links sees U_W,t with the same weight; the reflection changes only whether a
+    // link crosses a wall normal to t, which this rule ignores. Two walls sliding along their common
+    // edge at U give its links U; walls on one axis only (Couette) have no edges: plain eq. 13.
     wallLinks.clear();
     if (!grid.walls[0] && !grid.walls[1] && !grid.walls[2])
         return;
@@ -126,20 +132,24 @@ void LBFluid::buildWallLinks() {
                 const long long node = grid.index(i, j, k);
                 for (int q = 1; q < lattice::Q; q++) {
                     double U[3] = {0, 0, 0};
-                    int crossed = 0;
+                    int count[3] = {0, 0, 0}, crossed = 0;
                     for (int d = 0; d < 3; d++) {
                         const int y = x[d] + lattice::c[q][d];
                         if (grid.walls[d] && (y < 0 || y >= grid.n[d])) {
                             const int side = (y < 0 ? 0 : 1);
-                            for (int e = 0; e < 3; e++)
-                                U[e] += params.wallVelocity[d][side][e];
+                            for (int t = 0; t < 3; t++)
+                                if (t != d) {
+                                    U[t] += params.wallVelocity[d][side][t];
+                                    count[t]++;
+                                }
                             crossed++;
                         }
                     }
                     if (crossed == 0)
                         continue;
-                    for (int e = 0; e < 3; e++)
-                        U[e] /= crossed;
+                    for (int t = 0; t < 3; t++)
+                        if (count[t] > 1)
+                            U[t] /= count[t];
                     WallLink link;
                     link.node = node;
                     link.slot[0] = even.post(q, node, i, j, k);
