@@ -90,13 +90,21 @@ endif()
 set(SWIG_INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}/python/openmmlb.i")
 set(SWIG_WRAPPER "${CMAKE_BINARY_DIR}/python/OpenMMLBWrapper.cpp")
 file(GLOB API_HEADERS openmmapi/include/*.h)
+# The Python docstrings come from the C++ doc comments.
+set(DOCSTRINGS "${CMAKE_BINARY_DIR}/python/docstrings.i")
+add_custom_command(
+  OUTPUT "${DOCSTRINGS}"
+  COMMAND ${CMAKE_COMMAND} -E make_directory "${CMAKE_BINARY_DIR}/python"
+  COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/python/make_docstrings.py" "${DOCSTRINGS}" ${API_HEADERS}
+  DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/python/make_docstrings.py" ${API_HEADERS}
+  COMMENT "Python docstrings from the C++ doc comments")
 add_custom_command(
   OUTPUT "${SWIG_WRAPPER}" "${CMAKE_BINARY_DIR}/python/core.py"
   COMMAND ${CMAKE_COMMAND} -E make_directory "${CMAKE_BINARY_DIR}/python"
   COMMAND "${SWIG_EXECUTABLE}" -python -c++ -w325,314,453,401,503
-          -I${OPENMM_INCLUDE_DIR} -I${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include
+          -I${OPENMM_INCLUDE_DIR} -I${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include -I${CMAKE_BINARY_DIR}/python
           -outdir "${CMAKE_BINARY_DIR}/python" -o "${SWIG_WRAPPER}" "${SWIG_INTERFACE}"
-  DEPENDS "${SWIG_INTERFACE}" ${API_HEADERS}
+  DEPENDS "${SWIG_INTERFACE}" ${API_HEADERS} "${DOCSTRINGS}"
   COMMENT "SWIG: python/openmmlb.i")
 execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
                 OUTPUT_VARIABLE NUMPY_INCLUDE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)

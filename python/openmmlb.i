@@ -30,6 +30,29 @@ static bool isNumpyAvailable() {
     import_array();
 %}
 
+/* help() shows the C++ doc comments (made by python/make_docstrings.py). */
+%include "docstrings.i"
+
+/* Units, the way OpenMM takes them: a plain number in OpenMM's units, or an openmm.unit Quantity of
+   a compatible unit (python/openmmlb/units.py). */
+%pythonbegin %{
+from . import units as _units
+%}
+%define UNITS(method, code)
+%pythonprepend method %{
+    code
+%}
+%enddef
+UNITS(OpenMMLB::LBFluidForce::LBFluidForce, spacing = _units.strip(spacing, _units.NANOMETER, "LBFluidForce: spacing"))
+UNITS(OpenMMLB::LBFluidForce::setViscosity, viscosity = _units.strip(viscosity, _units.VISCOSITY, "LBFluidForce.setViscosity: viscosity"))
+UNITS(OpenMMLB::LBFluidForce::setDensity, density = _units.strip(density, _units.DENSITY, "LBFluidForce.setDensity: density"))
+UNITS(OpenMMLB::LBFluidForce::setWalls, lowVelocity = _units.strip(lowVelocity, _units.VELOCITY, "LBFluidForce.setWalls: lowVelocity"); highVelocity = _units.strip(highVelocity, _units.VELOCITY, "LBFluidForce.setWalls: highVelocity"))
+UNITS(OpenMMLB::LBFluidForce::setBodyAcceleration, acceleration = _units.strip(acceleration, _units.ACCELERATION, "LBFluidForce.setBodyAcceleration: acceleration"))
+UNITS(OpenMMLB::LBFluidForce::addSphere, radius = _units.strip(radius, _units.NANOMETER, "LBFluidForce.addSphere: radius"))
+UNITS(OpenMMLB::FibreIntegrator::FibreIntegrator, stepSize = _units.strip(stepSize, _units.PICOSECOND, "FibreIntegrator: stepSize"))
+UNITS(OpenMMLB::FibreIntegrator::addFibre, args = args[:1] + tuple(_units.strip(r, _units.NANOMETER, "FibreIntegrator.addFibre: radii") for r in args[1:]))
+UNITS(OpenMMLB::FibreIntegrator::setFibreTorsionalStiffness, stiffness = _units.strip(stiffness, _units.TORSIONAL_STIFFNESS, "FibreIntegrator.setFibreTorsionalStiffness: stiffness"))
+
 /* Every C++ exception becomes openmm.OpenMMException, as in OpenMM's own wrappers. */
 %exception {
     try {

@@ -2,9 +2,10 @@
 """Break one formula at a time and check that the test suite notices.
 
 Each mutant scales one term of the method by a few per cent: the moving-wall term of eq. 13 at
-walls and at spheres, Guo's forcing prefactor, the quadratic part of the equilibrium (eq. 8). For each, a copy of the source tree is
-patched, rebuilt, and the C++ tests (ctest) and Python tests (pytest -x) run against it; a mutant
-must make one of them fail. The first failing test is printed.
+walls and at spheres, Guo's forcing prefactor, the quadratic part of the equilibrium (eq. 8). For
+each, a copy of the source tree is patched and rebuilt, and the C++ tests (ctest) and Python tests
+(pytest -x) of one platform run against it; a mutant must make one of them fail. The first failing
+test is printed.
 
     .venv/bin/python scripts/check_mutants.py            # all mutants, about 20 minutes on 2 cores
     .venv/bin/python scripts/check_mutants.py --only "Guo prefactor"
@@ -21,9 +22,11 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# name: [(file, original text, mutated text), ...]. The formulas the CPU sweep computes itself are
-# broken on both platforms at once, so that the comparison of CPU against Reference cannot catch
-# them and a physics test must.
+# name: (the platform whose tests must catch it, [(file, original text, mutated text), ...]). A
+# mutant of the shared code or of the Reference platform must fail a physics test on the Reference
+# platform (the comparison of CPU against Reference is not run for it); a mutant of the CPU sweep,
+# which computes these formulas itself, must fail the CPU platform's tests, which compare it with
+# the Reference platform.
 GUO_REFERENCE = ("openmmapi/src/LBFluid.cpp", "forcing = 1.0 - 0.5/params.tau;",
                  "forcing = 1.1*(1.0 - 0.5/params.tau);")
 GUO_CPU = ("platforms/cpu/src/CpuLBFluid.cpp", "const double forcing = 1.0 - 0.5/this->params.tau;",
@@ -38,16 +41,16 @@ QUADRATIC_CPU = [("platforms/cpu/src/CpuLBFluid.cpp",  # the moving populations,
                   "eq0 = w0*(drho - rho*(Real(1.5)*uu));",
                   "eq0 = w0*(drho - rho*(Real(1.02)*(Real(1.5)*uu)));")]
 MUTANTS = {
-    "wall moving-wall term x0.9": [("openmmapi/src/LBFluid.cpp",
-                                    "link.shift = 6.0*lattice::w[q]*lattice::cdot(q, U);",
-                                    "link.shift = 0.9*6.0*lattice::w[q]*lattice::cdot(q, U);")],
-    "sphere moving-wall term x0.9": [("openmmapi/include/internal/D3Q15.h",
-                                      "return gPost - 6.0*w[q]*cU;",
-                                      "return gPost - 0.9*6.0*w[q]*cU;")],
-    "Guo prefactor x1.1": [GUO_REFERENCE, GUO_CPU],
-    "Guo prefactor x1.1, CPU only": [GUO_CPU],
-    "quadratic term x1.02": [QUADRATIC_REFERENCE, *QUADRATIC_CPU],
-    "quadratic term x1.02, CPU only": QUADRATIC_CPU,
+    "wall moving-wall term x0.9": ("Reference", [("openmmapi/src/LBFluid.cpp",
+                                                  "link.shift = 6.0*lattice::w[q]*lattice::cdot(q, U);",
+                                                  "link.shift = 0.9*6.0*lattice::w[q]*lattice::cdot(q, U);")]),
+    "sphere moving-wall term x0.9": ("Reference", [("openmmapi/include/internal/D3Q15.h",
+                                                    "return gPost - 6.0*w[q]*cU;",
+                                                    "return gPost - 0.9*6.0*w[q]*cU;")]),
+    "Guo prefactor x1.1 (Reference)": ("Reference", [GUO_REFERENCE]),
+    "Guo prefactor x1.1 (CPU)": ("CPU", [GUO_CPU]),
+    "quadratic term x1.02 (Reference)": ("Reference", [QUADRATIC_REFERENCE]),
+    "quadratic term x1.02 (CPU)": ("CPU", QUADRATIC_CPU),
 }
 
 
@@ -87,8 +90,9 @@ def main():
     env = dict(os.environ, PYTHONPATH=pkg, PATH=os.path.dirname(sys.executable) + os.pathsep + os.environ["PATH"])
     results = []
     for name in names:
+        platform, edits = MUTANTS[name]
         originals = {}
-        for path, original, mutated in MUTANTS[name]:
+        for path, original, mutated in edits:
             if path not in originals:
                 with open(os.path.join(ROOT, path)) as f:
                     originals[path] = f.read()
@@ -108,18 +112,20 @@ def main():
             shutil.copy2(os.path.join(build, lib), os.path.join(pkg, "openmmlb", lib))
         shutil.copytree(os.path.join(build, "plugins"), os.path.join(pkg, "openmmlb", "plugins"))
         shutil.copy2(os.path.join(build, "python", "core.py"), os.path.join(pkg, "openmmlb", "core.py"))  # made by SWIG
-        rc, out = run(["ctest", "--test-dir", build, "-j2", "--output-on-failure"], ROOT, env=env, log=log)
+        ctest_names = {"Reference": "TestReference", "CPU": "TestCpu"}[platform]
+        rc, out = run(["ctest", "--test-dir", build, "-j2", "--output-on-failure", "-R", ctest_names, "--no-tests=error"],
+                      ROOT, env=env, log=log)
         if rc != 0:
             caught = "ctest: " + first_failure(out, "***Failed").split()[-4] + ", " + first_failure(out, "exception:")
         else:
-            rc, out = run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+            rc, out = run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-k", platform,
                            os.path.join(src, "tests", "python")], os.path.join(src, "tests", "python"), env=env, log=log)
             caught = ("pytest: " + first_failure(out, "FAILED")) if rc != 0 else None
         for path, text in originals.items():
             with open(os.path.join(src, path), "w") as f:
                 f.write(text)
         results.append((name, caught))
-        print(f"{name:32s} {'caught by ' + caught if caught else 'NOT CAUGHT'}", flush=True)
+        print(f"{name:34s} {'caught by ' + caught if caught else 'NOT CAUGHT'}", flush=True)
     if not args.keep:
         shutil.rmtree(scratch, ignore_errors=True)
     else:

@@ -30,6 +30,9 @@ namespace OpenMMLB {
  * made rigid (it then moves as one rigid body). Stiff flexible fibres take several substeps per LB
  * step (setFibreSubsteps; chosen automatically by default).
  *
+ * Units are OpenMM's (nm, ps, amu, kJ/mol); in Python every argument with a unit also takes an
+ * openmm.unit Quantity of a compatible unit.
+ *
  * The fluid's state is part of the Context: createCheckpoint()/loadCheckpoint() continue a run
  * bit-identically. Changing the step size of a Context's integrator is an error, because the fluid's
  * relaxation time was derived from it; call Context::reinitialize(true) after changing it.

@@ -24,8 +24,10 @@ class CalcLBFluidForceKernel;
  * step dt. The relaxation time follows at Context creation from tau = 1/2 + 3 nu dt/dx^2.
  * Computing forces outside of stepping (State queries, reporters) never advances the fluid.
  *
- * Units at this interface are OpenMM's: nm, ps, amu (forces in kJ/mol/nm). The fluid's populations
- * are part of the Context's state and are kept by Context::createCheckpoint() and loadCheckpoint().
+ * Units at this interface are OpenMM's: nm, ps, amu (forces in kJ/mol/nm). In Python every argument
+ * with a unit also takes an openmm.unit Quantity of a compatible unit (1 g/cm^3 becomes 602.2
+ * amu/nm^3), and one of another dimension is a TypeError. The fluid's populations are part of the
+ * Context's state and are kept by Context::createCheckpoint() and loadCheckpoint().
  *
  * What updateParametersInContext() copies into an existing Context: the viscosity, the equilibrium
  * form, the wall velocities and the body acceleration. The grid, the spacing, the density, which

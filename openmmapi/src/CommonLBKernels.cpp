@@ -7,7 +7,9 @@
 #include "ReferencePlatform.h"
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <istream>
+#include <new>
 #include <ostream>
 #include <sstream>
 
@@ -90,7 +92,42 @@ void CommonCalcLBFluidForceKernel::initialize(const System& system, const LBFlui
     for (int s = 0; s < force.getNumSpheres(); s++)
         force.getSphereParameters(s, sphereParticles[s], sphereRadii[s]);
     sphereSpins.assign(sphereParticles.size(), Vec3());
-    fluid.reset(createFluid(grid, latticeParameters(force, tau), force.getPrecision() == LBFluidForce::Single));
+    const bool single = (force.getPrecision() == LBFluidForce::Single);
+    checkMemory(single, !sphereParticles.empty());
+    try {
+        fluid.reset(createFluid(grid, latticeParameters(force, tau), single));
+    }
+    catch (const bad_alloc&) {
+        stringstream msg;
+        msg << "LBFluidForce: out of memory while allocating the " << grid.n[0] << " x " << grid.n[1] << " x " << grid.n[2] << " grid";
+        throw OpenMMException(msg.str());
+    }
+}
+
+/** The memory this machine has available for a new allocation (MemAvailable), in bytes; 0 if unknown. */
+static double availableMemory() {
+    ifstream meminfo("/proc/meminfo");
+    string name;
+    double kilobytes;
+    string unit;
+    while (meminfo >> name >> kilobytes >> unit)
+        if (name == "MemAvailable:")
+            return kilobytes*1024;
+    return 0;
+}
+
+void CommonCalcLBFluidForceKernel::checkMemory(bool single, bool solids) const {
+    // 15 populations per node, and with spheres a solid map and its scratch copy (two ints per node).
+    const double nodes = (double) grid.n[0]*grid.n[1]*grid.n[2];
+    const double perNode = 15.0*(single ? 4 : 8) + (solids ? 8 : 0), needed = nodes*perNode, available = availableMemory();
+    if (available > 0 && needed > available) {
+        stringstream msg;
+        msg << "LBFluidForce: the " << grid.n[0] << " x " << grid.n[1] << " x " << grid.n[2] << " grid needs " << needed/1e9 << " GB ("
+            << perNode << " bytes per node: 15 " << (single ? "single" : "double") << "-precision populations"
+            << (solids ? " and the solid map" : "") << "), but this machine has " << available/1e9 << " GB available; "
+            << "use fewer nodes (a coarser spacing or a smaller box)" << (single ? "" : ", or setPrecision(Single) to halve it");
+        throw OpenMMException(msg.str());
+    }
 }
 
 vector<LBFluid::Sphere> CommonCalcLBFluidForceKernel::spheresNow(ContextImpl& context) const {
@@ -137,10 +174,94 @@ void CommonCalcLBFluidForceKernel::synchronizeSpheres(ContextImpl& context, bool
         return;
     }
     target.clear();
-    if (!sameCentres(now, fluid->getSpheres()))
-        fluid->placeSpheres(now); // first step, or setPositions(): no covering impulses
+    if (!sameCentres(now, fluid->getSpheres())) {
+        // first step, or setPositions(): no covering impulses
+        checkPlacement(context, now);
+        fluid->placeSpheres(now);
+        checkCoverage();
+    }
     else
         fluid->setSphereVelocities(now);
+}
+
+void CommonCalcLBFluidForceKernel::checkPlacement(ContextImpl& context, const vector<LBFluid::Sphere>& spheres) const {
+    const System& system = context.getSystem();
+    const vector<Vec3>& x = *platformData(context).positions;
+    const double dx = units.spacing();
+    const char* axes = "xyz";
+    for (size_t s = 0; s < spheres.size(); s++) {
+        const int p = sphereParticles[s];
+        const double a = sphereRadii[s];
+        const bool fixed = (system.getParticleMass(p) == 0.0);
+        for (int d = 0; d < 3; d++) {
+            if (!grid.walls[d])
+                continue;
+            const double L = grid.n[d]*dx;
+            // A fixed sphere may be cut by a wall (a bump on it); a free one must stay inside.
+            const bool beyond = (x[p][d] + a <= 0 || x[p][d] - a >= L), crossing = (x[p][d] - a < 0 || x[p][d] + a > L);
+            if (beyond || (crossing && !fixed)) {
+                stringstream msg;
+                msg << "LBFluidForce: sphere " << s << " (particle " << p << ", radius " << a << " nm) at " << axes[d] << " = "
+                    << x[p][d] << " nm " << (beyond ? "lies beyond" : "crosses") << " the walls at " << axes[d] << " = 0 and "
+                    << L << " nm; a free sphere's centre must lie in [" << a << ", " << L - a << "] nm"
+                    << (beyond ? ", and a fixed one must reach into the box" : " (only fixed spheres may be cut by a wall)");
+                throw OpenMMException(msg.str());
+            }
+        }
+    }
+    // Overlaps at the start: any pair with a free sphere closer than the sum of the radii (fibre
+    // neighbours touch, at exactly that distance).
+    for (size_t s = 0; s < spheres.size(); s++)
+        for (size_t t = s+1; t < spheres.size(); t++) {
+            const int p = sphereParticles[s], q = sphereParticles[t];
+            if (system.getParticleMass(p) == 0.0 && system.getParticleMass(q) == 0.0)
+                continue;
+            Vec3 r = x[q] - x[p];
+            for (int d = 0; d < 3; d++)
+                if (!grid.walls[d]) {
+                    const double L = grid.n[d]*dx;
+                    r[d] -= L*round(r[d]/L);
+                }
+            const double distance = sqrt(r.dot(r)), contact = sphereRadii[s] + sphereRadii[t];
+            if (distance < contact*(1 - 1e-6)) {
+                stringstream msg;
+                msg << "LBFluidForce: spheres " << s << " and " << t << " (particles " << p << " and " << q << ") overlap at the start: "
+                    << "their centres are " << distance << " nm apart, less than the sum of their radii " << contact
+                    << " nm; place them at least that far apart (touching is allowed)";
+                throw OpenMMException(msg.str());
+            }
+        }
+}
+
+void CommonCalcLBFluidForceKernel::checkCoverage() const {
+    const vector<int> counts = fluid->solidNodeCounts();
+    for (size_t s = 0; s < counts.size(); s++)
+        if (counts[s] == 0) {
+            stringstream msg;
+            msg << "LBFluidForce: sphere " << s << " (particle " << sphereParticles[s] << ", radius " << sphereRadii[s]
+                << " nm) covers no node of the lattice (spacing " << units.spacing() << " nm) where it is; it would not "
+                << "interact with the fluid. Move it into the fluid or make it larger";
+            throw OpenMMException(msg.str());
+        }
+}
+
+void CommonCalcLBFluidForceKernel::checkBox(ContextImpl& context) const {
+    Vec3 box[3];
+    context.getPeriodicBoxVectors(box[0], box[1], box[2]);
+    for (int d = 0; d < 3; d++) {
+        const double L = grid.n[d]*units.spacing();
+        for (int e = 0; e < 3; e++)
+            if (fabs(box[d][e] - (d == e ? L : 0.0)) > 1e-9*L) {
+                stringstream msg;
+                msg << "LBFluidForce: the periodic box is now (" << box[0][0] << ", " << box[1][1] << ", " << box[2][2] << ") nm"
+                    << (box[1][0] != 0 || box[2][0] != 0 || box[2][1] != 0 ? " and triclinic" : "") << ", but the fluid's grid is "
+                    << grid.n[0] << " x " << grid.n[1] << " x " << grid.n[2] << " nodes of " << units.spacing() << " nm = ("
+                    << grid.n[0]*units.spacing() << ", " << grid.n[1]*units.spacing() << ", " << grid.n[2]*units.spacing()
+                    << ") nm; the lattice cannot follow a box changed after the Context was created (set the box before it, "
+                    << "or make a new LBFluidForce and Context)";
+                throw OpenMMException(msg.str());
+            }
+    }
 }
 
 double CommonCalcLBFluidForceKernel::execute(ContextImpl& context, bool includeForces, bool includeEnergy) {
@@ -155,6 +276,7 @@ double CommonCalcLBFluidForceKernel::execute(ContextImpl& context, bool includeF
 }
 
 void CommonCalcLBFluidForceKernel::collide(ContextImpl& context, vector<SphereCoupling>& couplings) {
+    checkBox(context);
     synchronizeSpheres(context, true);
     fluid->sweep();
     vector<LBFluid::Coupling> lattice;

@@ -98,6 +98,14 @@ void LBFluidForceImpl::initialize(ContextImpl& context) {
                 << system.getNumParticles() << " particles";
             throw OpenMMException(msg.str());
         }
+        // Every point lies within sqrt(3)/2 dx of a node, so a larger sphere covers a node wherever it goes.
+        if (!(radius > 0.5*sqrt(3.0)*dx)) {
+            stringstream msg;
+            msg << "LBFluidForce: sphere " << i << " (particle " << particle << ") has radius " << radius << " nm = "
+                << radius/dx << " lattice spacings; a sphere must be larger than sqrt(3)/2 dx = " << 0.5*sqrt(3.0)*dx
+                << " nm to cover a node wherever it is (resolved spheres want a radius of 2 dx or more)";
+            throw OpenMMException(msg.str());
+        }
         for (int axis = 0; axis < 3; axis++)
             if (2*radius > (n[axis]-2)*dx) {
                 stringstream msg;

@@ -22,6 +22,7 @@ import numpy as np
 import openmm as mm
 from openmm import app, unit
 
+from . import units as _units
 from .core import FibreForces, FibreIntegrator
 
 # The energies of the bending, repulsion and wall forces (C++ FibreForces, one definition for both languages).
@@ -82,6 +83,7 @@ class FibreBuilder:
         self.system = system
         self.integrator = integrator
         self.fluid = fluid
+        repulsion_strength = _units.strip(repulsion_strength, _units.FORCE, "FibreBuilder: repulsion_strength")
         if repulsion_strength is None:
             if fluid is None:
                 raise ValueError("FibreBuilder: without a fluid, give repulsion_strength (K of eq. 18, kJ/mol/nm)")
@@ -115,6 +117,9 @@ class FibreBuilder:
                   shear_modulus=None, rigid=False, rest_angle=0.0, bend_toward=None):
         """Add a fibre of touching spheres in its rest shape; returns a :class:`Fibre`.
 
+        Every argument with a unit takes a plain number in the unit given or an ``openmm.unit``
+        Quantity of a compatible unit (1 g/cm^3 becomes 602.2 amu/nm^3, 1 GPa 602.2 kJ/mol/nm^3).
+
         Parameters
         ----------
         n_spheres : int (at least 2)
@@ -130,20 +135,26 @@ class FibreBuilder:
         bend_toward : Vec3 or sequence, needed when a rest angle is not 0: the fibre is built in the
             plane of direction and bend_toward, each joint turning the next bond toward bend_toward
         """
+        if n_spheres != int(n_spheres) or n_spheres < 2:
+            raise ValueError("add_fibre: n_spheres = %r is not allowed: a fibre needs a whole number of spheres, "
+                             "at least 2" % (n_spheres,))
         n_spheres = int(n_spheres)
-        if n_spheres < 2:
-            raise ValueError("add_fibre: n_spheres = %d; a fibre needs at least 2" % n_spheres)
+        diameter = _units.strip(diameter, _units.NANOMETER, "add_fibre: diameter")
+        density = _units.strip(density, _units.DENSITY, "add_fibre: density")
+        young_modulus = _units.strip(young_modulus, _units.PRESSURE, "add_fibre: young_modulus")
+        shear_modulus = _units.strip(shear_modulus, _units.PRESSURE, "add_fibre: shear_modulus")
+        rest_angle = _units.strip(rest_angle, _units.ANGLE, "add_fibre: rest_angle")
         for name, value in (("diameter", diameter), ("density", density), ("young_modulus", young_modulus)):
             if not value > 0:
                 raise ValueError("add_fibre: %s = %r must be positive" % (name, value))
         if shear_modulus is not None and not shear_modulus > 0:
             raise ValueError("add_fibre: shear_modulus = %r must be positive (or None for no torsion)" % (shear_modulus,))
-        axis = np.asarray(_nm(direction), dtype=float)
+        axis = np.asarray(_nm(direction, "add_fibre: direction"), dtype=float)
         if not np.linalg.norm(axis) > 0:
             raise ValueError("add_fibre: direction = %r has no length" % (direction,))
         axis = axis / np.linalg.norm(axis)
         rest_angles = self._rest_angles(n_spheres, rest_angle)
-        centres = _rest_shape(np.asarray(_nm(start), dtype=float), axis, diameter, rest_angles, bend_toward)
+        centres = _rest_shape(np.asarray(_nm(start, "add_fibre: start"), dtype=float), axis, diameter, rest_angles, bend_toward)
         radius = 0.5 * diameter
         mass = density * math.pi * diameter ** 3 / 6
         chain = self.topology.addChain()
@@ -169,14 +180,19 @@ class FibreBuilder:
         return fibre
 
     def add_sphere(self, position, diameter, density, fixed=False):
-        """Add a free sphere (or, with fixed=True, a fixed obstacle: a massless particle); returns its index."""
+        """Add a free sphere (or, with fixed=True, a fixed obstacle: a massless particle); returns its index.
+
+        position: Vec3 or sequence (nm, or a Quantity); diameter: nm; density: amu/nm^3 (each a number or a
+        Quantity of a compatible unit)."""
+        diameter = _units.strip(diameter, _units.NANOMETER, "add_sphere: diameter")
+        density = _units.strip(density, _units.DENSITY, "add_sphere: density")
         if not diameter > 0 or not density > 0:
             raise ValueError("add_sphere: diameter = %r and density = %r must be positive" % (diameter, density))
         if self.fluid is None:
             raise ValueError("add_sphere: a free sphere needs the builder's fluid")
         mass = 0.0 if fixed else density * math.pi * diameter ** 3 / 6
         chain = self.topology.addChain()
-        particle = self._add_sphere_particle(mass, 0.5 * diameter, np.asarray(_nm(position), dtype=float), chain)
+        particle = self._add_sphere_particle(mass, 0.5 * diameter, np.asarray(_nm(position, "add_sphere: position"), dtype=float), chain)
         self.bodies += 1
         self._update_repulsion(None)
         return particle
@@ -311,7 +327,7 @@ def _rest_shape(start, axis, diameter, rest_angles, bend_toward):
     if any(rest_angles):
         if bend_toward is None:
             raise ValueError("add_fibre: rest_angle is not 0, so give bend_toward (the direction the fibre curves toward)")
-        toward = np.asarray(_nm(bend_toward), dtype=float)
+        toward = np.asarray(_nm(bend_toward, "add_fibre: bend_toward"), dtype=float)
         toward = toward - toward.dot(axis) * axis
         if not np.linalg.norm(toward) > 1e-9 * max(1.0, np.linalg.norm(bend_toward)):
             raise ValueError("add_fibre: bend_toward = %r is parallel to direction; it must point off the fibre axis"
@@ -334,7 +350,13 @@ def _rest_shape(start, axis, diameter, rest_angles, bend_toward):
     return centres
 
 
-def _nm(value):
-    if unit.is_quantity(value):
-        value = value.value_in_unit(unit.nanometer)
-    return [float(v) for v in value]
+def _nm(value, where):
+    """Three coordinates in nm from a Vec3, a sequence (of numbers or Quantities) or a Quantity."""
+    value = _units.strip(value, _units.NANOMETER, where)
+    try:
+        values = [float(v) for v in value]
+    except TypeError:
+        raise ValueError("%s = %r: give three coordinates (x, y, z)" % (where, value)) from None
+    if len(values) != 3:
+        raise ValueError("%s = %r has %d components; give three (x, y, z)" % (where, value, len(values)))
+    return values

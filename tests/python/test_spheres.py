@@ -44,9 +44,11 @@ def test_solid_nodes_are_those_strictly_inside(platform):
 def test_a_node_inside_two_spheres_belongs_to_the_one_it_is_deeper_in(platform):
     system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    centres = np.array([[6.2, 8.1, 7.9], [10.4, 8.3, 8.2]])  # overlapping: 4.2 apart, radii 3 and 2.5
-    builder.add_sphere(centres[0], 6.0, 1.0)
-    builder.add_sphere(centres[1], 5.0, 1.0)
+    # Overlapping: 4.2 apart, radii 3 and 2.5. Free spheres may not start so (test_bad_input.py) but can
+    # be pushed into each other during a run; fixed ones (a compound obstacle) may.
+    centres = np.array([[6.2, 8.1, 7.9], [10.4, 8.3, 8.2]])
+    builder.add_sphere(centres[0], 6.0, 1.0, fixed=True)
+    builder.add_sphere(centres[1], 5.0, 1.0, fixed=True)
     context = mm.Context(system, integrator, platform)
     context.setPositions(builder.get_positions())
     x = node_coordinates(16)

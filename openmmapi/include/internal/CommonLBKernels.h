@@ -103,6 +103,16 @@ private:
     std::vector<double> sphereRadii;
     std::vector<OpenMM::Vec3> sphereSpins; // per sphere, 1/ps
     std::unique_ptr<LBFluid> fluid;
+    /**
+     * Spheres placed from outside (the first step, or setPositions): free spheres must lie inside the
+     * walls and overlap no other sphere, and every sphere must cover a node.
+     */
+    void checkPlacement(OpenMM::ContextImpl& context, const std::vector<LBFluid::Sphere>& spheres) const;
+    void checkCoverage() const;
+    /** Refuse a grid larger than the memory available, before allocating it. */
+    void checkMemory(bool single, bool solids) const;
+    /** The periodic box must still be the grid's. */
+    void checkBox(OpenMM::ContextImpl& context) const;
     /** Where the last step moved the spheres to, with their velocities; the next step's collide() moves the map there. */
     std::vector<LBFluid::Sphere> target;
 };

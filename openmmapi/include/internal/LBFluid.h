@@ -105,6 +105,13 @@ public:
     int getOwner(long long node) const {
         return owner.empty() ? -1 : owner[node];
     }
+    /** How many nodes each sphere covers. */
+    std::vector<int> solidNodeCounts() const {
+        std::vector<int> counts(spheres.size(), 0);
+        for (long long node : solidNodes)
+            counts[owner[node]]++;
+        return counts;
+    }
     /** The wrench the fluid exerted on each sphere in the last step (links plus impulses). */
     const std::vector<Wrench>& getAppliedWrenches() const {
         return applied;
