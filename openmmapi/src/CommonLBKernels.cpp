@@ -766,7 +766,6 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
     }
     else
         computeForces(context, groups);
-    const vector<Vec3>& start = (sub ? firstForces : forces);
 
     // The hydrodynamic terms of this LB step: explicit wrench and implicit drag of every sphere.
     vector<BodyTerms> bodies(numParticles);
@@ -801,12 +800,19 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
                     forces[i] += heldForces[i];
             }
             const vector<Vec3>& now = (s == 0 ? firstForces : forces);
+            if (s == 0)
+                meanForces.assign(numParticles, Vec3());
+            for (int i = 0; i < numParticles; i++)
+                meanForces[i] += now[i]*(1.0/substeps);
             forEachFibre(fibres.size(), [&](int f) {
                 if (!fibres[f].rigid)
                     updateFibre(f, h, bodies, now, positions, velocities, 1.0/substeps, surfaceVelocities, surfaceSpins);
             });
         }
     }
+    // The others feel the mean force of the substeps: a pair force between a sub-cycled particle and
+    // another then gives both the same impulse, and the momentum is kept.
+    const vector<Vec3>& start = (sub ? meanForces : forces);
 
     // Particles outside fibres: leap-frog (eqs. 25-26), spheres also turn (eq. 20).
     for (int i = 0; i < numParticles; i++) {

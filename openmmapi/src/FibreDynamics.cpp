@@ -119,9 +119,14 @@ FibreSolveResult OpenMMLB::updateFlexibleFibre(const vector<Vec3>& positions, co
         e[j] = eNow[j] = dOld[j]/sqrt(dOld[j].dot(dOld[j]));
     next = free;
     FibreSolveResult result;
-    double speedScale = 0;
+    // The slip is measured against the fastest surface speed, but at least 1e-12 of a bond length per
+    // step (a fibre at rest would otherwise have to reach a slip of exactly zero).
+    double speedScale = 0, shortest = 1e300;
     for (int i = 0; i < N; i++)
         speedScale = max(speedScale, sqrt(free[i].U.dot(free[i].U)) + radii[i]*sqrt(free[i].Omega.dot(free[i].Omega)));
+    for (int j = 0; j < C; j++)
+        shortest = min(shortest, D[j]);
+    speedScale = max(speedScale, 1e-12*shortest/dt);
     // Twist responses of each sphere to the impulse of the contact on its right (+) and on its left (-).
     vector<double> plus(N*18, 0.0), minus(N*18, 0.0);
     auto P = [&](int i) { return reinterpret_cast<double(*)[3]>(&plus[18*i]); };
@@ -206,11 +211,8 @@ FibreSolveResult OpenMMLB::updateFlexibleFibre(const vector<Vec3>& positions, co
         }
     }
     stringstream msg;
-    msg << "FibreIntegrator: the fibre constraints did not converge in " << maxIterations << " iterations (bond-length error "
-        << result.bondError << ", contact slip " << result.slip << " nm/ps): the fibre bends or twists too far in one step. "
-        << "This usually means an elastic mode is unstable at this step size: leap-frog needs omega dt < 2, roughly "
-        << "E < 2.7 rho_s D^2 (bending) and G < 0.5 rho_s D^2 (torsion) in lattice units (dx = dt = 1; docs/method.md, stiff fibres); "
-        << "lower the step size or the Young's or shear modulus";
+    msg << "its constraints did not converge in " << maxIterations << " iterations (bond-length error "
+        << result.bondError << ", contact slip " << result.slip << " nm/ps): it bends or twists too far in one step";
     throw OpenMMException(msg.str());
 }
 

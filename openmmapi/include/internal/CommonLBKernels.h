@@ -179,7 +179,7 @@ private:
     double tolerance;
     const LBFluidForce* fluidForce = NULL;
     int substeps = 1;                    // per LB step, the largest of the flexible fibres'
-    std::vector<OpenMM::Vec3> firstForces, heldForces; // with substeps: the forces at x(t), all and held groups
+    std::vector<OpenMM::Vec3> firstForces, heldForces, meanForces; // with substeps: the forces at x(t) (all, held groups), their mean
 };
 
 } // namespace OpenMMLB

@@ -1,0 +1,181 @@
+"""Random small scenes, each either running with finite fields or stopping with a message.
+
+Each seed makes one scene (box 8-24 nodes per axis; random walls and wall speeds, tau, equilibrium,
+precision, body force; free and fixed spheres; flexible and rigid fibres with random density,
+stiffness and torsion), built with FibreBuilder and run for 300 steps on a platform. The outcome is
+one of
+    ran      finite velocities, densities and positions after the steps, and, where the box is
+             fully periodic without a body force, the momentum of fluid plus particles conserved;
+    refused  an openmm.OpenMMException (or the builder's ValueError/TypeError) that names the
+             class and the cause;
+    FAILED   anything else: a crash, another exception, a NaN, a momentum leak, a message without
+             its class name.
+Parameters are drawn wide on purpose, past the allowed ranges, so that refusals are exercised too.
+Every outcome can be reproduced from its seed: python benchmarks/fuzz_scenes.py --seeds 17.
+
+    python benchmarks/fuzz_scenes.py [--count 300] [--platforms Reference CPU] [--steps 300]
+"""
+
+import argparse
+import collections
+import re
+import sys
+import time
+
+import numpy as np
+import openmm as mm
+
+import openmmlb
+
+CLASSES = ("LBFluidForce", "FibreIntegrator", "FibreBuilder", "add_fibre", "add_sphere")
+
+
+def build(seed):
+    """The scene of a seed: (system, fluid, integrator, positions, description)."""
+    rng = np.random.default_rng(seed)
+    n = [int(v) for v in rng.integers(8, 25, size=3)]
+    tau = float(rng.choice([rng.uniform(0.5, 0.52), rng.uniform(0.52, 2.0)], p=[0.1, 0.9]))
+    quadratic = bool(rng.random() < 0.5)
+    single = bool(rng.random() < 0.3)
+    fluid = openmmlb.LBFluidForce(*n, 1.0)
+    fluid.setViscosity((tau - 0.5) / 3)
+    fluid.setDensity(1.0)
+    fluid.setEquilibrium(openmmlb.LBFluidForce.Quadratic if quadratic else openmmlb.LBFluidForce.Linear)
+    if single:
+        fluid.setPrecision(openmmlb.LBFluidForce.Single)
+    walls = [bool(rng.random() < 0.4) for _ in range(3)]
+    for axis in range(3):
+        if walls[axis]:
+            velocities = []
+            for side in range(2):
+                v = np.zeros(3)
+                if rng.random() < 0.6:
+                    v[(axis + 1 + int(rng.integers(0, 2))) % 3] = rng.uniform(-0.15, 0.15) if rng.random() < 0.95 else 0.25
+                velocities.append(mm.Vec3(*v))
+            fluid.setWalls(axis, *velocities)
+    force = rng.random() < 0.3
+    if force:
+        fluid.setBodyAcceleration(mm.Vec3(*rng.uniform(-2e-4, 2e-4, size=3)))
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(n[0], 0, 0), mm.Vec3(0, n[1], 0), mm.Vec3(0, 0, n[2]))
+    system.addForce(fluid)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    things = []
+    for _ in range(int(rng.integers(0, 3))):
+        D = float(rng.uniform(1.5, 6.0))
+        inside = rng.random() < 0.8  # mostly clear of the walls, sometimes anywhere
+        centre = rng.uniform(0, 1, size=3) * (np.array(n) - D) + D / 2 if inside else rng.uniform(0, 1, size=3) * n
+        fixed = bool(rng.random() < 0.3)
+        builder.add_sphere(centre, D, float(10 ** rng.uniform(-2, 1)), fixed=fixed)
+        things.append("%s sphere D %.1f" % ("fixed" if fixed else "free", D))
+    for _ in range(int(rng.integers(0, 3))):
+        count = int(rng.integers(2, 7))
+        D = float(rng.uniform(2.0, 5.0))
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        start = rng.uniform(0, 1, size=3) * n
+        if rng.random() < 0.8:  # mostly a chain that fits between the walls, somewhere in the box
+            span = np.abs(direction) * D * (count - 1) + D
+            centre = span / 2 + rng.uniform(0, 1, size=3) * np.maximum(np.array(n) - span, 0)
+            start = centre - direction * D * (count - 1) / 2
+        rigid = bool(rng.random() < 0.3)
+        E = float(10 ** rng.uniform(0, 4))
+        G = float(E / 2.6) if rng.random() < 0.5 else None
+        builder.add_fibre(count, D, start, direction, float(10 ** rng.uniform(-2, 1)), E, shear_modulus=G, rigid=rigid)
+        things.append("%s fibre %dx%.1f E %.3g%s" % ("rigid" if rigid else "flexible", count, D, E, "" if G is None else " G %.3g" % G))
+    positions = builder.get_positions()
+    if system.getNumParticles() == 0:
+        system.addParticle(0.0)  # OpenMM needs a particle; a massless one stays put
+        positions = [mm.Vec3(0, 0, 0)]
+    description = "box %s, walls %s, tau %.3f, %s, %s%s; %s" % (
+        "x".join(map(str, n)), "".join("xyz"[a] for a in range(3) if walls[a]) or "none", tau,
+        "quadratic" if quadratic else "linear", "single" if single else "double", ", body force" if force else "",
+        ", ".join(things) or "fluid only")
+    # momentum is kept in a periodic box without body force or fixed obstacles
+    periodic = not any(walls) and not force and not any(t.startswith("fixed") for t in things)
+    return system, fluid, integrator, positions, description, periodic
+
+
+def momentum(fluid, context, system):
+    state = context.getState(getVelocities=True)
+    v = state.getVelocities(asNumpy=True)._value
+    m = np.array([system.getParticleMass(i)._value for i in range(system.getNumParticles())])
+    p = np.array(fluid.getTotalMomentum(context)) + (m[:, None] * v).sum(axis=0)
+    scale = fluid.getTotalMass(context) * 0.01 + (m[:, None] * np.abs(v)).sum()
+    return p, scale
+
+
+def run(seed, platform_name, steps=300):
+    """(outcome, detail) for a seed on a platform."""
+    try:
+        system, fluid, integrator, positions, description, periodic = build(seed)
+    except (ValueError, TypeError) as error:
+        return _refused(str(error), "build")
+    except mm.OpenMMException as error:
+        return _refused(str(error), "build")
+    try:
+        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name))
+        context.setPositions(positions)
+        p0, scale = momentum(fluid, context, system)
+        integrator.step(steps)
+    except mm.OpenMMException as error:
+        return _refused(str(error), description)
+    except Exception as error:  # anything else is a defect
+        return "FAILED", "%s: %s: %s" % (description, type(error).__name__, error)
+    u = fluid.getVelocityField(context)
+    rho = fluid.getDensityField(context)
+    x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    if not (np.isfinite(u).all() and np.isfinite(rho).all() and np.isfinite(x).all()):
+        return "FAILED", description + ": not finite after %d steps" % steps
+    fluid_nodes = fluid.getSolidField(context) < 0
+    if not (rho[fluid_nodes] > 0).all():
+        return "FAILED", description + ": density %.3g after %d steps" % (rho[fluid_nodes].min(), steps)
+    if periodic:
+        p1, _ = momentum(fluid, context, system)
+        leak = np.abs(p1 - p0).max() / scale
+        # OpenMM's CPU platform computes the repulsion in single precision.
+        if leak > (1e-9 if platform_name == "Reference" else 1e-5):
+            return "FAILED", description + ": momentum changed by %.3g of its scale" % leak
+    return "ran", description
+
+
+def _refused(message, description):
+    if not any(message.startswith(c) for c in CLASSES):
+        return "FAILED", "%s: a message without its class: %s" % (description, message)
+    return "refused", message
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--count", type=int, default=300)
+    parser.add_argument("--first", type=int, default=0)
+    parser.add_argument("--seeds", type=int, nargs="*", help="run only these seeds")
+    parser.add_argument("--platforms", nargs="+", default=["Reference", "CPU"])
+    parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("--verbose", action="store_true")
+    args = parser.parse_args()
+    seeds = args.seeds if args.seeds else range(args.first, args.first + args.count)
+    outcomes = collections.Counter()
+    reasons = collections.Counter()
+    failures = []
+    t0 = time.perf_counter()
+    for seed in seeds:
+        for platform in args.platforms:
+            outcome, detail = run(seed, platform, args.steps)
+            outcomes[outcome] += 1
+            if outcome == "refused":
+                reasons[re.sub(r"[-+]?[0-9][0-9.e+-]*", "#", detail)[:70]] += 1
+            if outcome == "FAILED":
+                failures.append((seed, platform, detail))
+            if args.verbose or outcome == "FAILED":
+                print("seed %4d %-9s %-7s %s" % (seed, platform, outcome, detail), flush=True)
+    print("%d runs in %.0f s: %s" % (sum(outcomes.values()), time.perf_counter() - t0,
+                                     ", ".join("%d %s" % (v, k) for k, v in sorted(outcomes.items()))))
+    for reason, count in reasons.most_common():
+        print("  refused %4d x  %s" % (count, reason))
+    sys.exit(1 if failures else 0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,26 @@
+"""A seeded subset of benchmarks/fuzz_scenes.py: random small scenes either run 300 steps with finite
+fields (and, fully periodic, conserved momentum) or stop with a message naming its class; none may
+crash, produce NaN or leak momentum. The full set: python benchmarks/fuzz_scenes.py (300 seeds)."""
+
+import collections
+import os
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks"))
+import fuzz_scenes  # noqa: E402
+
+
+@pytest.mark.parametrize("platform_name", ["Reference", "CPU"])
+def test_random_scenes_run_or_stop_with_a_message(platform_name):
+    outcomes = collections.Counter()
+    failures = []
+    for seed in range(30):
+        outcome, detail = fuzz_scenes.run(seed, platform_name)
+        outcomes[outcome] += 1
+        if outcome == "FAILED":
+            failures.append("seed %d: %s" % (seed, detail))
+    assert not failures, "\n".join(failures)
+    # the subset exercises both ends: scenes that run and inputs that are refused
+    assert outcomes["ran"] >= 10 and outcomes["refused"] >= 5
