@@ -8,15 +8,17 @@ import os as _os
 
 import openmm as _openmm  # registers OpenMM's platforms first
 
-from . import analysis, scenes
+from . import analysis, scenes, units
 from . import core as _core
 from .core import FibreForces, FibreIntegrator, LBFluidForce
 from .fibres import Fibre, FibreBuilder
+from .reporters import FibreReporter, FlowFieldReporter, read_vti, write_pdb, write_vti
 from .scenes import couette_profile, fluid_box, tumbling_half_periods, tumbling_period
 
 __version__ = "0.1.0"
 __all__ = ["LBFluidForce", "FibreIntegrator", "FibreForces", "FibreBuilder", "Fibre", "fluid_box", "couette_profile", "tumbling_period",
-           "tumbling_half_periods", "plugin_directory", "analysis", "scenes"]
+           "tumbling_half_periods", "plugin_directory", "analysis", "scenes", "units", "FibreReporter", "FlowFieldReporter",
+           "write_vti", "read_vti", "write_pdb"]
 
 
 def plugin_directory():
@@ -26,8 +28,7 @@ def plugin_directory():
 
 
 def _load_kernels():
-    # Reference first, then (once they exist) the faster platforms, so that the last registration of
-    # a kernel name on each platform is the intended one.
+    # Each library registers kernels for its own platform only, so the order does not matter.
     for name in ("libOpenMMLBReference.so", "libOpenMMLBCPU.so"):
         path = _os.path.join(plugin_directory(), name)
         if _os.path.exists(path):

@@ -1,4 +1,5 @@
-"""Reference formulas for rigid fibres in simple shear (Jeffery orbits) and for sphere arrays.
+"""Reference formulas for rigid fibres in simple shear (Jeffery orbits) and for sphere arrays, and
+the analysis of fibre trajectories (orientation, period, orbit class).
 
 Jeffery (1922): an axisymmetric body of equivalent aspect ratio r_e in the flow u_y = lambda x
 turns in the flow-gradient plane with the angle phi of its axis from the gradient direction x
@@ -56,3 +57,97 @@ def hydrodynamic_radius(force, viscosity, velocity, period):
 
     target = force / (6 * np.pi * viscosity * velocity)
     return brentq(lambda a: a / hasimoto_factor(a / period) - target, 1e-3 * period, period / 4)
+
+
+# ---- fibre trajectories --------------------------------------------------------------------------
+# positions: an array (frames, spheres, 3) of one fibre's sphere centres in nm; times in ps. The flow
+# is along y with its gradient along x (the Couette cells of openmmlb.scenes and openmmlb.cases).
+
+def flow_gradient_angle(positions):
+    """The unwrapped angle (rad) of the end-to-end vector in the flow-gradient plane, from the
+    gradient axis x toward the flow y, for each frame (Jeffery's phi)."""
+    ends = np.asarray(positions)[:, -1, :] - np.asarray(positions)[:, 0, :]
+    return np.unwrap(np.arctan2(ends[:, 1], ends[:, 0]))
+
+
+def end_to_end_ratio(positions, diameter):
+    """|R_N - R_1|/((N - 1) D) per frame: 1 for a straight fibre."""
+    x = np.asarray(positions)
+    return np.linalg.norm(x[:, -1] - x[:, 0], axis=1) / ((x.shape[1] - 1) * diameter)
+
+
+def curvature_signs(frame):
+    """The signs of the bending of each interior joint in the plane the fibre mostly lies in (+1, -1
+    or 0 for a straight joint), for one frame (spheres, 3)."""
+    x = np.asarray(frame, dtype=float)
+    centred = x - x.mean(axis=0)
+    normal = np.linalg.svd(centred)[2][2]  # the normal of the best-fitting plane
+    bonds = np.diff(x, axis=0)
+    turn = np.cross(bonds[:-1], bonds[1:]) @ normal
+    scale = np.linalg.norm(bonds[:-1], axis=1) * np.linalg.norm(bonds[1:], axis=1)
+    return np.where(np.abs(turn) > 1e-3 * scale, np.sign(turn), 0).astype(int)
+
+
+def period_from_displacement(times, positions, discard=0.5):
+    """The full tumbling period by the paper's definition: from the displacement of an end sphere
+    relative to the centre sphere along the gradient axis x, which repeats once per full period.
+    The first `discard` of the run is left out; the period is the mean spacing of the upward zero
+    crossings after it (linear interpolation), so at least two full periods are needed.
+
+    Returns (period, number of full periods measured). Raises ValueError if fewer than two."""
+    x = np.asarray(positions)
+    t = np.asarray(times, dtype=float)
+    middle = x.shape[1] // 2
+    d = x[:, -1, 0] - x[:, middle, 0]
+    keep = t >= t[0] + discard * (t[-1] - t[0])
+    t, d = t[keep], d[keep]
+    up = np.nonzero((d[:-1] < 0) & (d[1:] >= 0))[0]
+    crossings = t[up] - d[up] * (t[up + 1] - t[up]) / (d[up + 1] - d[up])
+    if len(crossings) < 3:
+        raise ValueError("period_from_displacement: %d upward crossings after discarding the first %g of the run; "
+                         "two full periods need 3 (run longer)" % (len(crossings), discard))
+    return float(np.mean(np.diff(crossings))), len(crossings) - 1
+
+
+def jeffery_cdf(alpha, r_e):
+    """Jeffery's cumulative distribution of the angle alpha (rad, from the flow direction y, folded
+    into (-pi/2, pi/2]) over an orbit: C(alpha) = 1/2 + arctan(r_e tan alpha)/pi."""
+    return 0.5 + np.arctan(r_e * np.tan(np.asarray(alpha))) / np.pi
+
+
+def orientation_cdf_deviation(positions, r_e):
+    """max |C_sim - C_Jeffery| of the angle of the end-to-end vector from the flow direction, over
+    equally spaced frames covering whole periods (a Kolmogorov-Smirnov distance)."""
+    phi = flow_gradient_angle(positions)
+    alpha = np.mod(np.pi / 2 - phi + np.pi / 2, np.pi) - np.pi / 2  # from +y, folded into [-pi/2, pi/2)
+    alpha = np.sort(alpha)
+    empirical = (np.arange(len(alpha)) + 0.5) / len(alpha)
+    return float(np.abs(empirical - jeffery_cdf(alpha, r_e)).max())
+
+
+ORBIT_CLASSES = ("rigid", "springy", "snake or S-turn", "complex")
+
+
+def orbit_class(positions, diameter):
+    """The orbit of a flexible fibre over its run, from the end-to-end ratio l and the shape at its
+    most bent (docs/cases.md): rigid, l_min > 0.995; springy, 0.9 < l_min <= 0.995, or bent into a
+    C (no change of the curvature's sign along it) that straightens again; snake or S-turn,
+    0.5 < l_min <= 0.9 with the curvature changing sign once or twice along the fibre; complex,
+    anything else, and any fibre that, once bent below l = 0.9, never straightens above it again.
+    Returns (class, l_min)."""
+    ratio = end_to_end_ratio(positions, diameter)
+    l_min = float(ratio.min())
+    if l_min > 0.995:
+        return "rigid", l_min
+    if l_min > 0.9:
+        return "springy", l_min
+    bent = int(np.argmin(ratio))
+    if not (ratio[bent:] > 0.9).any():
+        return "complex", l_min
+    signs = [s for s in curvature_signs(np.asarray(positions)[bent]) if s != 0]
+    changes = sum(1 for a, b in zip(signs[:-1], signs[1:]) if a != b)
+    if changes == 0:
+        return "springy", l_min
+    if l_min > 0.5 and changes <= 2:
+        return "snake or S-turn", l_min
+    return "complex", l_min

@@ -1,0 +1,183 @@
+"""Reporters in OpenMM's reporter protocol (usable in ``app.Simulation.reporters``) and files that
+people's tools open: a CSV of every fibre's orientation and shape, VTK image data of the flow (.vti,
+which ParaView reads), and PDB files whose B-factors are the sphere radii (VMD, NGL and PyMOL can
+draw the spheres at their size).
+
+    simulation = app.Simulation(builder.topology, system, integrator, platform)
+    simulation.reporters.append(openmmlb.FibreReporter("fibres.csv", 100, builder))
+    simulation.reporters.append(openmmlb.FlowFieldReporter("flow", 1000, fluid))
+"""
+
+import base64
+import os
+import struct
+
+import numpy as np
+from openmm import app, unit
+
+from .core import FibreIntegrator, LBFluidForce
+
+
+class FibreReporter:
+    """Writes one CSV row per fibre every reportInterval steps: the time (ps), the fibre's index,
+    the angle of its end-to-end vector in the flow-gradient plane (degrees from the gradient axis x
+    toward the flow y, unwrapped over the run), the end-to-end ratio |R_N - R_1|/((N - 1) D), the
+    largest joint angle (degrees; 0 when straight), its curvature at that joint (1/nm, the joint
+    angle over the bond length) and the total twist (rad, the sum of its bonds' twists).
+
+    fibres: a FibreBuilder (its fibres) or a list of openmmlb.Fibre.
+    """
+
+    COLUMNS = ("time_ps", "fibre", "angle_deg", "end_to_end_ratio", "max_joint_angle_deg", "max_curvature_per_nm",
+               "twist_rad")
+
+    def __init__(self, file, reportInterval, fibres):
+        self._interval = int(reportInterval)
+        self._fibres = list(fibres.fibres if hasattr(fibres, "fibres") else fibres)
+        self._own = isinstance(file, str)
+        self._out = open(file, "w") if self._own else file
+        self._out.write(",".join(self.COLUMNS) + "\n")
+        self._angles = {}
+
+    def describeNextReport(self, simulation):
+        steps = self._interval - simulation.currentStep % self._interval
+        return {"steps": steps, "periodic": False, "include": ["positions"]}
+
+    def report(self, simulation, state):
+        x = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        time = state.getTime().value_in_unit(unit.picosecond)
+        integrator = simulation.integrator
+        for fibre in self._fibres:
+            p = x[fibre.particles]
+            D = 2 * fibre.radius
+            ends = p[-1] - p[0]
+            angle = np.arctan2(ends[1], ends[0])
+            if fibre.index in self._angles:  # unwrap against the last report
+                angle += 2 * np.pi * np.round((self._angles[fibre.index] - angle) / (2 * np.pi))
+            self._angles[fibre.index] = angle
+            bonds = np.diff(p, axis=0)
+            if len(bonds) > 1:
+                cosines = np.einsum("ij,ij->i", bonds[:-1], bonds[1:]) / (
+                    np.linalg.norm(bonds[:-1], axis=1) * np.linalg.norm(bonds[1:], axis=1))
+                joint = float(np.arccos(np.clip(cosines, -1, 1)).max())
+            else:
+                joint = 0.0
+            twist = 0.0
+            if FibreIntegrator.isinstance(integrator) and not fibre.rigid:
+                twist = float(np.sum(FibreIntegrator.cast(integrator).getFibreTwists(fibre.index)))
+            ratio = np.linalg.norm(ends) / ((len(p) - 1) * D)
+            self._out.write("%.6g,%d,%.6f,%.8f,%.6f,%.6g,%.6g\n" % (time, fibre.index, np.degrees(angle), ratio,
+                                                                np.degrees(joint), joint / D, twist))
+        self._out.flush()
+
+    def __del__(self):
+        if getattr(self, "_own", False):
+            self._out.close()
+
+
+def write_vti(path, fluid, context, extra=None):
+    """Write the fluid's velocity (nm/ps), density (amu/nm^3) and solid owner (the sphere index, -1
+    for fluid) as VTK image data (XML, binary base64), one cell-centred point per node at
+    ((i + 1/2) dx, ...). extra: more point arrays, {name: (nx, ny, nz) or (nx, ny, nz, 3) arrays}."""
+    nx, ny, nz = fluid.getGridSize()
+    dx = fluid.getSpacing()
+    arrays = {"velocity": fluid.getVelocityField(context), "density": fluid.getDensityField(context),
+              "solid": fluid.getSolidField(context).astype(np.int32)}
+    arrays.update(extra or {})
+    with open(path, "wb") as f:
+        f.write(b'<?xml version="1.0"?>\n<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" '
+                b'header_type="UInt64">\n')
+        f.write(('  <ImageData WholeExtent="0 %d 0 %d 0 %d" Origin="%r %r %r" Spacing="%r %r %r">\n'
+                 % (nx - 1, ny - 1, nz - 1, dx / 2, dx / 2, dx / 2, dx, dx, dx)).encode())
+        f.write(('    <Piece Extent="0 %d 0 %d 0 %d">\n      <PointData Scalars="density" Vectors="velocity">\n'
+                 % (nx - 1, ny - 1, nz - 1)).encode())
+        for name, data in arrays.items():
+            data = np.asarray(data)
+            components = 3 if data.ndim == 4 else 1
+            kind = {np.dtype(np.int32): "Int32", np.dtype(np.float64): "Float64"}.get(data.dtype)
+            if kind is None:
+                data, kind = data.astype(np.float64), "Float64"
+            # VTK orders points with x fastest: (z, y, x) in numpy's C order
+            ordered = np.ascontiguousarray(np.swapaxes(data, 0, 2) if components == 1 else np.transpose(data, (2, 1, 0, 3)))
+            raw = ordered.astype(data.dtype.newbyteorder("<")).tobytes()
+            f.write(('        <DataArray type="%s" Name="%s" NumberOfComponents="%d" format="binary">\n          '
+                     % (kind, name, components)).encode())
+            f.write(base64.b64encode(struct.pack("<Q", len(raw)) + raw))
+            f.write(b"\n        </DataArray>\n")
+        f.write(b"      </PointData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n")
+
+
+def read_vti(path):
+    """Read back a file written by write_vti: ({name: array shaped (nx, ny, nz[, 3])}, spacing)."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(path).getroot()
+    image = root.find("ImageData")
+    extent = [int(v) for v in image.get("WholeExtent").split()]
+    shape = (extent[1] + 1, extent[3] + 1, extent[5] + 1)
+    spacing = float(image.get("Spacing").split()[0])
+    arrays = {}
+    for array in image.iter("DataArray"):
+        raw = base64.b64decode(array.text.strip())
+        (length,) = struct.unpack("<Q", raw[:8])
+        dtype = {"Float64": "<f8", "Int32": "<i4"}[array.get("type")]
+        values = np.frombuffer(raw[8:8 + length], dtype=dtype)
+        components = int(array.get("NumberOfComponents"))
+        values = values.reshape(shape[2], shape[1], shape[0], components) if components > 1 else values.reshape(shape[::-1])
+        arrays[array.get("Name")] = np.transpose(values, (2, 1, 0, 3)) if components > 1 else np.swapaxes(values, 0, 2)
+    return arrays, spacing
+
+
+class FlowFieldReporter:
+    """Writes the flow every reportInterval steps as VTK image data, prefix_000123.vti (the step
+    number), with the velocity, density and solid owner of every node, and a ParaView collection
+    prefix.pvd that lists them with their times."""
+
+    def __init__(self, prefix, reportInterval, fluid):
+        self._prefix = prefix
+        self._interval = int(reportInterval)
+        self._fluid = LBFluidForce.cast(fluid) if not isinstance(fluid, LBFluidForce) else fluid
+        self._entries = []
+        directory = os.path.dirname(prefix)
+        if directory:
+            os.makedirs(directory, exist_ok=True)
+
+    def describeNextReport(self, simulation):
+        steps = self._interval - simulation.currentStep % self._interval
+        return {"steps": steps, "periodic": False, "include": []}
+
+    def report(self, simulation, state):
+        path = "%s_%06d.vti" % (self._prefix, simulation.currentStep)
+        write_vti(path, self._fluid, simulation.context)
+        self._entries.append((state.getTime().value_in_unit(unit.picosecond), os.path.basename(path)))
+        with open(self._prefix + ".pvd", "w") as f:
+            f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n')
+            for time, name in self._entries:
+                f.write('    <DataSet timestep="%r" file="%s"/>\n' % (time, name))
+            f.write("  </Collection>\n</VTKFile>\n")
+
+
+def write_pdb(path, builder, positions=None):
+    """A PDB file of the builder's topology whose B-factor column holds each sphere's radius in
+    angstrom (0 for particles that are not spheres), so that molecular viewers draw the spheres at
+    their size (NGL: radiusType "bfactor"; VMD: radius from beta; PyMOL: alter all, vdw=b)."""
+    positions = builder.get_positions() if positions is None else positions
+    if unit.is_quantity(positions):
+        positions = positions.value_in_unit(unit.nanometer)
+    particle_of = {atom.index: particle for particle, atom in builder._atoms.items()}
+    atoms = list(builder.topology.atoms())
+    # the topology has an atom per particle the builder made; the positions are per particle
+    coordinates = [positions[particle_of[atom.index]] for atom in atoms] * unit.nanometer
+    with open(path, "w") as f:
+        app.PDBFile.writeFile(builder.topology, coordinates, f)
+    lines = []
+    atom_iter = iter(atoms)
+    with open(path) as f:
+        for line in f:
+            if line.startswith(("ATOM", "HETATM")):
+                atom = next(atom_iter)
+                radius = 10 * builder._radius.get(particle_of[atom.index], 0.0)
+                line = line[:60] + "%6.2f" % radius + line[66:]
+            lines.append(line)
+    with open(path, "w") as f:
+        f.write("REMARK   1 B-FACTORS ARE THE SPHERE RADII IN ANGSTROM (OPENMM-LB)\n")
+        f.writelines(lines)
