@@ -90,9 +90,10 @@ def curvature_signs(frame):
 
 def period_from_displacement(times, positions, discard=0.5):
     """The full tumbling period by the paper's definition: from the displacement of an end sphere
-    relative to the centre sphere along the gradient axis x, which repeats once per full period.
-    The first `discard` of the run is left out; the period is the mean spacing of the upward zero
-    crossings after it (linear interpolation), so at least two full periods are needed.
+    relative to the centre sphere along the gradient axis x. It passes zero, alternately up and
+    down, each time the fibre lies along the flow, every half period; the period is twice the mean
+    spacing of the crossings (linear interpolation) after the first `discard` of the run, and at
+    least two full periods (five crossings) are needed.
 
     Returns (period, number of full periods measured). Raises ValueError if fewer than two."""
     x = np.asarray(positions)
@@ -101,12 +102,13 @@ def period_from_displacement(times, positions, discard=0.5):
     d = x[:, -1, 0] - x[:, middle, 0]
     keep = t >= t[0] + discard * (t[-1] - t[0])
     t, d = t[keep], d[keep]
-    up = np.nonzero((d[:-1] < 0) & (d[1:] >= 0))[0]
-    crossings = t[up] - d[up] * (t[up + 1] - t[up]) / (d[up + 1] - d[up])
-    if len(crossings) < 3:
-        raise ValueError("period_from_displacement: %d upward crossings after discarding the first %g of the run; "
-                         "two full periods need 3 (run longer)" % (len(crossings), discard))
-    return float(np.mean(np.diff(crossings))), len(crossings) - 1
+    cross = np.nonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)[0]
+    crossings = t[cross] - d[cross] * (t[cross + 1] - t[cross]) / (d[cross + 1] - d[cross])
+    if len(crossings) < 5:
+        raise ValueError("period_from_displacement: %d zero crossings after discarding the first %g of the run; "
+                         "two full periods need 5 (run longer)" % (len(crossings), discard))
+    half = (crossings[-1] - crossings[0]) / (len(crossings) - 1)
+    return float(2 * half), (len(crossings) - 1) // 2
 
 
 def jeffery_cdf(alpha, r_e):

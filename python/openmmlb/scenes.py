@@ -112,7 +112,7 @@ def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.0
 
 # ---- small validation scenes (shared by the tests and benchmarks/stability_scan.py) ----------------
 
-def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau):
+def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties=None):
     """A cube 5 D wide (Stokes, lattice units) with one free sphere at its centre plus offset;
     Couette walls on x when wall_speed is given. Returns (context, fluid, integrator, system)."""
     from .fibres import FibreBuilder
@@ -121,17 +121,17 @@ def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau):
     system, fluid, integrator = fluid_box((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear, wall_speed=wall_speed)
     builder = FibreBuilder(system, integrator, fluid)
     builder.add_sphere(np.full(3, box / 2) + np.asarray(offset, dtype=float), diameter, density_ratio)
-    context = mm.Context(system, integrator, platform)
+    context = mm.Context(system, integrator, platform, properties or {})
     context.setPositions(builder.get_positions())
     context._keep = (system, builder)
     return context, fluid, integrator, box
 
 
-def sphere_in_shear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1200, tau=1.0, wall_speed=0.02):
+def sphere_in_shear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1200, tau=1.0, wall_speed=0.02, properties=None):
     """A free sphere of density density_ratio (fluid: 1) in a Couette cell 5 D wide, started on the
     Couette profile: returns Omega_z/lambda averaged over the last half of the run (a torque-free
     sphere in simple shear spins at 1/2) and the largest |U|/(lambda D) of its centre seen."""
-    context, fluid, integrator, box = _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau)
+    context, fluid, integrator, box = _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties)
     fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
     shear = 2 * wall_speed / box
     spins, drift = [], 0.0

@@ -34,7 +34,7 @@ def test_period_and_orientation_of_a_synthetic_jeffery_orbit():
     whole = times < 3 * T
     assert analysis.orientation_cdf_deviation(x[whole], r_e) < 0.01
     assert analysis.orientation_cdf_deviation(x[whole], 2 * r_e) > 0.05
-    with pytest.raises(ValueError, match="upward crossings"):
+    with pytest.raises(ValueError, match="zero crossings"):
         analysis.period_from_displacement(times[times < 1.2 * T], x[times < 1.2 * T])
 
 

@@ -1,0 +1,210 @@
+"""What the cases share: progress lines, the output folder and summary, and the tumbling-fibre run
+(a fibre in a Couette cell, sampled, analysed and drawn)."""
+
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+import openmm as mm
+from openmm import app, unit
+
+from .. import analysis
+from ..core import LBFluidForce
+from ..fibres import FibreBuilder
+from ..reporters import write_pdb, write_vti
+from ..scenes import couette_profile, fluid_box
+
+
+class Progress:
+    """A progress line every few seconds: steps done, steps per second, time left."""
+
+    def __init__(self, total, label="", every=10.0, stream=sys.stdout, quiet=False):
+        self.total, self.label, self.every, self.stream, self.quiet = total, label, every, stream, quiet
+        self.start = self.last = time.perf_counter()
+
+    def __call__(self, done):
+        now = time.perf_counter()
+        if self.quiet or (now - self.last < self.every and done < self.total):
+            return
+        self.last = now
+        rate = done / max(now - self.start, 1e-9)
+        left = (self.total - done) / rate if rate > 0 else float("inf")
+        self.stream.write("%s step %d/%d (%.0f%%), %.0f steps/s, %.0f s left\n"
+                          % (self.label, done, self.total, 100.0 * done / max(self.total, 1), rate, left))
+        self.stream.flush()
+
+    def elapsed(self):
+        return time.perf_counter() - self.start
+
+
+def platform_and_properties(name, threads):
+    platform = mm.Platform.getPlatformByName(name)
+    properties = {"Threads": str(threads)} if threads and name == "CPU" else {}
+    return platform, properties
+
+
+def write_summary(out, summary):
+    """summary.json and summary.txt in the output folder (the measured values next to the paper's)."""
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "summary.json"), "w") as f:
+        json.dump(summary, f, indent=2, default=float)
+    lines = ["case %s on %s, %.0f s" % (summary["case"], summary.get("platform", "?"), summary.get("wall_s", 0))]
+    for key, value in summary.get("measured", {}).items():
+        paper = summary.get("paper", {}).get(key)
+        lines.append("  %-28s %-14s%s" % (key, _fmt(value), "" if paper is None else "  (paper: %s)" % _fmt(paper)))
+    for note in summary.get("notes", []):
+        lines.append("  " + note)
+    text = "\n".join(lines) + "\n"
+    with open(os.path.join(out, "summary.txt"), "w") as f:
+        f.write(text)
+    return text
+
+
+def _fmt(value):
+    if isinstance(value, float):
+        return "%.4g" % value
+    return str(value)
+
+
+# ---- a fibre tumbling in a Couette cell --------------------------------------------------------
+
+@dataclasses.dataclass
+class TumblingScene:
+    """The cell is H x W x W nodes (dx = 1 nm, dt = 1 ps, rho_f = 1 amu/nm^3), walls on x at 0 and
+    H moving at -/+wall_speed along y, the fibre centred, its axis in the xy plane at `angle`
+    degrees from x."""
+    spheres: int
+    diameter: float
+    H: int
+    W: int
+    tau: float
+    wall_speed: float
+    quadratic: bool
+    young_modulus: float
+    shear_modulus: float  # 0: no torsion
+    rigid: bool
+    density: float = 1.0
+    angle: float = 45.0
+
+
+def build_tumbling(scene, platform, properties):
+    system, fluid, integrator = fluid_box((scene.H, scene.W, scene.W), tau=scene.tau, wall_speed=scene.wall_speed,
+                                          equilibrium=LBFluidForce.Quadratic if scene.quadratic else LBFluidForce.Linear)
+    builder = FibreBuilder(system, integrator, fluid)
+    a = math.radians(scene.angle)
+    axis = np.array([math.cos(a), math.sin(a), 0.0])
+    centre = np.array([scene.H / 2, scene.W / 2, scene.W / 2])
+    fibre = builder.add_fibre(scene.spheres, scene.diameter, centre - axis * scene.diameter * (scene.spheres - 1) / 2, axis,
+                              scene.density, scene.young_modulus, shear_modulus=scene.shear_modulus or None,
+                              rigid=scene.rigid)
+    context = mm.Context(system, integrator, platform, properties)
+    context.setPositions(builder.get_positions())
+    fluid.setVelocityField(context, couette_profile(fluid, scene.wall_speed))
+    return system, fluid, integrator, builder, fibre, context
+
+
+def run_tumbling(scene, periods, expected_period, out, platform, properties, label, samples_per_period=200,
+                 discard_periods=0.5, quiet=False, figures=True):
+    """Run the fibre for `periods` expected full periods (T lambda = expected_period), sampling its
+    positions; returns the measurements (period T lambda by the end-sphere displacement after the
+    first `discard_periods`, r_e, Jeffery's distribution, l_min, orbit class) and writes
+    fibre.csv, trajectory.pdb/.dcd, flow.vti and the figures into out."""
+    os.makedirs(out, exist_ok=True)
+    system, fluid, integrator, builder, fibre, context = build_tumbling(scene, platform, properties)
+    shear = 2 * scene.wall_speed / scene.H
+    steps_per_period = expected_period / shear
+    total = int(round(periods * steps_per_period))
+    interval = max(1, int(round(steps_per_period / samples_per_period)))
+    progress = Progress(total, label, quiet=quiet)
+    times, frames = [], []
+    pdb = os.path.join(out, "trajectory.pdb")
+    write_pdb(pdb, builder)
+    dcd_file = open(os.path.join(out, "trajectory.dcd"), "wb")
+    dcd = app.DCDFile(dcd_file, builder.topology, 1.0 * unit.picosecond, 0, interval)
+    csv = open(os.path.join(out, "fibre.csv"), "w")
+    csv.write("step,strain,angle_deg,end_to_end_ratio\n")
+    done = 0
+    while done < total:
+        n = min(interval, total - done)
+        integrator.step(n)
+        done += n
+        state = context.getState(getPositions=True)
+        x = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)[fibre.particles]
+        times.append(done)
+        frames.append(x)
+        dcd.writeModel(state.getPositions(), periodicBoxVectors=state.getPeriodicBoxVectors())
+        ends = x[-1] - x[0]
+        csv.write("%d,%.6f,%.5f,%.7f\n" % (done, done * shear, math.degrees(math.atan2(ends[1], ends[0])),
+                                            np.linalg.norm(ends) / ((len(x) - 1) * scene.diameter)))
+        progress(done)
+    csv.close()
+    dcd_file.close()
+    write_vti(os.path.join(out, "flow.vti"), fluid, context)
+    times, frames = np.array(times, dtype=float), np.array(frames)
+    result = dict(steps=total, wall_s=progress.elapsed(), R=shear * (scene.spheres * scene.diameter) ** 2 / ((scene.tau - 0.5) / 3),
+                  substeps=integrator.getSubsteps())
+    try:
+        period, count = analysis.period_from_displacement(times, frames, discard=discard_periods / periods)
+        result.update(period=period * shear, periods_measured=count)
+        r_e = analysis.aspect_ratio_from_period(period * shear)
+        result["r_e"] = r_e
+        # the angular distribution over the whole periods after the discarded start
+        start = discard_periods * steps_per_period
+        end = start + count * period
+        keep = (times >= start) & (times < end)
+        result["cdf_deviation"] = analysis.orientation_cdf_deviation(frames[keep], r_e)
+    except ValueError as error:
+        result["period_error"] = str(error)
+    result["orbit"], result["l_min"] = analysis.orbit_class(frames, scene.diameter)
+    if figures:
+        draw_tumbling(out, times * shear, frames, result, scene, fluid, context)
+    return result
+
+
+def draw_tumbling(out, strain, frames, result, scene, fluid, context):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    phi = analysis.flow_gradient_angle(frames)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    ax = axes[0]
+    ax.plot(strain, np.degrees(phi), label="measured")
+    if "r_e" in result:
+        jeffery = [analysis.jeffery_angle(phi[0], s - strain[0], result["r_e"]) for s in strain]
+        ax.plot(strain, np.degrees(jeffery), "--", label="Jeffery, r_e = %.2f" % result["r_e"])
+    ax.set_xlabel("strain  \u03bb t")
+    ax.set_ylabel("angle from the gradient axis (deg)")
+    title = "T\u03bb = %.2f" % result["period"] if "period" in result else "no period"
+    ax.set_title(title)
+    ax.legend()
+    ax = axes[1]
+    count = len(frames)
+    period_frames = count if "period" not in result else max(2, int(round(result["period"] / (strain[1] - strain[0]))))
+    L = scene.spheres * scene.diameter
+    for k, i in enumerate(np.linspace(count - period_frames, count - 1, 12).astype(int)):
+        x = frames[i] - frames[i].mean(axis=0)
+        row, col = divmod(k, 4)
+        ax.plot(x[:, 1] + 1.15 * L * col, x[:, 0] - 1.15 * L * row, "o-", ms=2.5, lw=1)
+        ax.text(1.15 * L * col, -1.15 * L * row + 0.5 * L, "%d" % (k + 1), fontsize=6, ha="center")
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_xlabel("shapes over the last period, in the flow (y, across) - gradient (x, up) plane")
+    ax.set_title("orbit: %s, l_min = %.3f" % (result["orbit"], result["l_min"]))
+    ax = axes[2]
+    u = fluid.getVelocityField(context)
+    k = u.shape[2] // 2
+    image = ax.imshow(u[:, :, k, 1], origin="lower", aspect="equal", cmap="RdBu_r")
+    fig.colorbar(image, ax=ax, label="u_y (nm/ps)")
+    solid = fluid.getSolidField(context)[:, :, k] >= 0
+    ax.contour(solid.astype(float), levels=[0.5], colors="k", linewidths=0.8)
+    ax.set_xlabel("y (nodes)")
+    ax.set_ylabel("x (nodes)")
+    ax.set_title("flow at the end, mid z plane")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "tumbling.png"), dpi=100)
+    plt.close(fig)

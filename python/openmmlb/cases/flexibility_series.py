@@ -1,0 +1,82 @@
+"""Case f1 (Qi 2007, section 3.1, Figs 3-4): the 9-sphere fibre of d1 made more and more flexible
+at "R = 0": the paper's E = 3.75, 1.25, 0.25, 0.1 and 0.025 at D = 8, lambda = 1e-3 (bending ratios
+about 2, 0.65, 0.13, 0.052, 0.013). The paper: the period falls as E falls, and the orbits go from
+rigid through springy (bending near 45 degrees, straight along the flow) to snake and S-turns (0.1)
+and complex ones that never straighten (0.025).
+
+The default runs at D = 4, lambda = 2e-3 (the cell of d3), where the same bending ratios need twice
+the moduli: E = 7.5, 2.5, 0.5, 0.2, 0.05. G = E/2.6.
+"""
+
+import dataclasses
+import os
+
+from . import _common
+
+NAMES = ("f1",)
+
+
+@dataclasses.dataclass
+class Params:
+    diameter: float = 4.0
+    shear: float = 2e-3
+    moduli: tuple = (7.5, 2.5, 0.5, 0.2, 0.05)
+    tau: float = 1.0
+    periods: float = 3.5
+    angle: float = 45.0
+
+
+def defaults(name):
+    return Params()
+
+
+def scaled(p, diameter):
+    # lambda D and E D fixed: the bending ratio E/(eta lambda) of each modulus stays the paper's
+    factor = 8.0 / diameter
+    return dataclasses.replace(p, diameter=diameter, shear=1e-3 * factor, moduli=tuple(E * factor for E in PAPER_MODULI))
+
+
+PAPER_MODULI = (3.75, 1.25, 0.25, 0.1, 0.025)  # at D = 8, lambda = 1e-3
+
+
+PAPER = {"f1": {"trend": "T lambda falls as E falls; orbits rigid, springy, snake/S-turn, complex"}}
+
+
+def run(name, p, platform_name, threads, out, quiet=False):
+    platform, properties = _common.platform_and_properties(platform_name, threads)
+    L = 9 * p.diameter
+    H, W = int(round(1.5 * L)), int(round(2.1 * L))
+    measured, wall = {}, 0.0
+    for E in p.moduli:
+        scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=p.shear * H / 2,
+                                      quadratic=False, young_modulus=E, shear_modulus=E / 2.6, rigid=False, angle=p.angle)
+        result = _common.run_tumbling(scene, p.periods, 45.0, os.path.join(out, "E%g" % E), platform, properties,
+                                      "%s E = %g" % (name, E), quiet=quiet)
+        wall += result["wall_s"]
+        measured["E=%g" % E] = {k: result[k] for k in ("period", "orbit", "l_min", "substeps") if k in result}
+    periods = [measured["E=%g" % E].get("period") for E in p.moduli]
+    known = [t for t in periods if t is not None]
+    measured["period_falls_with_E"] = all(a >= b for a, b in zip(known[:-1], known[1:])) if len(known) > 1 else None
+    _draw_series(out, p.moduli, measured)
+    return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
+                wall_s=wall, notes=["periods in units of 1/lambda; a fibre whose orbit never repeats has none"])
+
+
+def _draw_series(out, moduli, measured):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    E = [m for m in moduli if "period" in measured["E=%g" % m]]
+    if not E:
+        return
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    ax.semilogx(E, [measured["E=%g" % m]["period"] for m in E], "o-")
+    for m in E:
+        ax.annotate(measured["E=%g" % m]["orbit"], (m, measured["E=%g" % m]["period"]), fontsize=7,
+                    textcoords="offset points", xytext=(4, 4))
+    ax.set_xlabel("Young's modulus E (lattice units)")
+    ax.set_ylabel("T \u03bb")
+    ax.set_title("f1: the period against the stiffness")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "series.png"), dpi=100)
+    plt.close(fig)

@@ -1,0 +1,74 @@
+"""Case c1: a fixed sphere of radius a at the centre of a periodic cube of side L (one cell of a
+simple cubic array), the fluid driven by a uniform body acceleration g (Stokes flow, tau = 1). The
+steady drag gives the hydrodynamic radius a_h through Hasimoto's series,
+F = 6 pi eta a_h U/H(a_h/L), U the mean fluid velocity. The fluid starts at the mean velocity
+Hasimoto's drag predicts for radius a; the run goes on in blocks of L^2/nu until the force changes by
+less than 1e-4 over a block."""
+
+import dataclasses
+
+import numpy as np
+import openmm as mm
+
+from . import _common
+from ..analysis import hasimoto_factor, hydrodynamic_radius
+from ..fibres import FibreBuilder
+from ..scenes import fluid_box
+from ..core import LBFluidForce
+
+NAMES = ("sphere_array",)
+
+
+@dataclasses.dataclass
+class Params:
+    radius: float = 4.0
+    boxes: tuple = (28, 32)
+    g: float = 1e-6
+    tau: float = 1.0
+
+
+def defaults(name):
+    return Params()
+
+
+PAPER = {"sphere_array": {}}
+
+
+def steady_drag(platform, box, a=4.0, g=1e-6, tau=1.0, properties=None):
+    """(a_h, force, blocks, context, fluid, integrator) for one box."""
+    nu = (tau - 0.5) / 3
+    system, fluid, integrator = fluid_box((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear)
+    builder = FibreBuilder(system, integrator, fluid)
+    builder.add_sphere((box / 2,) * 3, 2 * a, 1.0, fixed=True)
+    fluid.setBodyAcceleration(mm.Vec3(g, 0, 0))
+    context = mm.Context(system, integrator, platform, properties or {})
+    context.setPositions(builder.get_positions())
+    context._keep = (system, builder)
+    fluid_nodes = fluid.getSolidField(context) < 0
+    u = np.zeros((box, box, box, 3))
+    u[fluid_nodes, 0] = fluid_nodes.sum() * g * hasimoto_factor(a / box) / (6 * np.pi * nu * a)
+    fluid.setVelocityField(context, u)
+    block = int(round(box * box / nu))
+    previous = None
+    for blocks in range(1, 11):
+        integrator.step(block)
+        force = context.getState(getForces=True).getForces(asNumpy=True)._value[0, 0]
+        if previous is not None and abs(force - previous) < 1e-4 * abs(force):
+            break
+        previous = force
+    else:
+        raise RuntimeError("sphere_array: no steady drag after %d blocks of L^2/nu" % blocks)
+    mean_velocity = fluid.getVelocityField(context)[..., 0][fluid_nodes].mean()
+    return hydrodynamic_radius(force, nu, mean_velocity, box), force, blocks, context, fluid, integrator
+
+
+def run(name, p, platform_name, threads, out, quiet=False):
+    platform, properties = _common.platform_and_properties(platform_name, threads)
+    progress = _common.Progress(1, name, quiet=True)
+    measured = {}
+    for box in p.boxes:
+        a_h, force, blocks = steady_drag(platform, box, p.radius, p.g, p.tau, properties)[:3]
+        measured["a_h_L%d" % box] = a_h
+        measured["a_h_minus_a_L%d" % box] = a_h - p.radius
+    return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
+                wall_s=progress.elapsed(), notes=["a_h - a of -0.03 to -0.06 is usual for half-way bounce-back"])

@@ -1,0 +1,35 @@
+"""Case b1: a free, neutrally buoyant sphere of diameter D at the centre of a Couette cell 5 D wide
+(Stokes flow, tau = 1, walls at -/+0.02 dx/dt), started on the Couette profile; its spin against
+lambda/2, the spin of a torque-free sphere in simple shear. --set offset=... places it off the
+lattice's symmetry (the staircase surface then changes as it drifts)."""
+
+import dataclasses
+
+from . import _common
+from ..scenes import sphere_in_shear
+
+NAMES = ("sphere_in_shear",)
+
+
+@dataclasses.dataclass
+class Params:
+    diameter: float = 8.0
+    density_ratio: float = 1.0
+    steps: int = 20000
+    offset: tuple = (0.0, 0.0, 0.0)
+
+
+def defaults(name):
+    return Params()
+
+
+PAPER = {"sphere_in_shear": {"spin_over_shear": 0.5}}
+
+
+def run(name, p, platform_name, threads, out, quiet=False):
+    platform, properties = _common.platform_and_properties(platform_name, threads)
+    progress = _common.Progress(p.steps, name, quiet=True)
+    spin, drift = sphere_in_shear(platform, p.diameter, p.density_ratio, offset=p.offset, steps=p.steps,
+                                  properties=properties)
+    return dict(case=name, params=dataclasses.asdict(p), measured=dict(spin_over_shear=spin, drift=drift),
+                paper=PAPER[name], platform=platform_name, wall_s=progress.elapsed())
