@@ -704,25 +704,49 @@ void CommonIntegrateFibreStepKernel::updateFibre(int index, double h, const vect
     catch (const OpenMMException& e) {
         throw OpenMMException(unstableFibreMessage(index, h, e.what()));
     }
-    // A runaway elastic mode shows as neighbours spinning apart (a rigid motion has equal spins); stop
-    // before the fluid next to it does. Where the mode's omega h exceeds 1 (substeps forced below
-    // the automatic count) the limits are tight: 0.05 rad per substep or a surface speed of 0.1 dx/dt.
-    // Otherwise they are loose (1 rad, 0.5 dx/dt): an undamped bent chain oscillating at omega h =
-    // 0.95 reaches 0.26 rad per step.
+    // A runaway elastic mode shows as neighbours spinning apart (a rigid motion has equal spins), and
+    // leap-frog's instability (omega h > 2) has an amplification below -1: the relative spins flip
+    // sign at every substep and grow. Stop when they have done so 20-fold over at least 4 substeps, or
+    // for 30 substeps in a row (a stable mode near omega h = 2 flips too, but its envelope beats
+    // within a few substeps), or when they pass 1 rad per substep or a surface speed of 0.5 dx/dt
+    // whatever the cause; before the fluid next to the fibre goes unstable.
     const double dxPerDt = (fluid != NULL ? fluid->getSpacing()/fluid->getStepSize() : 0.0);
-    const bool tight = (fibre.modeFrequency*h > 1);
-    const double maxTurn = (tight ? 0.05 : 1.0), maxSpeed = (tight ? 0.1 : 0.5)*dxPerDt;
+    vector<Vec3> spins(N-1);
+    double norm2 = 0, dot = 0, worstRate = 0, worstSpeed = 0;
+    int worst = 0;
     for (int j = 0; j+1 < N; j++) {
-        const Vec3 spin = next[j+1].Omega - next[j].Omega;
-        const double rate = sqrt(spin.dot(spin)), speed = rate*0.5*(fibre.radii[j] + fibre.radii[j+1]);
-        if (rate*h > maxTurn || (fluid != NULL && speed > maxSpeed)) {
-            stringstream what;
-            what << "spheres " << j << " and " << j+1 << " spin apart at " << rate << " rad/ps (" << rate*h << " rad per substep";
-            if (fluid != NULL)
-                what << ", surface speed " << speed/dxPerDt << " dx/dt";
-            what << ")";
-            throw OpenMMException(unstableFibreMessage(index, h, what.str()));
+        spins[j] = next[j+1].Omega - next[j].Omega;
+        norm2 += spins[j].dot(spins[j]);
+        if (fibre.lastSpins.size() == spins.size())
+            dot += spins[j].dot(fibre.lastSpins[j]);
+        const double rate = sqrt(spins[j].dot(spins[j])), speed = rate*0.5*(fibre.radii[j] + fibre.radii[j+1]);
+        if (rate > worstRate) {
+            worstRate = rate;
+            worstSpeed = speed;
+            worst = j;
         }
+    }
+    const double size = sqrt(norm2);
+    if (dot < 0 && size > fibre.lastSpinSize && size*h > 1e-9) {
+        fibre.flips++;
+        fibre.growth *= size/fibre.lastSpinSize;
+    }
+    else {
+        fibre.flips = 0;
+        fibre.growth = 1;
+    }
+    fibre.lastSpins = spins;
+    fibre.lastSpinSize = size;
+    const bool flipping = (fibre.flips >= 4 && fibre.growth >= 20) || fibre.flips >= 30;
+    if (flipping || worstRate*h > 1.0 || (fluid != NULL && worstSpeed > 0.5*dxPerDt)) {
+        stringstream what;
+        what << "spheres " << worst << " and " << worst+1 << " spin apart at " << worstRate << " rad/ps (" << worstRate*h << " rad per substep";
+        if (fluid != NULL)
+            what << ", surface speed " << worstSpeed/dxPerDt << " dx/dt";
+        what << ")";
+        if (flipping)
+            what << ", the spins flipping sign at every substep for " << fibre.flips << " substeps and growing " << fibre.growth << "-fold";
+        throw OpenMMException(unstableFibreMessage(index, h, what.str()));
     }
     for (int k = 0; k < N; k++) {
         const int p = fibre.particles[k];
@@ -877,8 +901,12 @@ void CommonIntegrateFibreStepKernel::setAngularVelocities(ContextImpl& context, 
 }
 
 void CommonIntegrateFibreStepKernel::stateChanged(ContextImpl& context) {
-    for (Fibre& fibre : fibres)
+    for (Fibre& fibre : fibres) {
         fibre.angularMomentumKnown = false;
+        fibre.lastSpins.clear();
+        fibre.flips = 0;
+        fibre.growth = 1;
+    }
 }
 
 void CommonIntegrateFibreStepKernel::getFibreTwists(ContextImpl& context, int fibre, vector<double>& twists) {

@@ -149,37 +149,16 @@ def test_fields_and_kinetic_energy_see_the_spheres_rigid_motion(platform):
             assert state.getKineticEnergy()._value == pytest.approx(kinetic, rel=1e-14)
 
 
-def steady_array_drag(platform, box, a=4.0, g=1e-6, tau=1.0):
-    """Case c1: a fixed sphere of radius a at the centre of a periodic cube (one cell of a simple cubic
-    array), the fluid driven by a uniform body acceleration g (Stokes, lattice units). The fluid starts
-    at the mean velocity Hasimoto's drag predicts for radius a; the run goes on in blocks of L^2/nu
-    until the force changes by less than 1e-4 over the last block. Returns (a_h, force, blocks)."""
-    from openmmlb.analysis import hasimoto_factor, hydrodynamic_radius
+def steady_array_drag(platform, box, a=4.0):
+    """Case c1 (openmmlb.cases.sphere_array): (a_h, force, blocks) of a fixed sphere in a periodic
+    array, run to a steady drag; the obstacle must neither move nor turn."""
+    from openmmlb.cases.sphere_array import steady_drag
 
-    nu = tau_to_viscosity(tau)
-    fluid, integrator, context = sphere_scene(box, platform, 2 * a, 1.0, (box / 2,) * 3, fixed=True)
-    fluid.setBodyAcceleration(mm.Vec3(g, 0, 0))
-    fluid.updateParametersInContext(context)
-    fluid_nodes = fluid.getSolidField(context) < 0
-    u = np.zeros((box, box, box, 3))
-    u[fluid_nodes, 0] = fluid_nodes.sum() * g * hasimoto_factor(a / box) / (6 * np.pi * nu * a)
-    fluid.setVelocityField(context, u)
-    block = int(round(box * box / nu))
-    previous = None
-    for blocks in range(1, 11):
-        integrator.step(block)
-        force = context.getState(getForces=True).getForces(asNumpy=True)._value[0, 0]
-        if previous is not None and abs(force - previous) < 1e-4 * abs(force):
-            break
-        previous = force
-    else:
-        raise AssertionError("no steady drag after %d blocks of L^2/nu" % blocks)
-    mean_velocity = fluid.getVelocityField(context)[..., 0][fluid_nodes].mean()
+    a_h, force, blocks, context, fluid, integrator = steady_drag(platform, box, a)
     state = context.getState(getPositions=True)
-    # The obstacle neither moved nor turned.
     assert np.array_equal(state.getPositions(asNumpy=True)._value[0], [box / 2] * 3)
     assert integrator.getAngularVelocities()[0] == mm.Vec3(0, 0, 0)
-    return hydrodynamic_radius(force, nu, mean_velocity, box), force, blocks
+    return a_h, force, blocks
 
 
 def test_fixed_sphere_drag_matches_hasimoto(platform):

@@ -152,6 +152,11 @@ private:
         double bendingConstant = 0;   // the largest kb = EI/D of its joints (kJ/mol), from FibreForces' bending
         double modeFrequency = 0;     // estimated omega of the stiffest elastic mode, 1/ps
         int substeps = 1;             // what this fibre needs (set or automatic)
+        // the runaway check: the neighbours' relative spins of the last substep, and for how many
+        // substeps in a row they flipped sign and grew, by what factor
+        std::vector<OpenMM::Vec3> lastSpins;
+        double lastSpinSize = 0, growth = 1;
+        int flips = 0;
     };
     /**
      * Forces of the Forces in these groups, but for the fluid's hydrodynamic ones, at the current

@@ -1,0 +1,81 @@
+"""The paper's cases (openmmlb.cases) at small sizes, against independent numbers, and the command
+line end to end. The full-size runs and their results are in the README."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+import openmmlb
+from openmmlb import analysis, cases
+
+
+def test_every_case_has_paper_defaults_and_a_runner():
+    assert sorted(cases.CASES) == sorted(["couette", "shear_wave", "sphere_in_shear", "sphere_array", "d1", "d3", "e1", "e2",
+                                          "e3", "f1", "f2"])
+    # the paper's numbers, not ones this code printed
+    d1, d3 = cases.parameters("d1"), cases.parameters("d3")
+    assert (d1.diameter, d1.shear, d1.young_modulus) == (8.0, 1e-3, 3.75)
+    assert (d3.diameter, d3.shear) == (4.0, 2e-3)
+    e1, e2, e3 = cases.parameters("e1"), cases.parameters("e2"), cases.parameters("e3")
+    assert (e1.diameter, e1.reynolds, e1.tau, e1.young_modulus) == (8.0, 16.0, 1.0, 37.5)
+    assert (e2.reynolds, e2.tau) == (26.67, 0.8) and e3.diameter == 12.0
+    assert cases.five_sphere.PAPER["e1"] == {"period_flexible": 35.16, "period_rigid": 33.5}
+    assert cases.r9_fibre.PAPER["d1"]["period"] == 49.8
+    # scaling keeps the bending ratio of the paper's moduli: E D and lambda D fixed
+    f1 = cases.parameters("f1", diameter=8.0)
+    assert f1.moduli == pytest.approx((3.75, 1.25, 0.25, 0.1, 0.025)) and f1.shear == pytest.approx(1e-3)
+    assert cases.parameters("f1").moduli == pytest.approx((7.5, 2.5, 0.5, 0.2, 0.05))
+
+
+def test_e1_scene_has_the_papers_reynolds_number():
+    for name in ("e1", "e2", "e3"):
+        p = cases.parameters(name)
+        scene = cases.five_sphere.scene(p, rigid=True)
+        L = 5 * p.diameter
+        assert (scene.H, scene.W) == (round(1.5 * L), round(2.1 * L))
+        shear = 2 * scene.wall_speed / scene.H
+        assert shear * L * L / ((p.tau - 0.5) / 3) == pytest.approx(p.reynolds)
+    assert cases.five_sphere.scene(cases.parameters("e1"), True).wall_speed == pytest.approx(0.05)
+
+
+def test_small_rigid_fibre_tumbles_on_jefferys_orbit(tmp_path):
+    # e1's rigid fibre at D = 3 (a 22 x 32 x 32 cell) and R = 8: Jeffery-Cox (31.99) is a lower
+    # bound (the walls at 1.5 L slow it), and the paper's 33.5 at D = 8 is met within 15% (measured
+    # 34.82; at D = 2 the staircase spheres are too coarse: 29.7).
+    p = cases.parameters("e1", diameter=3.0, reynolds=8.0, kinds=("rigid",))
+    summary = cases.run("e1", p, "CPU", out=str(tmp_path / "e1"), quiet=True)
+    period = summary["measured"]["period_rigid"]
+    assert 31.99 <= period <= 1.15 * 33.5
+    assert summary["measured"]["orbit_rigid"] == "rigid"
+    for name in ("summary.json", "summary.txt", "rigid/fibre.csv", "rigid/trajectory.pdb", "rigid/trajectory.dcd",
+                 "rigid/flow.vti", "rigid/tumbling.png"):
+        assert os.path.getsize(tmp_path / "e1" / name) > 0, name
+    # the trajectory opens in mdtraj and gives the same period
+    md = pytest.importorskip("mdtraj")
+    trajectory = md.load(str(tmp_path / "e1" / "rigid" / "trajectory.dcd"), top=str(tmp_path / "e1" / "rigid" / "trajectory.pdb"))
+    assert trajectory.n_atoms == 5 and trajectory.n_frames > 100
+
+
+def test_couette_and_shear_wave_cases(tmp_path):
+    couette = cases.run("couette", cases.parameters("couette", H=16), "Reference", out=str(tmp_path / "a1"), quiet=True)
+    assert couette["measured"]["profile_error"] < 1e-9
+    wave = cases.run("shear_wave", cases.parameters("shear_wave", n=32), "CPU", out=str(tmp_path / "a3"), quiet=True)
+    assert abs(wave["measured"]["viscosity_error"]) < 0.005
+
+
+def test_command_line_end_to_end(tmp_path):
+    out = tmp_path / "couette"
+    result = subprocess.run([sys.executable, "-m", "openmmlb.cases", "couette", "--platform", "Reference", "--out", str(out),
+                             "--set", "H=12", "tau=0.8", "--quiet"], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    summary = json.load(open(out / "summary.json"))
+    assert summary["case"] == "couette" and summary["params"]["H"] == 12 and summary["params"]["tau"] == 0.8
+    assert summary["measured"]["profile_error"] < 1e-9
+    assert "profile_error" in result.stdout and os.path.getsize(out / "profile.png") > 0
+    bad = subprocess.run([sys.executable, "-m", "openmmlb.cases", "couette", "--set", "colour=red"], capture_output=True,
+                         text=True, timeout=120)
+    assert bad.returncode != 0 and "couette has no parameter 'colour'" in bad.stderr
