@@ -153,3 +153,36 @@ def orbit_class(positions, diameter):
     if l_min > 0.5 and changes <= 2:
         return "snake or S-turn", l_min
     return "complex", l_min
+
+
+# ---- convergence -------------------------------------------------------------------------------
+
+def power_law(x, y):
+    """The least-squares line through log y against log x: (exponent p, prefactor C) of y = C x^p
+    (scipy.stats.linregress on the logarithms). For errors against resolution N, -p is the order of
+    convergence; for run time against N, p is the cost exponent."""
+    from scipy.stats import linregress
+
+    x, y = np.asarray(x, dtype=float), np.abs(np.asarray(y, dtype=float))
+    if len(x) < 2 or np.any(x <= 0) or np.any(y <= 0):
+        raise ValueError("power_law: needs at least two positive points (x = %r, y = %r)" % (x.tolist(), y.tolist()))
+    fit = linregress(np.log(x), np.log(y))
+    return float(fit.slope), float(math.exp(fit.intercept))
+
+
+def extrapolate(resolutions, values, order=None):
+    """The limit of values measured at resolutions N, by a least-squares fit of v(N) = v_inf + c N^-p
+    (scipy.optimize.curve_fit); with order given, p is fixed to it (needs two points, else three).
+    Returns (v_inf, c, p)."""
+    from scipy.optimize import curve_fit
+
+    N, v = np.asarray(resolutions, dtype=float), np.asarray(values, dtype=float)
+    if order is not None:
+        A = np.vstack([np.ones_like(N), N ** -float(order)]).T
+        (limit, c), *_ = np.linalg.lstsq(A, v, rcond=None)
+        return float(limit), float(c), float(order)
+    if len(N) < 3:
+        raise ValueError("extrapolate: a free order needs at least three resolutions (got %d)" % len(N))
+    guess_c = (v[0] - v[-1]) * N[0] ** 2
+    (limit, c, p), _ = curve_fit(lambda n, a, b, q: a + b * n ** -q, N, v, p0=(v[-1], guess_c, 2.0), maxfev=20000)
+    return float(limit), float(c), float(p)

@@ -13,7 +13,7 @@ from .core import FibreIntegrator, LBFluidForce
 
 
 def fluid_box(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.0,
-              equilibrium=LBFluidForce.Quadratic, wall_speed=None):
+              equilibrium=LBFluidForce.Quadratic, wall_speed=None, precision=None):
     """A System with an LBFluidForce filling its periodic box, and a FibreIntegrator.
 
     Parameters
@@ -24,6 +24,7 @@ def fluid_box(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.
     density : amu/nm^3
     equilibrium : LBFluidForce.Quadratic or LBFluidForce.Linear (Stokes, R = 0)
     wall_speed : nm/ps or None; if given, walls at x = 0 and nx dx move at -/+wall_speed along y
+    precision : LBFluidForce.Double (default) or LBFluidForce.Single population storage
     Returns (system, fluid, integrator).
     """
     if (tau is None) == (viscosity is None):
@@ -35,6 +36,8 @@ def fluid_box(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.
     fluid.setViscosity(viscosity)
     fluid.setDensity(density)
     fluid.setEquilibrium(equilibrium)
+    if precision is not None:
+        fluid.setPrecision(precision)
     if wall_speed is not None:
         fluid.setWalls(0, mm.Vec3(0, -wall_speed, 0), mm.Vec3(0, wall_speed, 0))
     system = mm.System()
@@ -112,13 +115,14 @@ def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.0
 
 # ---- small validation scenes (shared by the tests and benchmarks/stability_scan.py) ----------------
 
-def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties=None):
+def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties=None, precision=None):
     """A cube 5 D wide (Stokes, lattice units) with one free sphere at its centre plus offset;
     Couette walls on x when wall_speed is given. Returns (context, fluid, integrator, system)."""
     from .fibres import FibreBuilder
 
     box = int(round(5 * diameter))
-    system, fluid, integrator = fluid_box((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear, wall_speed=wall_speed)
+    system, fluid, integrator = fluid_box((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear, wall_speed=wall_speed,
+                                          precision=precision)
     builder = FibreBuilder(system, integrator, fluid)
     builder.add_sphere(np.full(3, box / 2) + np.asarray(offset, dtype=float), diameter, density_ratio)
     context = mm.Context(system, integrator, platform, properties or {})
@@ -127,19 +131,25 @@ def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, pro
     return context, fluid, integrator, box
 
 
-def sphere_in_shear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1200, tau=1.0, wall_speed=0.02, properties=None):
+def sphere_in_shear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1200, tau=1.0, wall_speed=0.02, properties=None,
+                    precision=None, history=None):
     """A free sphere of density density_ratio (fluid: 1) in a Couette cell 5 D wide, started on the
     Couette profile: returns Omega_z/lambda averaged over the last half of the run (a torque-free
-    sphere in simple shear spins at 1/2) and the largest |U|/(lambda D) of its centre seen."""
-    context, fluid, integrator, box = _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties)
+    sphere in simple shear spins at 1/2) and the largest |U|/(lambda D) of its centre seen; (step,
+    Omega_z/lambda) pairs are appended to history if given."""
+    context, fluid, integrator, box = _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties,
+                                                   precision)
     fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
     shear = 2 * wall_speed / box
     spins, drift = [], 0.0
     samples = 20
     for k in range(samples):
         integrator.step(steps // samples)
+        spin = integrator.getAngularVelocities()[0].z / shear
         if k >= samples // 2:
-            spins.append(integrator.getAngularVelocities()[0].z / shear)
+            spins.append(spin)
+        if history is not None:
+            history.append(((k + 1) * (steps // samples), spin))
         v = context.getState(getVelocities=True).getVelocities(asNumpy=True)._value[0]
         drift = max(drift, float(np.abs(v).max()) / (shear * diameter))
     return float(np.mean(spins)), drift

@@ -79,3 +79,21 @@ def test_command_line_end_to_end(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "openmmlb.cases", "couette", "--set", "colour=red"], capture_output=True,
                          text=True, timeout=120)
     assert bad.returncode != 0 and "couette has no parameter 'colour'" in bad.stderr
+
+
+def test_sphere_cases_against_stokes_and_hasimoto(tmp_path):
+    # b1 at D = 4 (a 20^3 cell): the torque-free spin lambda/2 within 1% (measured 0.4982); c1 with
+    # a = 2 in L = 12 and 16: a_h within 12% of a (measured 1.798 and 1.820, the staircase of a D = 4
+    # sphere), the two boxes agreeing within 2% through Hasimoto's box correction (measured 1.2%)
+    spin = cases.run("sphere_in_shear", cases.parameters("sphere_in_shear", diameter=4.0, steps=1200), "CPU",
+                     out=str(tmp_path / "b1"), quiet=True)
+    assert spin["measured"]["spin_over_shear"] == pytest.approx(0.5, rel=0.01)
+    assert os.path.getsize(tmp_path / "b1" / "spin.png") > 0
+    array = cases.run("sphere_array", cases.parameters("sphere_array", radius=2.0, boxes=(12, 16)), "CPU",
+                      out=str(tmp_path / "c1"), quiet=True)
+    for L in (12, 16):
+        assert array["measured"]["a_h_L%d" % L] == pytest.approx(2.0, rel=0.12)
+        assert os.path.getsize(tmp_path / "c1" / ("flow_L%d.png" % L)) > 0
+    assert array["measured"]["a_h_L16"] == pytest.approx(array["measured"]["a_h_L12"], rel=0.02)
+    wave = cases.run("shear_wave", cases.parameters("shear_wave", n=16), "CPU", out=str(tmp_path / "a3"), quiet=True)
+    assert os.path.getsize(tmp_path / "a3" / "decay.png") > 0

@@ -116,3 +116,18 @@ def test_pdb_carries_the_sphere_radii(platform, tmp_path):
     assert all(float(line[60:66]) == pytest.approx(15.0) for line in atoms)  # radius 1.5 nm in angstrom
     pdb = app.PDBFile(str(tmp_path / "fibre.pdb"))
     assert pdb.topology.getNumAtoms() == 5
+
+
+def test_convergence_fits_recover_known_orders():
+    from openmmlb.analysis import extrapolate, power_law
+
+    N = np.array([4.0, 6.0, 8.0, 12.0, 16.0])
+    p, C = power_law(N, 0.3 * N ** -2.0)
+    assert p == pytest.approx(-2.0, abs=1e-12) and C == pytest.approx(0.3, rel=1e-12)
+    # a limit approached at first order, with and without the order given
+    values = 33.0 + 5.0 / N
+    assert extrapolate(N, values, order=1)[0] == pytest.approx(33.0, rel=1e-12)
+    limit, c, order = extrapolate(N, values)
+    assert (limit, c, order) == pytest.approx((33.0, 5.0, 1.0), rel=1e-6)
+    with pytest.raises(ValueError, match="at least three"):
+        extrapolate(N[:2], values[:2])

@@ -89,11 +89,13 @@ class TumblingScene:
     rigid: bool
     density: float = 1.0
     angle: float = 45.0
+    precision: int = None  # LBFluidForce.Single or .Double (the default)
 
 
 def build_tumbling(scene, platform, properties):
     system, fluid, integrator = fluid_box((scene.H, scene.W, scene.W), tau=scene.tau, wall_speed=scene.wall_speed,
-                                          equilibrium=LBFluidForce.Quadratic if scene.quadratic else LBFluidForce.Linear)
+                                          equilibrium=LBFluidForce.Quadratic if scene.quadratic else LBFluidForce.Linear,
+                                          precision=scene.precision)
     builder = FibreBuilder(system, integrator, fluid)
     a = math.radians(scene.angle)
     axis = np.array([math.cos(a), math.sin(a), 0.0])
@@ -189,12 +191,12 @@ def draw_tumbling(out, strain, frames, result, scene, fluid, context):
         x = frames[i] - frames[i].mean(axis=0)
         row, col = divmod(k, 4)
         ax.plot(x[:, 1] + 1.15 * L * col, x[:, 0] - 1.15 * L * row, "o-", ms=2.5, lw=1)
-        ax.text(1.15 * L * col, -1.15 * L * row + 0.5 * L, "%d" % (k + 1), fontsize=6, ha="center")
+        ax.text(1.15 * L * col - 0.5 * L, -1.15 * L * row + 0.35 * L, "%d" % (k + 1), fontsize=6, ha="left")
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
     ax.set_xlabel("shapes over the last period, in the flow (y, across) - gradient (x, up) plane")
-    ax.set_title("orbit: %s, l_min = %.3f" % (result["orbit"], result["l_min"]))
+    ax.set_title("orbit: %s, l_min = %.3f" % (result["orbit"], result["l_min"]), pad=10)
     ax = axes[2]
     u = fluid.getVelocityField(context)
     k = u.shape[2] // 2

@@ -29,7 +29,7 @@ def defaults(name):
     return Params()
 
 
-PAPER = {"couette": {"profile_error": "<= 1e-10 U_w (exact)"}}
+PAPER = {"couette": {}}  # the reference is the exact steady solution
 
 
 def run(name, p, platform_name, threads, out, quiet=False):
@@ -66,4 +66,5 @@ def run(name, p, platform_name, threads, out, quiet=False):
     fig.savefig(os.path.join(out, "profile.png"), dpi=100)
     plt.close(fig)
     return dict(case=name, params=dataclasses.asdict(p), measured=dict(profile_error=error, steps=steps),
-                paper=PAPER[name], platform=platform_name, wall_s=progress.elapsed())
+                paper=PAPER[name], platform=platform_name, wall_s=progress.elapsed(),
+                notes=["the reference: the exact line through the wall planes (half-way bounce-back); profile_error is in units of U_w"])

@@ -27,6 +27,7 @@ class Params:
     tau: float = 1.0
     periods: float = 3.5
     angle: float = 45.0
+    rigid: bool = False          # the same chain as one rigid body (the flexible model's gear modes slow it)
 
 
 def defaults(name):
@@ -46,7 +47,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
     H, W = int(round(1.5 * L)), int(round(2.1 * L))
     scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=p.shear * H / 2,
                                   quadratic=False, young_modulus=p.young_modulus, shear_modulus=p.young_modulus / 2.6,
-                                  rigid=False, angle=p.angle)
+                                  rigid=p.rigid, angle=p.angle)
     result = _common.run_tumbling(scene, p.periods, 50.0, out, platform, properties, name, quiet=quiet)
     measured = {k: result[k] for k in ("period", "r_e", "cdf_deviation", "orbit", "l_min", "steps", "substeps") if k in result}
     notes = ["Jeffery with Cox's r_e = 7.53: T lambda = 48.1"]

@@ -26,12 +26,13 @@ def defaults(name):
     return Params()
 
 
-PAPER = {"shear_wave": {"viscosity_error": "within 0.5% for tau 0.55 to 1.5"}}
+PAPER = {"shear_wave": {}}  # the reference is exact: nu = (tau - 1/2)/3
 
 
-def measure(p, platform, properties):
-    """(measured nu, exact nu, steps) of a shear wave."""
-    system, fluid, integrator = fluid_box((p.n, 4, 4), tau=p.tau,
+def measure(p, platform, properties, precision=None, history=None):
+    """(measured nu, exact nu, steps) of a shear wave; (step, amplitude) pairs are appended to history
+    if given."""
+    system, fluid, integrator = fluid_box((p.n, 4, 4), tau=p.tau, precision=precision,
                                           equilibrium=LBFluidForce.Quadratic if p.quadratic else LBFluidForce.Linear)
     system.addParticle(0.0)
     context = mm.Context(system, integrator, platform, properties)
@@ -43,10 +44,21 @@ def measure(p, platform, properties):
     nu = (p.tau - 0.5) / 3
     k = 2 * math.pi / p.n
     steps = int(round(0.5 / (nu * k * k)))  # about half an e-folding, after a tenth of one to settle
-    integrator.step(steps // 5)
     amplitude = lambda: float(np.sum(fluid.getVelocityField(context)[:, 0, 0, 1] * np.sin(2 * math.pi * x / p.n)) * 2 / p.n)
+    if history is not None:
+        history.append((0, amplitude()))
+    integrator.step(steps // 5)
     a0 = amplitude()
-    integrator.step(steps)
+    if history is None:
+        integrator.step(steps)
+    else:
+        history.append((steps // 5, a0))
+        done = 0
+        for chunk in range(10):
+            n = steps // 10 if chunk < 9 else steps - done
+            integrator.step(n)
+            done += n
+            history.append((steps // 5 + done, amplitude()))
     a1 = amplitude()
     return math.log(a0 / a1) / steps / (k * k), nu, steps + steps // 5
 
@@ -54,7 +66,31 @@ def measure(p, platform, properties):
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
     progress = _common.Progress(1, name, quiet=True)
-    measured_nu, nu, steps = measure(p, platform, properties)
+    history = []
+    measured_nu, nu, steps = measure(p, platform, properties, history=history)
+    _draw(out, p, history, nu)
     return dict(case=name, params=dataclasses.asdict(p),
                 measured=dict(viscosity=measured_nu, exact_viscosity=nu, viscosity_error=measured_nu / nu - 1, steps=steps),
-                paper=PAPER[name], platform=platform_name, wall_s=progress.elapsed())
+                paper=PAPER[name], platform=platform_name, wall_s=progress.elapsed(),
+                notes=["the reference: nu = (tau - 1/2)/3; the error falls as 1/n^2 (docs/error_vs_runtime.md)"])
+
+
+def _draw(out, p, history, nu):
+    import os
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(out, exist_ok=True)
+    t, a = np.array(history).T
+    k = 2 * math.pi / p.n
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    ax.semilogy(t, a / p.amplitude, "o", ms=4, label="measured amplitude")
+    ax.semilogy(t, a[1] / p.amplitude * np.exp(-nu * k * k * (t - t[1])), "-", label="exp(-\u03bd k\u00b2 t), \u03bd = (\u03c4 - 1/2)/3")
+    ax.set_xlabel("step")
+    ax.set_ylabel("amplitude / initial")
+    ax.set_title("shear wave, n = %d, \u03c4 = %g" % (p.n, p.tau))
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "decay.png"), dpi=100)
+    plt.close(fig)

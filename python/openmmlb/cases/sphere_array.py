@@ -34,10 +34,10 @@ def defaults(name):
 PAPER = {"sphere_array": {}}
 
 
-def steady_drag(platform, box, a=4.0, g=1e-6, tau=1.0, properties=None):
+def steady_drag(platform, box, a=4.0, g=1e-6, tau=1.0, properties=None, precision=None):
     """(a_h, force, blocks, context, fluid, integrator) for one box."""
     nu = (tau - 0.5) / 3
-    system, fluid, integrator = fluid_box((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear)
+    system, fluid, integrator = fluid_box((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear, precision=precision)
     builder = FibreBuilder(system, integrator, fluid)
     builder.add_sphere((box / 2,) * 3, 2 * a, 1.0, fixed=True)
     fluid.setBodyAcceleration(mm.Vec3(g, 0, 0))
@@ -67,8 +67,33 @@ def run(name, p, platform_name, threads, out, quiet=False):
     progress = _common.Progress(1, name, quiet=True)
     measured = {}
     for box in p.boxes:
-        a_h, force, blocks = steady_drag(platform, box, p.radius, p.g, p.tau, properties)[:3]
+        a_h, force, blocks, context, fluid, integrator = steady_drag(platform, box, p.radius, p.g, p.tau, properties)
         measured["a_h_L%d" % box] = a_h
         measured["a_h_minus_a_L%d" % box] = a_h - p.radius
+        _draw(out, box, p.radius, a_h, fluid, context)
     return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
-                wall_s=progress.elapsed(), notes=["a_h - a of -0.03 to -0.06 is usual for half-way bounce-back"])
+                wall_s=progress.elapsed(), notes=["a_h from Hasimoto's series; a_h - a is the staircase surface's offset, a fraction of a node at tau = 1 "
+                                                    "(docs/error_vs_runtime.md: the relative error against the sphere's size)"])
+
+
+def _draw(out, box, a, a_h, fluid, context):
+    import os
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(out, exist_ok=True)
+    k = box // 2
+    u = fluid.getVelocityField(context)[:, :, k, 0]
+    solid = fluid.getSolidField(context)[:, :, k] >= 0
+    fig, ax = plt.subplots(figsize=(4.6, 3.8))
+    image = ax.imshow(u.T, origin="lower", cmap="viridis")
+    fig.colorbar(image, ax=ax, label="u_x (nm/ps)")
+    ax.contour(solid.T.astype(float), levels=[0.5], colors="w", linewidths=0.8)
+    ax.add_patch(plt.Circle((box / 2 - 0.5, box / 2 - 0.5), a, fill=False, color="r", lw=0.8, ls="--"))
+    ax.set_xlabel("x (nodes; the flow is along x)")
+    ax.set_ylabel("y (nodes)")
+    ax.set_title("L = %d: a = %g, a_h = %.3f (Hasimoto)" % (box, a, a_h), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "flow_L%d.png" % box), dpi=100)
+    plt.close(fig)
