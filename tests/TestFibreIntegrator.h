@@ -376,11 +376,11 @@ void testTumblingLikeThePaper(Platform& platform) {
     // Independent bounds:
     // - rigid: Jeffery's period with Cox's r_e = 1.24 r/sqrt(ln r) is T lambda = 31.99 in unbounded
     //   flow, and the walls at 1.5 L can only slow the fibre; the paper's rigid-particle method gives
-    //   33.5, and +5% of it allows for D = 4 against the paper's D = 8: [31.99, 35.2] (measured 33.35);
+    //   33.5, and +5% of it allows for D = 4 against the paper's D = 8: [31.99, 35.2] (measured 33.36);
     // - flexible, E = 37.5 (2 substeps): the paper's 35.16 +-5% (measured 35.56);
     // - gap: the paper finds the flexible chain 5.0% slower than the rigid body; with an allowance of
     //   half that for the resolution and for details of Qi's code the paper does not give, the gap must
-    //   lie in [2.5%, 7.5%] (measured 6.5%; 6.4-6.8% at D = 4-8 and tau = 1: its spheres counter-rotate
+    //   lie in [2.5%, 7.5%] (measured 6.6%; 6.4-6.8% at D = 4-8 and tau = 1: its spheres counter-rotate
     //   without slipping, gear modes). A flexible fibre that turns as fast as the rigid one fails.
     const double re = 1.24*5/sqrt(log(5.0)), jeffery = 2*PI*(re + 1/re);
     ASSERT_EQUAL_TOL(31.99, jeffery, 1e-3);

@@ -40,5 +40,6 @@ def run(name, params=None, platform="CPU", threads=None, out=None, quiet=False):
     params = params or module.defaults(name)
     out = out or "out/%s" % name
     summary = module.run(name, params, platform, threads, out, quiet=quiet)
+    summary["threads"] = threads
     write_summary(out, summary)
     return summary
