@@ -117,7 +117,7 @@ def sphere_spin_study(variants, threads, quick):
     rows = []
     rng = np.random.default_rng(2026)
     diameters = (4, 6) if quick else (4, 6, 8, 12, 16)
-    offsets = {D: [tuple(rng.uniform(-0.5, 0.5, 3)) for _ in range(3 if D <= 12 else 1)] for D in diameters}
+    offsets = {D: [tuple(rng.uniform(-0.5, 0.5, 3)) for _ in range(3 if D <= 12 else 0)] for D in diameters}
     for variant in variants:
         platform, properties, precision = platform_of(variant, threads)
         for D in diameters:
@@ -154,8 +154,8 @@ def fibre_period_study(variants, threads, quick):
     folder = tempfile.mkdtemp(prefix="evr_fibre_")
     for variant in variants:
         platform, properties, precision = platform_of(variant, threads)
-        for D in ((3, 4) if quick else (3, 4, 5, 6, 7, 8)):
-            if (variant == "Reference" and D > 4) or (variant == "CPU single" and D > 6):
+        for D in ((3, 4) if quick else (3, 4, 5, 6, 8)):
+            if (variant == "Reference" and D > 3) or (variant == "CPU single" and D > 6):
                 continue
             p = five_sphere.Params(diameter=float(D))
             scene = five_sphere.scene(p, rigid=True)
@@ -262,6 +262,32 @@ def write_report(results):
         lines += ["", "The fibre's limit: T lambda(D -> infinity) = %.3f, fitted as T_inf + c D^-p to the CPU double "
                   "periods (%s)." % (rows[0]["limit"], ", ".join("D = %d: %.3f" % (r["N"], r["period"]) for r in rows
                                                                if r["variant"] == "CPU double"))]
+    lines += ["", "## What the lines show", ""]
+    spin = [r for r in results["studies"].get("sphere_spin", []) if r["variant"] == "CPU double" and r["offset"] == [0.0, 0.0, 0.0]]
+    if spin:
+        lines.append("- Sphere spin on the lattice's symmetry: %s at D = %s, no trend with D. A floor that does not shrink "
+                     "with D is not the lattice's: most likely the cell's walls, 2.5 D from the sphere's centre (a wider "
+                     "cell would tell); the random placements' mean falls at second order towards it, "
+                     "their scatter is the staircase surface changing as the sphere drifts." % (
+                         ", ".join("%.2f%%" % (100 * r["error"]) for r in spin), ", ".join("%d" % r["N"] for r in spin)))
+    has = [r for r in results["studies"].get("hasimoto", []) if r["variant"] == "CPU double"]
+    if has:
+        phi = math.pi / 6 / 27  # the sphere's volume fraction in a cube 3 D wide
+        lines.append("- Hydrodynamic radius: after D = 4 the error stays at %s, close to the volume fraction phi = %.2f%% of "
+                     "a sphere in a cube 3 D wide. a_h here uses the mean velocity over the fluid nodes; with the mean "
+                     "over the whole cell (fluid nodes times their fraction) it would be larger by about phi a, i.e. equal "
+                     "to a within a few tenths of a per cent. Which mean Hasimoto's series assumes at order (a/L)^3 decides "
+                     "whether this floor is the method's or the definition's; it is not resolved here." % (
+                         ", ".join("%.1f%%" % (100 * r["error"]) for r in has[1:]), 100 * phi))
+    if rows:
+        fine = max(r["N"] for r in rows if r["variant"] == "CPU double")
+        worst = max(r["error"] for r in rows if r["variant"] == "CPU double" and r["N"] == fine)
+        lines.append("- Rigid fibre: the period does not converge monotonically over D = 3-%d; the fitted limit %.2f is "
+                     "uncertain by the finest point's %.1f%% distance from it, so this line's order and its row in the "
+                     "resolution table are indicative only; D = 12 (about 50 minutes per run on 2 cores) would settle "
+                     "it. For D >= 5 the periods lie within %.1f%% of the paper's 33.5 at D = 8." % (
+                         fine, rows[0]["limit"], 100 * worst,
+                         100 * max(abs(r["period"] / 33.5 - 1) for r in rows if r["variant"] == "CPU double" and r["N"] >= 5)))
     lines += ["", "Notes: the sphere spin's error with random offsets is the mean over the placements, its scatter their "
               "standard deviation; an error that stops falling marks a floor (single precision's round-off, or the "
               "second-order error of the staircase surface at the sphere's own size). Reference runs only the "
