@@ -114,9 +114,11 @@ def rows_for(folder, summary, runs):
                 out.append(("f2, r = 9, D = %g, E = %g, %s (tau = %.3f)" % (summary["params"]["diameter"],
                                                                              summary["params"]["young_modulus"],
                                                                              key.replace("R=", "R = "), value["tau"]),
-                            "Tλ = %s, %s, l_min = %.3f" % ("%.2f" % value["period"] if "period" in value else "none",
-                                                            value["orbit"], value["l_min"]), "rises with R", "-"))
-        out.append(("f2: Tλ rises with R", str(rises), "yes (Figs. 7-8)", verdict(bool(rises))))
+                            "Tλ = %s, %s, l_min = %.3f" % ("%.2f" % value["period"] if "period" in value else
+                                                            "none (under two periods in the run)", value["orbit"], value["l_min"]),
+                            "rises with R", "-"))
+        out.append(("f2: Tλ rises with R", str(rises) if rises is not None else "undecided (fewer than two periods measured)",
+                    "yes (Figs. 7-8)", verdict(bool(rises)) if rises is not None else "-"))
     return out
 
 
