@@ -108,7 +108,6 @@ def rows_for(folder, summary, runs):
                             verdict(paper.split(" (")[0].startswith(value["orbit"].split(" ")[0])) if paper != "-" else "-"))
         out.append(("f1: Tλ falls as E falls", str(falls), "yes (Fig. 4)", verdict(bool(falls))))
     elif name == "f2":
-        rises = m.get("period_rises_with_R")
         for key, value in m.items():
             if key.startswith("R="):
                 out.append(("f2, r = 9, D = %g, E = %g, %s (tau = %.3f)" % (summary["params"]["diameter"],
@@ -117,8 +116,19 @@ def rows_for(folder, summary, runs):
                             "Tλ = %s, %s, l_min = %.3f" % ("%.2f" % value["period"] if "period" in value else
                                                             "none (under two periods in the run)", value["orbit"], value["l_min"]),
                             "rises with R", "-"))
-        out.append(("f2: Tλ rises with R", str(rises) if rises is not None else "undecided (fewer than two periods measured)",
-                    "yes (Figs. 7-8)", verdict(bool(rises)) if rises is not None else "-"))
+        # the trend over every f2 run (a value may have been measured in a longer run of its own)
+        known = {}
+        for run in runs.values():
+            if run["case"] == "f2":
+                for key, value in run["measured"].items():
+                    if key.startswith("R=") and "period" in value:
+                        known[float(key[2:])] = value["period"]
+        periods = [known[R] for R in sorted(known)]
+        rises = all(a <= b for a, b in zip(periods[:-1], periods[1:])) if len(periods) > 1 else None
+        if folder == "f2":
+            out.append(("f2: Tλ rises with R (all f2 runs: %s)" % ", ".join("R = %g: %.2f" % (R, known[R]) for R in sorted(known)),
+                        str(rises) if rises is not None else "undecided (fewer than two periods measured)",
+                        "yes (Figs. 7-8)", verdict(bool(rises)) if rises is not None else "-"))
     return out
 
 
@@ -129,7 +139,7 @@ def main():
     runs = {}
     for path in sorted(glob.glob(os.path.join(args.runs, "*", "summary.json"))):
         runs[os.path.basename(os.path.dirname(path))] = json.load(open(path))
-    order = ["d1", "d3", "d3_rigid", "e1", "e2", "e3", "f1", "f2"]
+    order = ["d1", "d3", "d3_rigid", "e1", "e2", "e3", "f1", "f2_R57.6", "f2"]
     lines = ["| case and quantity | measured | paper | within the band? | command | platform, wall time |",
              "|---|---|---|---|---|---|"]
     os.makedirs(os.path.join(HERE, "results", "paper"), exist_ok=True)
