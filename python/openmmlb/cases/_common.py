@@ -70,6 +70,30 @@ def _fmt(value):
     return str(value)
 
 
+def couette_cell(spheres, diameter):
+    """The paper's Couette cell for a fibre of `spheres` spheres of diameter D (L = N D): H = 1.5 L
+    nodes across the gap, W = 2.1 L along the flow and the vorticity. Returns (H, W)."""
+    L = spheres * diameter
+    return int(round(1.5 * L)), int(round(2.1 * L))
+
+
+def pyplot():
+    """matplotlib.pyplot on the file-only Agg backend."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def save_figure(fig, out, name):
+    """Lay out, write out/name (PNG, 100 dpi) and close the figure."""
+    import matplotlib.pyplot as plt
+    os.makedirs(out, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, name), dpi=100)
+    plt.close(fig)
+
+
 # ---- a fibre tumbling in a Couette cell --------------------------------------------------------
 
 @dataclasses.dataclass
@@ -168,9 +192,7 @@ def run_tumbling(scene, periods, expected_period, out, platform, properties, lab
 
 
 def draw_tumbling(out, strain, frames, result, scene, fluid, context):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     phi = analysis.flow_gradient_angle(frames)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     ax = axes[0]
@@ -207,6 +229,4 @@ def draw_tumbling(out, strain, frames, result, scene, fluid, context):
     ax.set_xlabel("y (nodes)")
     ax.set_ylabel("x (nodes)")
     ax.set_title("flow at the end, mid z plane")
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "tumbling.png"), dpi=100)
-    plt.close(fig)
+    save_figure(fig, out, "tumbling.png")

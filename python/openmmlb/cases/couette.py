@@ -5,7 +5,6 @@ through the wall planes."""
 
 import dataclasses
 import math
-import os
 
 import numpy as np
 import openmm as mm
@@ -52,19 +51,14 @@ def run(name, p, platform_name, threads, out, quiet=False):
     x = np.arange(p.H) + 0.5
     exact = 2 * p.wall_speed / p.H * (x - p.H / 2)
     error = float(np.abs(u - exact).max() / p.wall_speed)
-    os.makedirs(out, exist_ok=True)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _common.pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.6))
     ax.plot(x, u, "o", ms=3, label="nodes")
     ax.plot([0, p.H], [-p.wall_speed, p.wall_speed], "-", label="exact")
     ax.set_xlabel("x (nodes)")
     ax.set_ylabel("u_y (nm/ps)")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "profile.png"), dpi=100)
-    plt.close(fig)
+    _common.save_figure(fig, out, "profile.png")
     return dict(case=name, params=dataclasses.asdict(p), measured=dict(profile_error=error, steps=steps),
                 paper=PAPER[name], platform=platform_name, wall_s=progress.elapsed(),
                 notes=["the reference: the exact line through the wall planes (half-way bounce-back); profile_error is in units of U_w"])

@@ -38,7 +38,7 @@ PAPER = {"e1": {"period_flexible": 35.16, "period_rigid": 33.5}, "e2": {}, "e3":
 
 def scene(p, rigid):
     L = 5 * p.diameter
-    H, W = int(round(1.5 * L)), int(round(2.1 * L))
+    H, W = _common.couette_cell(5, p.diameter)
     nu = (p.tau - 0.5) / 3
     shear = p.reynolds * nu / L ** 2
     return _common.TumblingScene(spheres=5, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=shear * H / 2,

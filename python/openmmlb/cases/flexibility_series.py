@@ -44,8 +44,7 @@ PAPER = {"f1": {"trend": "T lambda falls as E falls; orbits rigid, springy, snak
 
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
-    L = 9 * p.diameter
-    H, W = int(round(1.5 * L)), int(round(2.1 * L))
+    H, W = _common.couette_cell(9, p.diameter)
     measured, wall = {}, 0.0
     for E in p.moduli:
         scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=p.shear * H / 2,
@@ -63,9 +62,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
 
 
 def _draw_series(out, moduli, measured):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _common.pyplot()
     E = [m for m in moduli if "period" in measured["E=%g" % m]]
     if not E:
         return
@@ -77,6 +74,4 @@ def _draw_series(out, moduli, measured):
     ax.set_xlabel("Young's modulus E (lattice units)")
     ax.set_ylabel("T \u03bb")
     ax.set_title("f1: the period against the stiffness")
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "series.png"), dpi=100)
-    plt.close(fig)
+    _common.save_figure(fig, out, "series.png")

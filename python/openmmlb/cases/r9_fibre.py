@@ -12,7 +12,6 @@ with D, as between d3 and d1), and E = 30/D keeps the bending ratio.
 """
 
 import dataclasses
-import os
 
 from . import _common
 
@@ -43,8 +42,7 @@ PAPER = {"d1": {"period": 49.8, "r_e": 7.8, "cdf_deviation_max": 0.05}, "d3": {"
 
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
-    L = 9 * p.diameter
-    H, W = int(round(1.5 * L)), int(round(2.1 * L))
+    H, W = _common.couette_cell(9, p.diameter)
     scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=p.shear * H / 2,
                                   quadratic=False, young_modulus=p.young_modulus, shear_modulus=p.young_modulus / 2.6,
                                   rigid=p.rigid, angle=p.angle)

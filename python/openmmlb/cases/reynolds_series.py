@@ -42,7 +42,7 @@ PAPER = {"f2": {"trend": "T lambda rises with R"}}
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
     L = 9 * p.diameter
-    H, W = int(round(1.5 * L)), int(round(2.1 * L))
+    H, W = _common.couette_cell(9, p.diameter)
     measured, wall = {}, 0.0
     for R in p.reynolds:
         effective = R if R > 0 else 10.0

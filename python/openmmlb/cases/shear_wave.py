@@ -76,12 +76,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
 
 
 def _draw(out, p, history, nu):
-    import os
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    os.makedirs(out, exist_ok=True)
+    plt = _common.pyplot()
     t, a = np.array(history).T
     k = 2 * math.pi / p.n
     fig, ax = plt.subplots(figsize=(5, 3.6))
@@ -91,6 +86,4 @@ def _draw(out, p, history, nu):
     ax.set_ylabel("amplitude / initial")
     ax.set_title("shear wave, n = %d, \u03c4 = %g" % (p.n, p.tau))
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "decay.png"), dpi=100)
-    plt.close(fig)
+    _common.save_figure(fig, out, "decay.png")

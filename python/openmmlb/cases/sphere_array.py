@@ -77,12 +77,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
 
 
 def _draw(out, box, a, a_h, fluid, context):
-    import os
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    os.makedirs(out, exist_ok=True)
+    plt = _common.pyplot()
     k = box // 2
     u = fluid.getVelocityField(context)[:, :, k, 0]
     solid = fluid.getSolidField(context)[:, :, k] >= 0
@@ -94,6 +89,4 @@ def _draw(out, box, a, a_h, fluid, context):
     ax.set_xlabel("x (nodes; the flow is along x)")
     ax.set_ylabel("y (nodes)")
     ax.set_title("L = %d: a = %g, a_h = %.3f (Hasimoto)" % (box, a, a_h), fontsize=9)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "flow_L%d.png" % box), dpi=100)
-    plt.close(fig)
+    _common.save_figure(fig, out, "flow_L%d.png" % box)

@@ -38,12 +38,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
 
 
 def _draw(out, p, history, spin):
-    import os
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    os.makedirs(out, exist_ok=True)
+    plt = _common.pyplot()
     steps, spins = zip(*history)
     fig, ax = plt.subplots(figsize=(5, 3.6))
     ax.plot(steps, spins, "o-", ms=3, label="\u03a9_z/\u03bb")
@@ -53,6 +48,4 @@ def _draw(out, p, history, spin):
     ax.set_ylabel("spin / shear rate")
     ax.set_title("free sphere in shear, D = %g, \u03c1_s/\u03c1_f = %g" % (p.diameter, p.density_ratio))
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "spin.png"), dpi=100)
-    plt.close(fig)
+    _common.save_figure(fig, out, "spin.png")
