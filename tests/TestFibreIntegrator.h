@@ -242,6 +242,74 @@ void testSubstepsAreLeapFrogAtTheSubstep(Platform& platform) {
 }
 
 /**
+ * Substeps evaluate the substep groups' forces straight through their ForceImpls when each is computed in
+ * place (bonded custom and harmonic bond forces), and through the platform's whole force pass otherwise.
+ * Both give the same step: a dry bent, spinning fibre with 4 substeps follows the same path with a
+ * zero-valued CustomExternalForce in the substep group (which takes the whole pass) to round-off, and an
+ * end-to-end spring moves it alike as a CustomBondForce (in place) and as a CustomNonbondedForce (the
+ * whole pass: on the CPU platform in single precision, summed over its threads' buffers).
+ */
+void testSubstepForcesWithAndWithoutTheForcePass(Platform& platform) {
+    const double D = 8.0, kp = 5.0, rest = 30.0;
+    enum Extra {None, ZeroExternal, SpringBond, SpringNonbonded};
+    auto run = [&](Extra extra) {
+        Scene scene;
+        makeBox(scene, 0, 0, 0, 0, -1, LBFluidForce::Linear, 400.0, 1.0);
+        addFibre(scene, 5, D, Vec3(), Vec3(1, 0, 0), 1.0, 37.5, 37.5/2.6, false, false);
+        scene.integrator.setFibreSubsteps(0, 4);
+        scene.positions = arc(5, D, 0.05);
+        Force* force = NULL;
+        const string spring = "0.5*kp*(r - " + to_string(rest) + ")^2";
+        if (extra == ZeroExternal) {
+            CustomExternalForce* external = new CustomExternalForce("0*x");
+            for (int i = 0; i < 5; i++)
+                external->addParticle(i);
+            force = external;
+        }
+        else if (extra == SpringBond) {
+            CustomBondForce* bond = new CustomBondForce(spring);
+            bond->addGlobalParameter("kp", kp);
+            bond->addBond(0, 4);
+            force = bond;
+        }
+        else if (extra == SpringNonbonded) {
+            CustomNonbondedForce* pair = new CustomNonbondedForce(spring);
+            pair->addGlobalParameter("kp", kp);
+            for (int i = 0; i < 5; i++)
+                pair->addParticle();
+            pair->addInteractionGroup({0}, {4});
+            force = pair;
+        }
+        if (force != NULL) {
+            force->setForceGroup(1); // the bending's group: evaluated at every substep
+            scene.system->addForce(force);
+        }
+        Context& context = makeContext(scene, platform);
+        Normal normal(7);
+        vector<Vec3> v(5), w(5);
+        for (int i = 0; i < 5; i++) {
+            v[i] = Vec3(normal(0.002), normal(0.002), normal(0.002));
+            w[i] = Vec3(normal(0.0005), normal(0.0005), normal(0.0005));
+        }
+        context.setVelocities(v);
+        scene.integrator.setAngularVelocities(w);
+        ASSERT_EQUAL(4, scene.integrator.getSubsteps());
+        scene.integrator.step(200);
+        return positionsOf(context);
+    };
+    auto distance = [](const vector<Vec3>& a, const vector<Vec3>& b) {
+        double worst = 0;
+        for (int i = 0; i < 5; i++)
+            worst = max(worst, norm(a[i] - b[i]));
+        return worst;
+    };
+    const vector<Vec3> alone = run(None), withZero = run(ZeroExternal), bond = run(SpringBond), pair = run(SpringNonbonded);
+    ASSERT(distance(alone, withZero) <= 1e-12*D);
+    ASSERT(distance(bond, alone) > 0.05*D);      // the spring matters (measured 0.09 D)
+    ASSERT(distance(pair, bond) <= 1e-5*D);      // and is the same spring either way (CPU: 6e-7 D)
+}
+
+/**
  * A torque-free rigid body, dry: tumbling about z (a principal axis), or also spinning about its axis
  * (so that the angular velocity precesses about the fixed angular momentum), or a planar curved body
  * tumbling about its normal. L and E are conserved, the shape exact, every sphere turns with the body.
@@ -558,6 +626,7 @@ void runTests(Platform& platform) {
     testBendingFibreKeepsBondsAndContacts(platform);
     testDryFlexibleFibreConservesAsLeapFrogAllows(platform);
     testSubstepsAreLeapFrogAtTheSubstep(platform);
+    testSubstepForcesWithAndWithoutTheForcePass(platform);
     testDryRigidFibreRotatesAsOneBody(platform, Vec3(0, 0, 0.003), 0.0);
     testDryRigidFibreRotatesAsOneBody(platform, Vec3(0.001, 0, 0.003), 0.0);
     testDryRigidFibreRotatesAsOneBody(platform, Vec3(0, 0, 0.003), 0.4);

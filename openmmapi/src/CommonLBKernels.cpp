@@ -1,7 +1,9 @@
 #include "internal/CommonLBKernels.h"
 #include "internal/LBFluidForceImpl.h"
 #include "FibreForces.h"
+#include "openmm/CustomBondForce.h"
 #include "openmm/CustomCompoundBondForce.h"
+#include "openmm/HarmonicBondForce.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include "ReferencePlatform.h"
@@ -526,6 +528,7 @@ void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const Syst
     findBendingConstants(system, groups);
     const double dt = integrator.getStepSize();
     substeps = 1;
+    directGroups = -1;
     for (int f = 0; f < (int) fibres.size(); f++) {
         Fibre& fibre = fibres[f];
         fibre.modeFrequency = 0;
@@ -563,6 +566,45 @@ void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const Syst
             }
         }
     }
+}
+
+void CommonIntegrateFibreStepKernel::findDirectForces(ContextImpl& context, int groups) {
+    directForces.clear();
+    substepsDirect = false;
+    const System& system = context.getSystem();
+    for (int i = 0; i < system.getNumParticles(); i++)
+        if (system.isVirtualSite(i))
+            return;
+    for (ForceImpl* impl : context.getForceImpls()) {
+        const Force& force = impl->getOwner();
+        if (&force == fluidForce || (groups & (1 << force.getForceGroup())) == 0)
+            continue;
+        const CustomCompoundBondForce* compound = dynamic_cast<const CustomCompoundBondForce*>(&force);
+        const CustomBondForce* bond = dynamic_cast<const CustomBondForce*>(&force);
+        if ((compound != NULL && compound->getNumEnergyParameterDerivatives() == 0) ||
+                (bond != NULL && bond->getNumEnergyParameterDerivatives() == 0) || dynamic_cast<const HarmonicBondForce*>(&force) != NULL)
+            directForces.push_back(impl);
+        else
+            return;
+    }
+    substepsDirect = true;
+}
+
+void CommonIntegrateFibreStepKernel::computeSubstepForces(ContextImpl& context, int groups) {
+    if (groups != directGroups) {
+        findDirectForces(context, groups);
+        directGroups = groups;
+    }
+    if (!substepsDirect) {
+        computeForces(context, groups);
+        return;
+    }
+    // What ContextImpl::calcForcesAndEnergy does for these forces on the Reference platform: clear
+    // the forces, let each add its own.
+    vector<Vec3>& forces = *platformData(context).forces;
+    fill(forces.begin(), forces.end(), Vec3());
+    for (ForceImpl* impl : directForces)
+        impl->calcForcesAndEnergy(context, true, false, groups);
 }
 
 void CommonIntegrateFibreStepKernel::findBendingConstants(const System& system, int groups) {
@@ -643,12 +685,16 @@ void CommonIntegrateFibreStepKernel::forEachFibre(int count, const function<void
 
 void CommonIntegrateFibreStepKernel::updateFibre(int index, double h, const vector<BodyTerms>& bodies, const vector<Vec3>& forces,
                                                  vector<Vec3>& positions, vector<Vec3>& velocities, double weight,
-                                                 vector<Vec3>& surfaceVelocities, vector<Vec3>& surfaceSpins) {
+                                                 vector<Vec3>& surfaceVelocities, vector<Vec3>& surfaceSpins, bool firstSubstep) {
     Fibre& fibre = fibres[index];
     const int N = fibre.particles.size();
-    vector<Vec3> R(N);
-    vector<BodyTerms> fb(N);
-    vector<Twist> old(N), next;
+    vector<Vec3>& R = fibre.R;
+    vector<BodyTerms>& fb = fibre.bodies;
+    vector<Twist>& old = fibre.old;
+    vector<Twist>& next = fibre.next;
+    R.resize(N);
+    fb.resize(N);
+    old.resize(N);
     for (int k = 0; k < N; k++) {
         const int p = fibre.particles[k];
         R[k] = positions[p];
@@ -697,9 +743,11 @@ void CommonIntegrateFibreStepKernel::updateFibre(int index, double h, const vect
             }
         }
     }
-    vector<Vec3> midBonds;
+    vector<Vec3>& midBonds = fibre.midBonds;
+    if (firstSubstep)
+        inverseEffectiveMasses(fb, h, fibre.inverseMasses);
     try {
-        updateFlexibleFibre(R, fibre.radii, fb, old, h, tolerance, next, midBonds);
+        updateFlexibleFibre(R, fibre.radii, fb, fibre.inverseMasses, old, h, tolerance, next, midBonds);
     }
     catch (const OpenMMException& e) {
         throw OpenMMException(unstableFibreMessage(index, h, e.what()));
@@ -711,7 +759,8 @@ void CommonIntegrateFibreStepKernel::updateFibre(int index, double h, const vect
     // within a few substeps), or when they pass 1 rad per substep or a surface speed of 0.5 dx/dt
     // whatever the cause; before the fluid next to the fibre goes unstable.
     const double dxPerDt = (fluid != NULL ? fluid->getSpacing()/fluid->getStepSize() : 0.0);
-    vector<Vec3> spins(N-1);
+    vector<Vec3>& spins = fibre.spins;
+    spins.resize(N-1);
     double norm2 = 0, dot = 0, worstRate = 0, worstSpeed = 0;
     int worst = 0;
     for (int j = 0; j+1 < N; j++) {
@@ -735,7 +784,7 @@ void CommonIntegrateFibreStepKernel::updateFibre(int index, double h, const vect
         fibre.flips = 0;
         fibre.growth = 1;
     }
-    fibre.lastSpins = spins;
+    fibre.lastSpins.swap(spins);
     fibre.lastSpinSize = size;
     const bool flipping = (fibre.flips >= 4 && fibre.growth >= 20) || fibre.flips >= 30;
     if (flipping || worstRate*h > 1.0 || (fluid != NULL && worstSpeed > 0.5*dxPerDt)) {
@@ -819,7 +868,7 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
         const double h = dt/substeps;
         for (int s = 0; s < substeps; s++) {
             if (s > 0) {
-                computeForces(context, inner);
+                computeSubstepForces(context, inner);
                 for (int i = 0; i < numParticles; i++)
                     forces[i] += heldForces[i];
             }
@@ -830,7 +879,7 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
                 meanForces[i] += now[i]*(1.0/substeps);
             forEachFibre(fibres.size(), [&](int f) {
                 if (!fibres[f].rigid)
-                    updateFibre(f, h, bodies, now, positions, velocities, 1.0/substeps, surfaceVelocities, surfaceSpins);
+                    updateFibre(f, h, bodies, now, positions, velocities, 1.0/substeps, surfaceVelocities, surfaceSpins, s == 0);
             });
         }
     }
@@ -865,7 +914,7 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
     // other: each updates only its own particles.
     forEachFibre(fibres.size(), [&](int f) {
         if (!sub || fibres[f].rigid)
-            updateFibre(f, dt, bodies, start, positions, velocities, 1.0, surfaceVelocities, surfaceSpins);
+            updateFibre(f, dt, bodies, start, positions, velocities, 1.0, surfaceVelocities, surfaceSpins, true);
     });
     if (fluid != NULL)
         fluid->streamAndMoveSpheres(context, surfaceVelocities, surfaceSpins);

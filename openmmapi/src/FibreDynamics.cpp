@@ -91,18 +91,27 @@ Mat3 projectResponse(double sign, double a, const Vec3& e, const double resp[6][
 
 } // namespace
 
+void OpenMMLB::inverseEffectiveMasses(const vector<BodyTerms>& bodies, double dt, vector<Mat6>& minv) {
+    minv.resize(bodies.size());
+    for (size_t i = 0; i < bodies.size(); i++)
+        minv[i] = bodies[i].effectiveMass(dt).inverse();
+}
+
 FibreSolveResult OpenMMLB::updateFlexibleFibre(const vector<Vec3>& positions, const vector<double>& radii, const vector<BodyTerms>& bodies,
-                                              const vector<Twist>& old, double dt, double tolerance, vector<Twist>& next,
-                                              vector<Vec3>& midBonds) {
+                                              const vector<Mat6>& minv, const vector<Twist>& old, double dt, double tolerance,
+                                              vector<Twist>& next, vector<Vec3>& midBonds) {
     const int N = positions.size(), C = N-1;
-    vector<Mat6> minv(N);
+    // The free update xi* = (M + dt Gamma)^-1 (M xi_old + dt W) of every sphere.
     vector<Twist> free(N);
     for (int i = 0; i < N; i++) {
-        const Mat6 a = bodies[i].effectiveMass(dt);
-        minv[i] = a.inverse();
         double rhs[6], x[6];
         bodies[i].momentumPlusImpulse(old[i], dt, rhs);
-        a.solve(rhs, x);
+        for (int a = 0; a < 6; a++) {
+            double s = 0;
+            for (int b = 0; b < 6; b++)
+                s += minv[i].m[a][b]*rhs[b];
+            x[a] = s;
+        }
         free[i] = toTwist(x);
     }
     vector<Vec3> dOld(C);
@@ -138,12 +147,11 @@ FibreSolveResult OpenMMLB::updateFlexibleFibre(const vector<Vec3>& positions, co
             responseToImpulse(minv[i], -1.0, radii[i], eNow[i-1], M(i));
     }
     const int maxIterations = 100;
-    vector<Vec3> Q(C);
+    vector<Vec3> Q(C), rhs(C), dPrime(C);
+    vector<Mat3> diag(C), upper(C), lower(C), cPrime(C);
     for (int iteration = 1; iteration <= maxIterations; iteration++) {
         // slip_j = Gm_{j,+}^T xi_j + Gm_{j+1,-}^T xi_{j+1} = target_j, with xi = xi* + dt Minv Gn Q:
         // block tridiagonal K Q = target - slip(free).
-        vector<Mat3> diag(C), upper(C), lower(C);
-        vector<Vec3> rhs(C);
         for (int j = 0; j < C; j++) {
             diag[j] = (projectResponse(1.0, radii[j], e[j], P(j)) + projectResponse(-1.0, radii[j+1], e[j], M(j+1)))*dt;
             if (j+1 < C) {
@@ -158,8 +166,6 @@ FibreSolveResult OpenMMLB::updateFlexibleFibre(const vector<Vec3>& positions, co
             rhs[j] = e[j]*target - freeSlip;
         }
         // Block Thomas: forward elimination, back substitution.
-        vector<Mat3> cPrime(C);
-        vector<Vec3> dPrime(C);
         for (int j = 0; j < C; j++) {
             Mat3 denom = diag[j];
             Vec3 r = rhs[j];

@@ -157,22 +157,41 @@ private:
         std::vector<OpenMM::Vec3> lastSpins;
         double lastSpinSize = 0, growth = 1;
         int flips = 0;
+        // flexible fibres: (M + h Gamma)^-1 of its spheres, computed at the first substep of an LB
+        // step (the drag is held over the step), and the substep's work arrays
+        std::vector<Mat6> inverseMasses;
+        std::vector<OpenMM::Vec3> R, spins, midBonds;
+        std::vector<BodyTerms> bodies;
+        std::vector<Twist> old, next;
     };
     /**
      * Forces of the Forces in these groups, but for the fluid's hydrodynamic ones, at the current
      * positions, into the platform's force array (zero if no Force is in the groups).
      */
     void computeForces(OpenMM::ContextImpl& context, int groups);
+    /**
+     * The same for the substep groups at every substep after the first: directly through their
+     * ForceImpls when findDirectForces found them all computed in place, else computeForces.
+     */
+    void computeSubstepForces(OpenMM::ContextImpl& context, int groups);
+    /**
+     * The ForceImpls of the substep groups if each is a bonded custom or harmonic bond force with
+     * no energy-parameter derivatives and the System has no virtual sites: on the Reference and CPU
+     * platforms their kernels add straight into the platform's force array, so a substep needs none
+     * of the platform's force-pass set-up (the CPU platform's costs two thread-pool round trips,
+     * more than the bending forces themselves). Otherwise empty.
+     */
+    void findDirectForces(OpenMM::ContextImpl& context, int groups);
     /** The largest bending constant kb of each fibre's joints, from the System's FibreForces bending forces. */
     void findBendingConstants(const OpenMM::System& system, int groups);
     /**
      * One fibre's (sub)step of length h with the hydrodynamic terms `bodies` and the explicit forces
      * `forces` (the fibre's torsion is added here); adds weight times the new surface twists to what
-     * the fluid sees.
+     * the fluid sees. firstSubstep: the first (or only) substep of this LB step.
      */
     void updateFibre(int index, double h, const std::vector<BodyTerms>& bodies, const std::vector<OpenMM::Vec3>& forces,
                      std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, double weight,
-                     std::vector<OpenMM::Vec3>& surfaceVelocities, std::vector<OpenMM::Vec3>& surfaceSpins);
+                     std::vector<OpenMM::Vec3>& surfaceVelocities, std::vector<OpenMM::Vec3>& surfaceSpins, bool firstSubstep);
     /** The error for a fibre whose internal motion ran away, naming its stiffness and omega h. */
     std::string unstableFibreMessage(int index, double h, const std::string& what) const;
     std::vector<double> masses, radii;   // radius 0: not a sphere
@@ -184,6 +203,9 @@ private:
     double tolerance;
     const LBFluidForce* fluidForce = NULL;
     int substeps = 1;                    // per LB step, the largest of the flexible fibres'
+    std::vector<OpenMM::ForceImpl*> directForces; // see findDirectForces
+    bool substepsDirect = false;
+    int directGroups = -1;                // the substep groups directForces was found for
     std::vector<OpenMM::Vec3> firstForces, heldForces, meanForces; // with substeps: the forces at x(t) (all, held groups), their mean
 };
 

@@ -51,6 +51,7 @@ struct FibreSolveResult {
  * @param positions  centres R_j(t), nm
  * @param radii      a_j, nm
  * @param bodies     per-sphere terms
+ * @param inverseMasses  (M + dt Gamma)^-1 per sphere, from inverseEffectiveMasses(bodies, dt)
  * @param old        per-sphere xi(t-dt/2)
  * @param dt         step, ps
  * @param tolerance  relative bond-length and slip tolerance
@@ -58,8 +59,14 @@ struct FibreSolveResult {
  * @param[out] midBonds  e_j at mid-step
  */
 FibreSolveResult updateFlexibleFibre(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& radii,
-                                     const std::vector<BodyTerms>& bodies, const std::vector<Twist>& old, double dt,
-                                     double tolerance, std::vector<Twist>& next, std::vector<OpenMM::Vec3>& midBonds);
+                                     const std::vector<BodyTerms>& bodies, const std::vector<Mat6>& inverseMasses,
+                                     const std::vector<Twist>& old, double dt, double tolerance, std::vector<Twist>& next,
+                                     std::vector<OpenMM::Vec3>& midBonds);
+/**
+ * (M + dt Gamma)^-1 of every sphere, the twist's response to an impulse in the implicit update. It
+ * depends on the drag and the step only, so substeps of one LB step share it.
+ */
+void inverseEffectiveMasses(const std::vector<BodyTerms>& bodies, double dt, std::vector<Mat6>& inverseMasses);
 
 /**
  * A rigid fibre: one rigid body with mass sum m_i, inertia sum [I_i 1 + m_i (r^2 1 - r r^T)] about
