@@ -242,16 +242,17 @@ void testSubstepsAreLeapFrogAtTheSubstep(Platform& platform) {
 }
 
 /**
- * Substeps evaluate the substep groups' forces straight through their ForceImpls when each is computed in
- * place (bonded custom and harmonic bond forces), and through the platform's whole force pass otherwise.
- * Both give the same step: a dry bent, spinning fibre with 4 substeps follows the same path with a
- * zero-valued CustomExternalForce in the substep group (which takes the whole pass) to round-off, and an
- * end-to-end spring moves it alike as a CustomBondForce (in place) and as a CustomNonbondedForce (the
- * whole pass: on the CPU platform in single precision, summed over its threads' buffers).
+ * The integrator evaluates a force group straight through its ForceImpls when each is computed in place
+ * (custom bond, compound bond and external forces, harmonic bonds), and through the platform's whole
+ * force pass otherwise. Both give the same step: a dry bent, spinning fibre with 4 substeps follows the
+ * same path with a zero-valued CustomNonbondedForce in the substep group (which takes the whole pass) to
+ * round-off, and an end-to-end spring moves it alike as a CustomBondForce (in place) and as a
+ * CustomNonbondedForce (the whole pass: on the CPU platform in single precision, summed over its
+ * threads' buffers).
  */
 void testSubstepForcesWithAndWithoutTheForcePass(Platform& platform) {
     const double D = 8.0, kp = 5.0, rest = 30.0;
-    enum Extra {None, ZeroExternal, SpringBond, SpringNonbonded};
+    enum Extra {None, Zero, SpringBond, SpringNonbonded};
     auto run = [&](Extra extra) {
         Scene scene;
         makeBox(scene, 0, 0, 0, 0, -1, LBFluidForce::Linear, 400.0, 1.0);
@@ -260,11 +261,11 @@ void testSubstepForcesWithAndWithoutTheForcePass(Platform& platform) {
         scene.positions = arc(5, D, 0.05);
         Force* force = NULL;
         const string spring = "0.5*kp*(r - " + to_string(rest) + ")^2";
-        if (extra == ZeroExternal) {
-            CustomExternalForce* external = new CustomExternalForce("0*x");
+        if (extra == Zero) {
+            CustomNonbondedForce* zero = new CustomNonbondedForce("0*r");
             for (int i = 0; i < 5; i++)
-                external->addParticle(i);
-            force = external;
+                zero->addParticle();
+            force = zero;
         }
         else if (extra == SpringBond) {
             CustomBondForce* bond = new CustomBondForce(spring);
@@ -303,7 +304,7 @@ void testSubstepForcesWithAndWithoutTheForcePass(Platform& platform) {
             worst = max(worst, norm(a[i] - b[i]));
         return worst;
     };
-    const vector<Vec3> alone = run(None), withZero = run(ZeroExternal), bond = run(SpringBond), pair = run(SpringNonbonded);
+    const vector<Vec3> alone = run(None), withZero = run(Zero), bond = run(SpringBond), pair = run(SpringNonbonded);
     ASSERT(distance(alone, withZero) <= 1e-12*D);
     ASSERT(distance(bond, alone) > 0.05*D);      // the spring matters (measured 0.09 D)
     ASSERT(distance(pair, bond) <= 1e-5*D);      // and is the same spring either way (CPU: 6e-7 D)

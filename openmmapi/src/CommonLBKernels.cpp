@@ -3,6 +3,7 @@
 #include "FibreForces.h"
 #include "openmm/CustomBondForce.h"
 #include "openmm/CustomCompoundBondForce.h"
+#include "openmm/CustomExternalForce.h"
 #include "openmm/HarmonicBondForce.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
@@ -528,7 +529,7 @@ void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const Syst
     findBendingConstants(system, groups);
     const double dt = integrator.getStepSize();
     substeps = 1;
-    directGroups = -1;
+    direct.clear();
     for (int f = 0; f < (int) fibres.size(); f++) {
         Fibre& fibre = fibres[f];
         fibre.modeFrequency = 0;
@@ -568,43 +569,34 @@ void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const Syst
     }
 }
 
-void CommonIntegrateFibreStepKernel::findDirectForces(ContextImpl& context, int groups) {
-    directForces.clear();
-    substepsDirect = false;
+const vector<ForceImpl*>* CommonIntegrateFibreStepKernel::directForces(ContextImpl& context, int groups) {
+    auto known = direct.find(groups);
+    if (known != direct.end())
+        return known->second.first ? &known->second.second : NULL;
+    pair<bool, vector<ForceImpl*> >& entry = direct[groups];
+    entry.first = false;
     const System& system = context.getSystem();
     for (int i = 0; i < system.getNumParticles(); i++)
         if (system.isVirtualSite(i))
-            return;
+            return NULL;
     for (ForceImpl* impl : context.getForceImpls()) {
         const Force& force = impl->getOwner();
         if (&force == fluidForce || (groups & (1 << force.getForceGroup())) == 0)
             continue;
         const CustomCompoundBondForce* compound = dynamic_cast<const CustomCompoundBondForce*>(&force);
         const CustomBondForce* bond = dynamic_cast<const CustomBondForce*>(&force);
+        const CustomExternalForce* external = dynamic_cast<const CustomExternalForce*>(&force);
         if ((compound != NULL && compound->getNumEnergyParameterDerivatives() == 0) ||
-                (bond != NULL && bond->getNumEnergyParameterDerivatives() == 0) || dynamic_cast<const HarmonicBondForce*>(&force) != NULL)
-            directForces.push_back(impl);
-        else
-            return;
+                (bond != NULL && bond->getNumEnergyParameterDerivatives() == 0) ||
+                external != NULL || dynamic_cast<const HarmonicBondForce*>(&force) != NULL)
+            entry.second.push_back(impl);
+        else {
+            entry.second.clear();
+            return NULL;
+        }
     }
-    substepsDirect = true;
-}
-
-void CommonIntegrateFibreStepKernel::computeSubstepForces(ContextImpl& context, int groups) {
-    if (groups != directGroups) {
-        findDirectForces(context, groups);
-        directGroups = groups;
-    }
-    if (!substepsDirect) {
-        computeForces(context, groups);
-        return;
-    }
-    // What ContextImpl::calcForcesAndEnergy does for these forces on the Reference platform: clear
-    // the forces, let each add its own.
-    vector<Vec3>& forces = *platformData(context).forces;
-    fill(forces.begin(), forces.end(), Vec3());
-    for (ForceImpl* impl : directForces)
-        impl->calcForcesAndEnergy(context, true, false, groups);
+    entry.first = true;
+    return &entry.second;
 }
 
 void CommonIntegrateFibreStepKernel::findBendingConstants(const System& system, int groups) {
@@ -645,10 +637,20 @@ void CommonIntegrateFibreStepKernel::computeForces(ContextImpl& context, int gro
         fill(forces.begin(), forces.end(), Vec3());
         return;
     }
+    context.updateContextState();
+    const vector<ForceImpl*>* inPlace = directForces(context, groups);
+    if (inPlace != NULL) {
+        // What ContextImpl::calcForcesAndEnergy does for these forces on the Reference platform: clear
+        // the forces, let each add its own.
+        vector<Vec3>& forces = *platformData(context).forces;
+        fill(forces.begin(), forces.end(), Vec3());
+        for (ForceImpl* impl : *inPlace)
+            impl->calcForcesAndEnergy(context, true, false, groups);
+        return;
+    }
     if (fluid != NULL)
         fluid->setForcesReported(false);
     try {
-        context.updateContextState();
         context.calcForcesAndEnergy(true, false, groups);
     }
     catch (...) {
@@ -868,7 +870,7 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
         const double h = dt/substeps;
         for (int s = 0; s < substeps; s++) {
             if (s > 0) {
-                computeSubstepForces(context, inner);
+                computeForces(context, inner);
                 for (int i = 0; i < numParticles; i++)
                     forces[i] += heldForces[i];
             }

@@ -214,7 +214,7 @@ class FibreBuilder:
         residue = self.topology.addResidue("SPH", chain)
         self._atoms[particle] = self.topology.addAtom("S", None, residue)
         for force in (self._repulsion, *self._walls):
-            if force is not None:
+            if force is not None and not isinstance(force, mm.CustomBondForce):
                 self._add_repulsion_particle(force, particle)
         return particle
 
@@ -258,7 +258,39 @@ class FibreBuilder:
             return True
         return fibre is not None and not fibre.rigid and len(fibre.particles) >= 3
 
+    # A single flexible fibre of up to this many spheres gets its self-repulsion as a CustomBondForce
+    # over its non-neighbouring pairs, which the integrator evaluates in place (without OpenMM's force
+    # pass and its thread wake-ups); beyond it, and as soon as two bodies can meet, the pair search of
+    # a CustomNonbondedForce.
+    SELF_REPULSION_BONDS_UP_TO = 32
+
+    def _self_repulsion(self, fibre):
+        """eq. 18 between the non-neighbouring spheres of one fibre, as bonds (same energy, no cutoff)."""
+        force = mm.CustomBondForce(REPULSION_ENERGY)
+        force.setName("FibreRepulsion")
+        force.addGlobalParameter("lb_repulsion_K", self.repulsion_strength)
+        force.addGlobalParameter("lb_repulsion_H", self.repulsion_range)
+        for name in ("radius1", "radius2", "on1", "on2"):
+            force.addPerBondParameter(name)
+        particles = fibre.particles
+        for i in range(len(particles)):
+            for j in range(i + 2, len(particles)):
+                a, b = particles[i], particles[j]
+                force.addBond(a, b, [self._radius[a], self._radius[b], 1.0, 1.0])
+        return force
+
     def _update_repulsion(self, fibre):
+        if (self._repulsion is None and self.bodies == 1 and self._needs_repulsion(fibre)
+                and len(fibre.particles) <= self.SELF_REPULSION_BONDS_UP_TO):
+            self._repulsion = self._self_repulsion(fibre)
+            self.system.addForce(self._repulsion)
+        elif isinstance(self._repulsion, mm.CustomBondForce) and self.bodies > 1:
+            # a second body: the pair search takes over, the bonds go
+            for i in range(self.system.getNumForces()):
+                if self.system.getForce(i).getName() == "FibreRepulsion":
+                    self.system.removeForce(i)
+                    break
+            self._repulsion = None
         if self._repulsion is None and self._needs_repulsion(fibre):
             self._repulsion = mm.CustomNonbondedForce(REPULSION_ENERGY)
             self._repulsion.setName("FibreRepulsion")
@@ -273,7 +305,7 @@ class FibreBuilder:
                     self._repulsion.addExclusion(a, b)
             self._set_cutoff()
             self.system.addForce(self._repulsion)
-        elif self._repulsion is not None:
+        elif isinstance(self._repulsion, mm.CustomNonbondedForce):
             if fibre is not None:
                 for a, b in zip(fibre.particles[:-1], fibre.particles[1:]):
                     self._repulsion.addExclusion(a, b)

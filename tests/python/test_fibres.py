@@ -134,7 +134,7 @@ def test_builder_adds_only_what_the_scene_needs():
 
     system, integrator, builder = scene(walls=False)
     fibre = builder.add_fibre(5, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5)
-    assert names(system) == ["FibreBending", "FibreRepulsion", "LBFluidForce"]
+    assert names(system) == ["FibreBending", "FibreRepulsion", "LBFluidForce"]  # it can fold onto itself
     assert integrator.getFibreTorsionalStiffness(fibre.index) == 0.0  # no shear modulus: no torsion
     bending = [system.getForce(i) for i in range(system.getNumForces()) if system.getForce(i).getName() == "FibreBending"][0]
     assert bending.getNumBonds() == 3
@@ -171,6 +171,53 @@ def test_repulsion_follows_eq_18(rho, dx, dt):
     context.setPositions([mm.Vec3(2.5 * dx, c, c), mm.Vec3(2 * c, c, c)])
     force = context.getState(getForces=True).getForces(asNumpy=True)._value[0, 0]
     assert force == pytest.approx(K * math.exp(-H * 0.5 / 4.0), rel=1e-9)
+
+
+def test_one_fibre_repels_itself_through_bonds_two_bodies_through_a_pair_search():
+    # eq. 18 between the non-neighbouring spheres of a folded 5-sphere fibre: a single fibre's self-repulsion
+    # is a CustomBondForce over those pairs (evaluated in place, without OpenMM's pair search); a second
+    # body brings the CustomNonbondedForce, which gives the first fibre the same forces (within its cutoff
+    # of 2.4 D; the bonds have none)
+    D, K, H = 4.0, 1.0, 10.0
+    folded = np.array([[0, 0, 0], [4, 0, 0], [4 + 4 * math.cos(2.1), 4 * math.sin(2.1), 0],
+                       [2.2, 6.5, 0.3], [6.0, 7.4, 1.5]]) + 100.0
+
+    def expected_forces(cutoff):
+        f = np.zeros((5, 3))
+        for i in range(5):
+            for j in range(i + 2, 5):
+                d = folded[j] - folded[i]
+                r = np.linalg.norm(d)
+                if r < cutoff:
+                    magnitude = K * math.exp(-H * (r - D) / D) if r >= D else K
+                    f[j] += magnitude * d / r
+                    f[i] -= magnitude * d / r
+        return f
+
+    def repulsion_forces(system, positions):
+        force = [system.getForce(i) for i in range(system.getNumForces()) if system.getForce(i).getName() == "FibreRepulsion"]
+        assert len(force) == 1
+        force[0].setForceGroup(5)
+        context = mm.Context(system, openmmlb.FibreIntegrator(1.0), mm.Platform.getPlatformByName("Reference"))
+        context.setPositions(positions)
+        return force[0], context.getState(getForces=True, groups={5}).getForces(asNumpy=True)._value
+
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(400, 0, 0), mm.Vec3(0, 400, 0), mm.Vec3(0, 0, 400))
+    builder = openmmlb.FibreBuilder(system, openmmlb.FibreIntegrator(1.0), repulsion_strength=K)
+    builder.add_fibre(5, D, (100, 100, 100), (1, 0, 0), 1.0, 37.5)
+    force, f = repulsion_forces(system, folded)
+    assert isinstance(force, mm.CustomBondForce) and force.getNumBonds() == 6
+    reference = expected_forces(np.inf)
+    assert np.abs(reference).max() > 0.5 * K  # spheres 0 and 2 overlap
+    assert np.allclose(f, reference, rtol=1e-12, atol=1e-15)
+
+    builder.add_fibre(3, D, (300, 300, 300), (0, 1, 0), 1.0, 37.5, rigid=True)
+    positions = np.vstack([folded, builder.get_positions()._value[5:]])
+    force, f = repulsion_forces(system, positions)
+    assert isinstance(force, mm.CustomNonbondedForce)
+    assert np.allclose(f[:5], expected_forces(2.4 * D), rtol=1e-12, atol=1e-15)
+    assert np.allclose(f[:5], reference, rtol=0, atol=1e-4 * K)  # the cutoff drops only exp(-14) and less
 
 
 def test_topology_and_trajectory_open_in_mdtraj(platform, tmp_path):

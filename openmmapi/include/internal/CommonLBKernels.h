@@ -14,6 +14,7 @@
 #include "internal/LatticeUnits.h"
 #include "openmm/Kernel.h"
 #include <functional>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -170,18 +171,14 @@ private:
      */
     void computeForces(OpenMM::ContextImpl& context, int groups);
     /**
-     * The same for the substep groups at every substep after the first: directly through their
-     * ForceImpls when findDirectForces found them all computed in place, else computeForces.
+     * The ForceImpls of these groups if each is a custom bond, compound bond or external force with
+     * no energy-parameter derivatives, or a HarmonicBondForce, and the System has no virtual sites:
+     * on the Reference and CPU platforms their kernels add straight into the platform's force array,
+     * so computeForces calls them itself and skips the platform's force-pass set-up (on the CPU
+     * platform two wake-ups of its thread pool, which cost more than a fibre's bending forces).
+     * NULL otherwise: the whole pass. Cached per group mask.
      */
-    void computeSubstepForces(OpenMM::ContextImpl& context, int groups);
-    /**
-     * The ForceImpls of the substep groups if each is a bonded custom or harmonic bond force with
-     * no energy-parameter derivatives and the System has no virtual sites: on the Reference and CPU
-     * platforms their kernels add straight into the platform's force array, so a substep needs none
-     * of the platform's force-pass set-up (the CPU platform's costs two thread-pool round trips,
-     * more than the bending forces themselves). Otherwise empty.
-     */
-    void findDirectForces(OpenMM::ContextImpl& context, int groups);
+    const std::vector<OpenMM::ForceImpl*>* directForces(OpenMM::ContextImpl& context, int groups);
     /** The largest bending constant kb of each fibre's joints, from the System's FibreForces bending forces. */
     void findBendingConstants(const OpenMM::System& system, int groups);
     /**
@@ -203,9 +200,7 @@ private:
     double tolerance;
     const LBFluidForce* fluidForce = NULL;
     int substeps = 1;                    // per LB step, the largest of the flexible fibres'
-    std::vector<OpenMM::ForceImpl*> directForces; // see findDirectForces
-    bool substepsDirect = false;
-    int directGroups = -1;                // the substep groups directForces was found for
+    std::map<int, std::pair<bool, std::vector<OpenMM::ForceImpl*> > > direct; // see directForces
     std::vector<OpenMM::Vec3> firstForces, heldForces, meanForces; // with substeps: the forces at x(t) (all, held groups), their mean
 };
 
