@@ -42,6 +42,8 @@ add_library(OpenMMLB SHARED ${API_SOURCES})
 target_include_directories(OpenMMLB PUBLIC ${API_INCLUDE_DIRS} "${OPENMM_INCLUDE_DIR}")
 target_include_directories(OpenMMLB PRIVATE "${OPENMM_INCLUDE_DIR}/openmm/reference")
 target_link_libraries(OpenMMLB PUBLIC "${OPENMM_LIBRARY}")
+find_package(Threads REQUIRED)
+target_link_libraries(OpenMMLB PUBLIC Threads::Threads)
 # No fused multiply-adds anywhere: the CPU sweep repeats the Reference sweep's operations in the same
 # order, and the two platforms agree to the last bit in double precision.
 target_compile_options(OpenMMLB PRIVATE -ffp-contract=off)

@@ -1,6 +1,6 @@
 #include "internal/LBFluid.h"
 #include "openmm/OpenMMException.h"
-#include "openmm/internal/ThreadPool.h"
+#include "internal/WorkerPool.h"
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -26,7 +26,7 @@ static void rigidVelocity(const LBFluid::Sphere& s, const double r[3], double u[
         u[d] += s.velocity[d];
 }
 
-LBFluid::LBFluid(const LBGrid& grid, const Parameters& parameters, OpenMM::ThreadPool* threads, int valueSize) :
+LBFluid::LBFluid(const LBGrid& grid, const Parameters& parameters, WorkerPool* threads, int valueSize) :
         grid(grid), stride(PopulationLayout::strideFor(grid, valueSize)), params(parameters), stepCount(0), threads(threads) {
     buildWallLinks();
 }
@@ -46,8 +46,7 @@ void LBFluid::forRanges(long long count, const function<void(long long, long lon
         body(0, count);
         return;
     }
-    threads->execute([&](OpenMM::ThreadPool&, int t) { body(count*t/T, count*(t+1)/T); });
-    threads->waitForThreads();
+    threads->run([&](int t) { body(count*t/T, count*(t+1)/T); });
 }
 
 void LBFluid::setParameters(const Parameters& parameters) {
@@ -493,7 +492,7 @@ void LBFluid::readState(istream& stream) {
 // ---- the populations ---------------------------------------------------------------------------
 
 template <class Real>
-LBFluidT<Real>::LBFluidT(const LBGrid& grid, const Parameters& parameters, OpenMM::ThreadPool* threads) :
+LBFluidT<Real>::LBFluidT(const LBGrid& grid, const Parameters& parameters, WorkerPool* threads) :
         LBFluid(grid, parameters, threads, sizeof(Real)) {
     const long long N = grid.numNodes();
     size_t bytes = sizeof(Real)*lattice::Q*stride;

@@ -27,11 +27,9 @@
 #include <string>
 #include <vector>
 
-namespace OpenMM {
-class ThreadPool;
-}
-
 namespace OpenMMLB {
+
+class WorkerPool;
 
 class LBFluid {
 public:
@@ -69,7 +67,7 @@ public:
      * @param threads     threads for the passes over nodes and links (null: run them serially)
      * @param valueSize   bytes per stored population (sets the layout's stride)
      */
-    LBFluid(const LBGrid& grid, const Parameters& parameters, OpenMM::ThreadPool* threads, int valueSize);
+    LBFluid(const LBGrid& grid, const Parameters& parameters, WorkerPool* threads, int valueSize);
     virtual ~LBFluid();
     const LBGrid& getGrid() const {
         return grid;
@@ -189,7 +187,7 @@ protected:
     long long stride;
     Parameters params;
     long long stepCount;
-    OpenMM::ThreadPool* threads;
+    WorkerPool* threads;
     std::vector<Sphere> spheres;
     std::vector<int> owner;               // per node; empty (all fluid) when there are no spheres
     std::vector<WallLink> wallLinks;
@@ -232,7 +230,7 @@ private:
 template <class Real>
 class LBFluidT : public LBFluid {
 public:
-    LBFluidT(const LBGrid& grid, const Parameters& parameters, OpenMM::ThreadPool* threads);
+    LBFluidT(const LBGrid& grid, const Parameters& parameters, WorkerPool* threads);
     ~LBFluidT();
     bool isSinglePrecision() const {
         return sizeof(Real) == sizeof(float);

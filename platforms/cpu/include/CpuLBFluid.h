@@ -17,7 +17,7 @@ namespace OpenMMLB {
 template <class Real>
 class CpuLBFluid : public LBFluidT<Real> {
 public:
-    CpuLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, OpenMM::ThreadPool& threads);
+    CpuLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, WorkerPool& threads);
     void sweep();
     std::string describe() const;
 private:

@@ -1,5 +1,5 @@
 #include "CpuLBFluid.h"
-#include "openmm/internal/ThreadPool.h"
+#include "internal/WorkerPool.h"
 #include <cmath>
 #include <cstring>
 #if defined(__AVX512F__)
@@ -430,7 +430,7 @@ struct Row {
 } // namespace
 
 template <class Real>
-CpuLBFluid<Real>::CpuLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, OpenMM::ThreadPool& threads) :
+CpuLBFluid<Real>::CpuLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, WorkerPool& threads) :
         LBFluidT<Real>(grid, parameters, &threads) {
 }
 
@@ -544,8 +544,7 @@ void CpuLBFluid<Real>::sweep() {
             sweepRows<false, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
     };
     if (this->threadedSweep()) {
-        this->threads->execute([&](OpenMM::ThreadPool&, int t) { run(t, T); });
-        this->threads->waitForThreads();
+        this->threads->run([&](int t) { run(t, T); });
     }
     else
         run(0, 1); // a small grid: waking the threads would cost more than the sweep

@@ -3,9 +3,14 @@
 #include "CpuPlatform.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/Platform.h"
+#include "internal/WorkerPool.h"
+#include <map>
+#include <memory>
+#include <mutex>
 
 using namespace OpenMMLB;
 using namespace OpenMM;
+using namespace std;
 
 // Our own (empty) registerPlatforms: without it the loader would find libOpenMMCPU's through our
 // dependency on it and register the CPU platform a second time.
@@ -25,8 +30,22 @@ extern "C" OPENMM_EXPORT void registerKernelFactories() {
 }
 
 KernelImpl* CpuLBKernelFactory::createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const {
-    // The platform's own thread pool, sized by its "Threads" property.
-    ThreadPool& threads = CpuPlatform::getPlatformData(context).threads;
+    // One WorkerPool per Context, sized by the platform's "Threads" property, for its fluid and its
+    // integrator (their workers would otherwise compete for the cores).
+    const int numThreads = CpuPlatform::getPlatformData(context).threads.getNumThreads();
+    shared_ptr<WorkerPool> threads;
+    {
+        static mutex poolsMutex;
+        static map<ContextImpl*, weak_ptr<WorkerPool> > pools;
+        lock_guard<mutex> lock(poolsMutex);
+        for (auto entry = pools.begin(); entry != pools.end(); )
+            entry = (entry->second.expired() ? pools.erase(entry) : next(entry));
+        threads = pools[&context].lock();
+        if (!threads) {
+            threads = make_shared<WorkerPool>(numThreads);
+            pools[&context] = threads;
+        }
+    }
     if (name == CalcLBFluidForceKernel::Name())
         return new CpuCalcLBFluidForceKernel(name, platform, threads);
     if (name == IntegrateFibreStepKernel::Name())

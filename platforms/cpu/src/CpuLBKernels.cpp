@@ -1,6 +1,6 @@
 #include "CpuLBKernels.h"
 #include "CpuLBFluid.h"
-#include "openmm/internal/ThreadPool.h"
+#include "internal/WorkerPool.h"
 #include <exception>
 
 using namespace OpenMMLB;
@@ -8,19 +8,19 @@ using namespace std;
 
 LBFluid* CpuCalcLBFluidForceKernel::createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) {
     if (single)
-        return new CpuLBFluid<float>(grid, parameters, threads);
-    return new CpuLBFluid<double>(grid, parameters, threads);
+        return new CpuLBFluid<float>(grid, parameters, *threads);
+    return new CpuLBFluid<double>(grid, parameters, *threads);
 }
 
 void CpuIntegrateFibreStepKernel::forEachFibre(int count, const function<void(int)>& task) {
     // Fibres in turn, one thread each; an error (an unstable fibre) is rethrown after all have finished.
-    const int T = threads.getNumThreads();
+    const int T = threads->getNumThreads();
     if (T == 1 || count < 2) {
         CommonIntegrateFibreStepKernel::forEachFibre(count, task);
         return;
     }
     vector<exception_ptr> errors(count);
-    threads.execute([&](OpenMM::ThreadPool&, int t) {
+    threads->run([&](int t) {
         for (int f = t; f < count; f += T) {
             try {
                 task(f);
@@ -30,7 +30,6 @@ void CpuIntegrateFibreStepKernel::forEachFibre(int count, const function<void(in
             }
         }
     });
-    threads.waitForThreads();
     for (const exception_ptr& error : errors)
         if (error)
             rethrow_exception(error);
