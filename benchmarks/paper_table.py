@@ -42,7 +42,8 @@ def command(summary, folder):
 
 def where(summary):
     threads = summary.get("threads")
-    return "%s%s, %s" % (summary.get("platform", "?"), ", %d threads" % threads if threads else "", minutes(summary.get("wall_s", 0)))
+    return "%s%s, %s" % (summary.get("platform", "?"), ", %d thread%s" % (threads, "s" if threads > 1 else "") if threads else "",
+                         minutes(summary.get("wall_s", 0)))
 
 
 def minutes(seconds):
@@ -108,8 +109,10 @@ def rows_for(folder, summary, runs):
                             verdict(paper.split(" (")[0].startswith(value["orbit"].split(" ")[0])) if paper != "-" else "-"))
         out.append(("f1: Tλ falls as E falls", str(falls), "yes (Fig. 4)", verdict(bool(falls))))
     elif name == "f2":
+        measured_elsewhere = {key for other, run in runs.items() if other != folder and run["case"] == "f2"
+                              for key, value in run["measured"].items() if key.startswith("R=") and "period" in value}
         for key, value in m.items():
-            if key.startswith("R="):
+            if key.startswith("R=") and not ("period" not in value and key in measured_elsewhere):
                 out.append(("f2, r = 9, D = %g, E = %g, %s (tau = %.3f)" % (summary["params"]["diameter"],
                                                                              summary["params"]["young_modulus"],
                                                                              key.replace("R=", "R = "), value["tau"]),
@@ -125,11 +128,19 @@ def rows_for(folder, summary, runs):
                         known[float(key[2:])] = value["period"]
         periods = [known[R] for R in sorted(known)]
         rises = all(a <= b for a, b in zip(periods[:-1], periods[1:])) if len(periods) > 1 else None
-        if folder == "f2":
+        if folder == max((f for f, run in runs.items() if run["case"] == "f2"), key=position):
             out.append(("f2: Tλ rises with R (all f2 runs: %s)" % ", ".join("R = %g: %.2f" % (R, known[R]) for R in sorted(known)),
                         str(rises) if rises is not None else "undecided (fewer than two periods measured)",
                         "yes (Figs. 7-8)", verdict(bool(rises)) if rises is not None else "-"))
     return out
+
+
+ORDER = ["d1", "d3", "d3_rigid", "e1", "e2", "e3", "f1", "f2", "f2_R10-40", "f2_R30", "f2_R57.6"]
+
+
+def position(folder):
+    """Where a run's rows go in the table: the cases' order, then any other folder by name."""
+    return (ORDER.index(folder), "") if folder in ORDER else (len(ORDER), folder)
 
 
 def main():
@@ -139,12 +150,11 @@ def main():
     runs = {}
     for path in sorted(glob.glob(os.path.join(args.runs, "*", "summary.json"))):
         runs[os.path.basename(os.path.dirname(path))] = json.load(open(path))
-    order = ["d1", "d3", "d3_rigid", "e1", "e2", "e3", "f1", "f2_R57.6", "f2"]
     lines = ["| case and quantity | measured | paper | within the band? | command | platform, wall time |",
              "|---|---|---|---|---|---|"]
     os.makedirs(os.path.join(HERE, "results", "paper"), exist_ok=True)
     os.makedirs(os.path.join(ROOT, "docs", "figures"), exist_ok=True)
-    for folder in sorted(runs, key=lambda f: order.index(f) if f in order else len(order)):
+    for folder in sorted(runs, key=position):
         summary = runs[folder]
         for k, (what, measured, paper, check) in enumerate(rows_for(folder, summary, runs)):
             lines.append("| %s | %s | %s | %s | %s | %s |" % (what, measured, paper, check, command(summary, folder) if k == 0 else "",

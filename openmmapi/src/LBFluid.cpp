@@ -365,6 +365,7 @@ void LBFluid::updateSolidMap(const vector<Sphere>& newSpheres, bool impulses) {
 
 void LBFluid::buildSphereLinks() {
     sphereLinks.assign(spheres.size(), vector<SphereLink>());
+    linkMoments.assign(spheres.size(), LinkMoments());
     numSphereLinks = 0;
     for (int s = 0; s < (int) spheres.size(); s++) {
         buildSphereLinks(s);
@@ -419,6 +420,28 @@ void LBFluid::buildSphereLinks(int s) {
                     links.push_back(link);
                 }
             }
+    // The drag's link sums about the first link's boundary point (independent of when the links
+    // were built, so a checkpoint restart gives the same bits).
+    LinkMoments& m = linkMoments[s];
+    m = LinkMoments();
+    if (links.empty())
+        return;
+    for (int d = 0; d < 3; d++)
+        m.anchor[d] = links[0].point[d];
+    for (const SphereLink& link : links) {
+        const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
+        double r0[3], a[3];
+        for (int d = 0; d < 3; d++)
+            r0[d] = link.point[d] - m.anchor[d];
+        cross(r0, c, a);
+        const double k = 6.0*lattice::w[link.q];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                m.M0[i][j] += k*c[i]*c[j];
+                m.A1[i][j] += k*c[i]*a[j];
+                m.A2[i][j] += k*a[i]*a[j];
+            }
+    }
 }
 
 void LBFluid::updateLeverArms(int s) {
@@ -557,6 +580,46 @@ void LBFluidT<Real>::sweep() {
             }
 }
 
+void LBFluid::linkDrag(const LinkMoments& m, const double centre[3], double drag[6][6]) {
+    // sum k J J^T with J = (c, r x c), r = b - R = r0 - delta, delta = R - anchor, X = [delta]x
+    // (X v = delta x v), so r x c = a - X c:
+    //   tt = M0,  tr = A1 + M0 X,  rt = tr^T,  rr = A2 + A1^T X - X A1 - X M0 X.
+    const double delta[3] = {centre[0] - m.anchor[0], centre[1] - m.anchor[1], centre[2] - m.anchor[2]};
+    const double X[3][3] = {{0, -delta[2], delta[1]}, {delta[2], 0, -delta[0]}, {-delta[1], delta[0], 0}};
+    double M0X[3][3], A1tX[3][3], XA1[3][3], XM0X[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double m0x = 0, a1tx = 0, xa1 = 0;
+            for (int k = 0; k < 3; k++) {
+                m0x += m.M0[i][k]*X[k][j];
+                a1tx += m.A1[k][i]*X[k][j];
+                xa1 += X[i][k]*m.A1[k][j];
+            }
+            M0X[i][j] = m0x;
+            A1tX[i][j] = a1tx;
+            XA1[i][j] = xa1;
+        }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double s = 0;
+            for (int k = 0; k < 3; k++)
+                s += X[i][k]*M0X[k][j];
+            XM0X[i][j] = s;
+        }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            const double tr = m.A1[i][j] + M0X[i][j];
+            drag[i][j] = m.M0[i][j];
+            drag[i][3+j] = tr;
+            drag[3+j][i] = tr;
+            drag[3+i][3+j] = m.A2[i][j] + A1tX[i][j] - XA1[i][j] - XM0X[i][j];
+        }
+    // exactly symmetric, as the sum it replaces
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < i; j++)
+            drag[3+i][3+j] = drag[3+j][3+i] = 0.5*(drag[3+i][3+j] + drag[3+j][3+i]);
+}
+
 template <class Real>
 void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
     // Eq. 14 per link, with U_b = U + Omega x r = J (U, Omega), J = (c, r x c):
@@ -568,11 +631,8 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
             Coupling& coupling = couplings[s];
-            for (int a = 0; a < 6; a++) {
+            for (int a = 0; a < 6; a++)
                 coupling.wrench[a] = pending[s].w[a]; // covering/uncovering impulses of the last move (eq. 15)
-                for (int b = 0; b < 6; b++)
-                    coupling.drag[a][b] = 0;
-            }
             for (SphereLink& link : sphereLinks[s]) {
                 const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
                 double rxc[3];
@@ -580,17 +640,10 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
                 const double J[6] = {c[0], c[1], c[2], rxc[0], rxc[1], rxc[2]};
                 link.post = g[link.slot[P]]; // for bounceBack(), which comes before any change to it
                 const double exchanged = lattice::exchangedMomentum(link.q, link.post, 0.0);
-                const double k = 6.0*lattice::w[link.q];
-                for (int a = 0; a < 6; a++) {
+                for (int a = 0; a < 6; a++)
                     coupling.wrench[a] += exchanged*J[a];
-                    const double kJ = k*J[a];
-                    for (int b = a; b < 6; b++)
-                        coupling.drag[a][b] += kJ*J[b];
-                }
             }
-            for (int a = 0; a < 6; a++)
-                for (int b = 0; b < a; b++)
-                    coupling.drag[a][b] = coupling.drag[b][a]; // symmetric
+            linkDrag(linkMoments[s], spheres[s].centre, coupling.drag);
         }
     }, grain);
     applied = pending;

@@ -193,6 +193,18 @@ protected:
     std::vector<WallLink> wallLinks;
     std::vector<double> wallBuffer;       // the bounced values, between the read and the write pass
     std::vector<std::vector<SphereLink>> sphereLinks; // per sphere
+    /**
+     * Per sphere, the sums over its links that give the drag of eq. 14 for any centre R in O(1):
+     * with weights k = 6 w_q, r0 = b - A about the anchor A (the first link's boundary point) and
+     * a = r0 x c: M0 = sum k c c^T, A1 = sum k c a^T, A2 = sum k a a^T (built with the links).
+     */
+    struct LinkMoments {
+        double anchor[3];
+        double M0[3][3], A1[3][3], A2[3][3];
+    };
+    std::vector<LinkMoments> linkMoments;
+    /** The drag sum k J J^T over a sphere's links (eq. 14's part linear in its twist) at centre R. */
+    static void linkDrag(const LinkMoments& moments, const double centre[3], double drag[6][6]);
     long long numSphereLinks = 0;
     std::vector<Wrench> pending, applied;
 private:
