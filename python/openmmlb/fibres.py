@@ -9,7 +9,10 @@ A :class:`FibreBuilder` owns the forces a suspension needs and adds only those t
 - torsion (eq. 6): only when a shear modulus is given, as k_t = G pi a^3/4 in the integrator;
 - short-range repulsion (eq. 18), F = K exp[-H (r - D)/D] for r >= D and K for r < D between spheres
   that are not bonded neighbours: only when some pair can come close (a flexible fibre of 3 or more
-  spheres, or more than one body), and against walls only when the fluid has walls;
+  spheres, or more than one body), and against walls only when the fluid has walls. One fibre alone
+  (up to 32 spheres) gets it as a ``CustomBondForce`` over its non-neighbouring pairs, which the
+  integrator evaluates without OpenMM's force pass; from two bodies on it is a
+  ``CustomNonbondedForce`` with a cutoff of 2.4 diameters;
 - the radial and tangential constraints, by ``FibreIntegrator.addFibre``.
 
 The builder also keeps an OpenMM ``Topology`` (a chain per fibre, a residue and an atom per sphere,
