@@ -1,10 +1,13 @@
 /*
  * The shared bodies of TestLBFluidForce.h on the CPU platform; and the CPU platform's own: the fluid
  * against the Reference platform (1e-12 relative after 200 steps, double precision), the same on 1
- * and 2 threads bit for bit, and the kernel variant each scene gets.
+ * and 2 threads bit for bit, the kernel variant each scene gets, and its worker pool.
  */
 #include "TestLBFluidForce.h"
 #include "PlatformComparison.h"
+#include "internal/WorkerPool.h"
+#include <chrono>
+#include <thread>
 
 using comparison::Outcome;
 
@@ -27,7 +30,54 @@ static string variant(scenes::Scene& scene) {
     return scene.fluid->getKernelVariant(*scene.context);
 }
 
+/**
+ * The CPU platform's WorkerPool: every pass runs each thread index exactly once, thread 0 on the
+ * caller, each index always on the same OS thread (which first-touch placement relies on), passes
+ * that find the workers spinning and passes after they went to sleep (> 2 ms apart) alike; an
+ * exception of a worker's task comes back from run(), and the pool works on afterwards.
+ */
+static void testWorkerPool() {
+    for (int T : {1, 2, 3}) {
+        WorkerPool pool(T);
+        ASSERT_EQUAL(T, pool.getNumThreads());
+        vector<int> counts(T, 0);
+        vector<std::thread::id> ids(T);
+        for (int pass = 0; pass < 300; pass++) {
+            if (pass % 100 == 99)
+                std::this_thread::sleep_for(std::chrono::milliseconds(5)); // the workers fall asleep
+            pool.run([&](int t) {
+                counts[t]++;
+                if (pass == 0)
+                    ids[t] = std::this_thread::get_id();
+                else if (ids[t] != std::this_thread::get_id())
+                    counts[t] = -1000000;
+            });
+        }
+        for (int t = 0; t < T; t++)
+            ASSERT_EQUAL(300, counts[t]);
+        ASSERT(ids[0] == std::this_thread::get_id());
+        bool threw = false;
+        try {
+            pool.run([&](int t) {
+                if (t == T-1)
+                    throw OpenMMException("from the last thread");
+            });
+        }
+        catch (const OpenMMException& e) {
+            threw = (string(e.what()) == "from the last thread");
+        }
+        ASSERT(threw);
+        int after = 0;
+        pool.run([&](int t) {
+            if (t == 0)
+                after = 1;
+        });
+        ASSERT_EQUAL(1, after);
+    }
+}
+
 void runPlatformTests(Platform& platform) {
+    testWorkerPool();
     Platform& reference = Platform::getPlatformByName("Reference");
     const pair<const char*, void (*)(scenes::Scene&, Platform&)> cases[] = {
         {"quadratic, walls, body force", fluidScene<LBFluidForce::Quadratic, true, true>},
