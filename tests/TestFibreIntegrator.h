@@ -87,6 +87,18 @@ static double contactSlip(const vector<Vec3>& x0, const vector<Vec3>& x1, const 
     return worst;
 }
 
+/** The same random velocities and spins for the 5 spheres of the dry fibre scenes (seed 7). */
+static void setRandomTwists(Scene& scene, Context& context) {
+    Normal normal(7);
+    vector<Vec3> v(5), w(5);
+    for (int i = 0; i < 5; i++) {
+        v[i] = Vec3(normal(0.002), normal(0.002), normal(0.002));
+        w[i] = Vec3(normal(0.0005), normal(0.0005), normal(0.0005));
+    }
+    context.setVelocities(v);
+    scene.integrator.setAngularVelocities(w);
+}
+
 /** The largest sphere speed |U| + a |Omega| of a fibre. */
 static double speedScale(const vector<Vec3>& v, const vector<Vec3>& w, const vector<int>& fibre, double a) {
     double s = 0;
@@ -152,14 +164,7 @@ static void runDryFlexible(Platform& platform, double dt, double& spread, double
     scene.integrator.setFibreSubsteps(0, substeps);
     scene.positions = arc(5, D, 0.05);
     Context& context = makeContext(scene, platform);
-    Normal normal(7);
-    vector<Vec3> v(5), w(5);
-    for (int i = 0; i < 5; i++) {
-        v[i] = Vec3(normal(0.002), normal(0.002), normal(0.002));
-        w[i] = Vec3(normal(0.0005), normal(0.0005), normal(0.0005));
-    }
-    context.setVelocities(v);
-    scene.integrator.setAngularVelocities(w);
+    setRandomTwists(scene, context);
     const double m = scene.system->getParticleMass(0), inertia = 0.4*m*0.25*D*D;
     scene.integrator.step(1); // the first step projects the random velocities onto the constraints
     vector<double> energies;
@@ -220,14 +225,7 @@ void testSubstepsAreLeapFrogAtTheSubstep(Platform& platform) {
         scene.integrator.setFibreSubsteps(0, substeps);
         scene.positions = arc(5, D, 0.05);
         Context& context = makeContext(scene, platform);
-        Normal normal(7);
-        vector<Vec3> v(5), w(5);
-        for (int i = 0; i < 5; i++) {
-            v[i] = Vec3(normal(0.002), normal(0.002), normal(0.002));
-            w[i] = Vec3(normal(0.0005), normal(0.0005), normal(0.0005));
-        }
-        context.setVelocities(v);
-        scene.integrator.setAngularVelocities(w);
+        setRandomTwists(scene, context);
         ASSERT_EQUAL(substeps, scene.integrator.getSubsteps());
         scene.integrator.step(steps);
         return positionsOf(context);
@@ -286,14 +284,7 @@ void testSubstepForcesWithAndWithoutTheForcePass(Platform& platform) {
             scene.system->addForce(force);
         }
         Context& context = makeContext(scene, platform);
-        Normal normal(7);
-        vector<Vec3> v(5), w(5);
-        for (int i = 0; i < 5; i++) {
-            v[i] = Vec3(normal(0.002), normal(0.002), normal(0.002));
-            w[i] = Vec3(normal(0.0005), normal(0.0005), normal(0.0005));
-        }
-        context.setVelocities(v);
-        scene.integrator.setAngularVelocities(w);
+        setRandomTwists(scene, context);
         ASSERT_EQUAL(4, scene.integrator.getSubsteps());
         scene.integrator.step(200);
         return positionsOf(context);

@@ -575,10 +575,6 @@ const vector<ForceImpl*>* CommonIntegrateFibreStepKernel::directForces(ContextIm
         return known->second.first ? &known->second.second : NULL;
     pair<bool, vector<ForceImpl*> >& entry = direct[groups];
     entry.first = false;
-    const System& system = context.getSystem();
-    for (int i = 0; i < system.getNumParticles(); i++)
-        if (system.isVirtualSite(i))
-            return NULL;
     for (ForceImpl* impl : context.getForceImpls()) {
         const Force& force = impl->getOwner();
         if (&force == fluidForce || (groups & (1 << force.getForceGroup())) == 0)
@@ -595,6 +591,13 @@ const vector<ForceImpl*>* CommonIntegrateFibreStepKernel::directForces(ContextIm
             return NULL;
         }
     }
+    // virtual sites would need the platform's force distribution
+    const System& system = context.getSystem();
+    for (int i = 0; i < system.getNumParticles() && !entry.second.empty(); i++)
+        if (system.isVirtualSite(i)) {
+            entry.second.clear();
+            return NULL;
+        }
     entry.first = true;
     return &entry.second;
 }
@@ -625,29 +628,20 @@ void CommonIntegrateFibreStepKernel::findBendingConstants(const System& system, 
 }
 
 void CommonIntegrateFibreStepKernel::computeForces(ContextImpl& context, int groups) {
-    const System& system = context.getSystem();
-    bool any = false;
-    for (int i = 0; i < system.getNumForces(); i++)
-        if (&system.getForce(i) != fluidForce && (groups & (1 << system.getForce(i).getForceGroup())) != 0)
-            any = true;
-    if (!any) {
-        // Only the fluid acts (its forces come from collide()): nothing to compute, and a platform's
-        // force pass (threads, buffers) would cost more than a small fluid's whole step.
-        vector<Vec3>& forces = *platformData(context).forces;
-        fill(forces.begin(), forces.end(), Vec3());
-        return;
-    }
-    context.updateContextState();
     const vector<ForceImpl*>* inPlace = directForces(context, groups);
     if (inPlace != NULL) {
         // What ContextImpl::calcForcesAndEnergy does for these forces on the Reference platform: clear
-        // the forces, let each add its own.
+        // the forces, let each add its own. With none (only the fluid acts: its forces come from
+        // collide()) there is nothing more to do.
         vector<Vec3>& forces = *platformData(context).forces;
         fill(forces.begin(), forces.end(), Vec3());
+        if (!inPlace->empty())
+            context.updateContextState();
         for (ForceImpl* impl : *inPlace)
             impl->calcForcesAndEnergy(context, true, false, groups);
         return;
     }
+    context.updateContextState();
     if (fluid != NULL)
         fluid->setForcesReported(false);
     try {

@@ -437,9 +437,9 @@ void LBFluid::buildSphereLinks(int s) {
         const double k = 6.0*lattice::w[link.q];
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) {
-                m.M0[i][j] += k*c[i]*c[j];
-                m.A1[i][j] += k*c[i]*a[j];
-                m.A2[i][j] += k*a[i]*a[j];
+                m.M0.m[i][j] += k*c[i]*c[j];
+                m.A1.m[i][j] += k*c[i]*a[j];
+                m.A2.m[i][j] += k*a[i]*a[j];
             }
     }
 }
@@ -581,43 +581,17 @@ void LBFluidT<Real>::sweep() {
 }
 
 void LBFluid::linkDrag(const LinkMoments& m, const double centre[3], double drag[6][6]) {
-    // sum k J J^T with J = (c, r x c), r = b - R = r0 - delta, delta = R - anchor, X = [delta]x
-    // (X v = delta x v), so r x c = a - X c:
-    //   tt = M0,  tr = A1 + M0 X,  rt = tr^T,  rr = A2 + A1^T X - X A1 - X M0 X.
-    const double delta[3] = {centre[0] - m.anchor[0], centre[1] - m.anchor[1], centre[2] - m.anchor[2]};
-    const double X[3][3] = {{0, -delta[2], delta[1]}, {delta[2], 0, -delta[0]}, {-delta[1], delta[0], 0}};
-    double M0X[3][3], A1tX[3][3], XA1[3][3], XM0X[3][3];
+    // sum k J J^T with J = (c, r x c), r = b - R = r0 - delta, delta = R - anchor, X = [delta]x,
+    // so r x c = a - X c:  tt = M0,  tr = A1 + M0 X,  rt = tr^T,  rr = A2 + A1^T X - X A1 - X M0 X.
+    const Mat3 X = Mat3::cross(OpenMM::Vec3(centre[0], centre[1], centre[2]) - m.anchor);
+    const Mat3 tr = m.A1 + m.M0*X, rr = m.A2 + m.A1.transpose()*X - X*m.A1 - X*(m.M0*X);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
-            double m0x = 0, a1tx = 0, xa1 = 0;
-            for (int k = 0; k < 3; k++) {
-                m0x += m.M0[i][k]*X[k][j];
-                a1tx += m.A1[k][i]*X[k][j];
-                xa1 += X[i][k]*m.A1[k][j];
-            }
-            M0X[i][j] = m0x;
-            A1tX[i][j] = a1tx;
-            XA1[i][j] = xa1;
+            drag[i][j] = m.M0.m[i][j];
+            drag[i][3+j] = drag[3+j][i] = tr.m[i][j];
+            // exactly symmetric, as the sum it replaces
+            drag[3+i][3+j] = (i == j ? rr.m[i][j] : 0.5*(rr.m[i][j] + rr.m[j][i]));
         }
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            double s = 0;
-            for (int k = 0; k < 3; k++)
-                s += X[i][k]*M0X[k][j];
-            XM0X[i][j] = s;
-        }
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            const double tr = m.A1[i][j] + M0X[i][j];
-            drag[i][j] = m.M0[i][j];
-            drag[i][3+j] = tr;
-            drag[3+j][i] = tr;
-            drag[3+i][3+j] = m.A2[i][j] + A1tX[i][j] - XA1[i][j] - XM0X[i][j];
-        }
-    // exactly symmetric, as the sum it replaces
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < i; j++)
-            drag[3+i][3+j] = drag[3+j][3+i] = 0.5*(drag[3+i][3+j] + drag[3+j][3+i]);
 }
 
 template <class Real>

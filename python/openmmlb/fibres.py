@@ -267,12 +267,17 @@ class FibreBuilder:
     # a CustomNonbondedForce.
     SELF_REPULSION_BONDS_UP_TO = 32
 
-    def _self_repulsion(self, fibre):
-        """eq. 18 between the non-neighbouring spheres of one fibre, as bonds (same energy, no cutoff)."""
-        force = mm.CustomBondForce(REPULSION_ENERGY)
+    def _repulsion_force(self, kind):
+        """An empty eq. 18 force of this kind (CustomBondForce or CustomNonbondedForce) with K and H."""
+        force = kind(REPULSION_ENERGY)
         force.setName("FibreRepulsion")
         force.addGlobalParameter("lb_repulsion_K", self.repulsion_strength)
         force.addGlobalParameter("lb_repulsion_H", self.repulsion_range)
+        return force
+
+    def _self_repulsion(self, fibre):
+        """eq. 18 between the non-neighbouring spheres of one fibre, as bonds (same energy, no cutoff)."""
+        force = self._repulsion_force(mm.CustomBondForce)
         for name in ("radius1", "radius2", "on1", "on2"):
             force.addPerBondParameter(name)
         particles = fibre.particles
@@ -295,10 +300,7 @@ class FibreBuilder:
                     break
             self._repulsion = None
         if self._repulsion is None and self._needs_repulsion(fibre):
-            self._repulsion = mm.CustomNonbondedForce(REPULSION_ENERGY)
-            self._repulsion.setName("FibreRepulsion")
-            self._repulsion.addGlobalParameter("lb_repulsion_K", self.repulsion_strength)
-            self._repulsion.addGlobalParameter("lb_repulsion_H", self.repulsion_range)
+            self._repulsion = self._repulsion_force(mm.CustomNonbondedForce)
             self._repulsion.addPerParticleParameter("radius")
             self._repulsion.addPerParticleParameter("on")
             for p in range(self.system.getNumParticles()):

@@ -171,8 +171,9 @@ private:
      */
     void computeForces(OpenMM::ContextImpl& context, int groups);
     /**
-     * The ForceImpls of these groups if each is a custom bond, compound bond or external force with
-     * no energy-parameter derivatives, or a HarmonicBondForce, and the System has no virtual sites:
+     * The ForceImpls of these groups but the fluid's (empty if it is alone) if each is a custom bond or
+     * compound bond force without energy-parameter derivatives, a CustomExternalForce or a
+     * HarmonicBondForce, and (when there are any) the System has no virtual sites:
      * on the Reference and CPU platforms their kernels add straight into the platform's force array,
      * so computeForces calls them itself and skips the platform's force-pass set-up (on the CPU
      * platform two wake-ups of its thread pool, which cost more than a fibre's bending forces).

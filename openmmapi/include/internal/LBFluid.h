@@ -21,6 +21,7 @@
  */
 
 #include "internal/LBLattice.h"
+#include "internal/SmallMatrix.h"
 #include <cmath>
 #include <functional>
 #include <iosfwd>
@@ -199,8 +200,8 @@ protected:
      * a = r0 x c: M0 = sum k c c^T, A1 = sum k c a^T, A2 = sum k a a^T (built with the links).
      */
     struct LinkMoments {
-        double anchor[3];
-        double M0[3][3], A1[3][3], A2[3][3];
+        OpenMM::Vec3 anchor;
+        Mat3 M0, A1, A2;
     };
     std::vector<LinkMoments> linkMoments;
     /** The drag sum k J J^T over a sphere's links (eq. 14's part linear in its twist) at centre R. */
