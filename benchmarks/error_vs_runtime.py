@@ -272,13 +272,11 @@ def write_report(results):
                          ", ".join("%.2f%%" % (100 * r["error"]) for r in spin), ", ".join("%d" % r["N"] for r in spin)))
     has = [r for r in results["studies"].get("hasimoto", []) if r["variant"] == "CPU double"]
     if has:
-        phi = math.pi / 6 / 27  # the sphere's volume fraction in a cube 3 D wide
-        lines.append("- Hydrodynamic radius: after D = 4 the error stays at %s, close to the volume fraction phi = %.2f%% of "
-                     "a sphere in a cube 3 D wide. a_h here uses the mean velocity over the fluid nodes; with the mean "
-                     "over the whole cell (fluid nodes times their fraction) it would be larger by about phi a, i.e. equal "
-                     "to a within a few tenths of a per cent. Which mean Hasimoto's series assumes at order (a/L)^3 decides "
-                     "whether this floor is the method's or the definition's; it is not resolved here." % (
-                         ", ".join("%.1f%%" % (100 * r["error"]) for r in has[1:]), 100 * phi))
+        lines.append("- Hydrodynamic radius: a_h with Hasimoto's force and mean velocity (the force per cell and the "
+                     "superficial velocity, docs/method.md), which take the box out of it: `benchmarks/hasimoto_box_scan.py` "
+                     "finds a_h the same in every box from L = 5 a to 10 a. So what is left, %s at D = %s, is the staircase "
+                     "sphere's own size against its nominal radius." % (
+                         ", ".join("%+.2f%%" % (100 * r["signed"]) for r in has), ", ".join("%d" % r["N"] for r in has)))
     if rows:
         fine = max(r["N"] for r in rows if r["variant"] == "CPU double")
         worst = max(r["error"] for r in rows if r["variant"] == "CPU double" and r["N"] == fine)

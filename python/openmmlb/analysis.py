@@ -51,8 +51,11 @@ def hasimoto_factor(x):
 
 
 def hydrodynamic_radius(force, viscosity, velocity, period):
-    """The a_h that solves F = 6 pi eta a_h U/H(a_h/L) (a fixed sphere in a periodic cubic array,
-    U the mean fluid velocity; eta = rho nu with rho = 1 here, lattice units)."""
+    """The a_h that solves F = 6 pi eta a_h U/H(a_h/L) for a fixed sphere in a periodic cubic array,
+    with Hasimoto's F and U (docs/method.md): F the driving force per cell (a mean pressure gradient
+    times L^3; for a body force on the fluid alone, the drag times L^3 over the fluid's volume), U the
+    superficial velocity (volume flux per unit area: the whole cell's mean, the sphere's interior at
+    rest). eta = rho nu with rho = 1 here, lattice units."""
     from scipy.optimize import brentq
 
     target = force / (6 * np.pi * viscosity * velocity)

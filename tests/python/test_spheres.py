@@ -162,14 +162,18 @@ def steady_array_drag(platform, box, a=4.0):
 
 
 def test_fixed_sphere_drag_matches_hasimoto(platform):
-    # Case c1: a = 4 (D = 8) in periodic boxes L = 28 and 32, tau = 1, run to a steady drag. Measured
-    # a_h = 3.953 and 3.971 (a_h - a = -0.047, -0.029; it was 3.924 at L = 24, so the array sizes stay
-    # at L >= 28, a/L <= 1/7). The README quotes these numbers; they must be the ones computed here.
+    # Case c1: a = 4 (D = 8) in periodic boxes L = 28 and 32, tau = 1, run to a steady drag; F the
+    # force per cell and U the superficial velocity, as Hasimoto's series has them (docs/method.md).
+    # a_h belongs to the sphere, so the series must take the box out of it: the two boxes agree within
+    # 0.002 (measured 3e-5; with the drag itself for F they differ by 0.009, with the drag and the
+    # fluid-node mean by 0.018). Measured a_h = 4.0165 in both (a staircase sphere at tau = 1 is
+    # 0.4% larger than its nominal radius). The README quotes these numbers; they must be the ones
+    # computed here.
     a = 4.0
     radii = {box: steady_array_drag(platform, box, a)[0] for box in (28, 32)}
     for box, a_h in radii.items():
-        assert abs(a_h - a) <= 0.05, (box, a_h)
-    assert abs(radii[28] - radii[32]) <= 0.05
+        assert abs(a_h - a) <= 0.03, (box, a_h)
+    assert abs(radii[28] - radii[32]) <= 0.002
     with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "README.md")) as handle:
         quoted = re.search(r"hydrodynamic radius a_h = ([0-9.]+) \(L = 28\) and ([0-9.]+) \(L = 32\)", handle.read())
     assert quoted, "README.md must quote a_h for L = 28 and L = 32"

@@ -1,9 +1,12 @@
 """Case c1: a fixed sphere of radius a at the centre of a periodic cube of side L (one cell of a
 simple cubic array), the fluid driven by a uniform body acceleration g (Stokes flow, tau = 1). The
 steady drag gives the hydrodynamic radius a_h through Hasimoto's series,
-F = 6 pi eta a_h U/H(a_h/L), U the mean fluid velocity. The fluid starts at the mean velocity
-Hasimoto's drag predicts for radius a; the run goes on in blocks of L^2/nu until the force changes by
-less than 1e-4 over a block."""
+F = 6 pi eta a_h U/H(a_h/L), with Hasimoto's F and U (docs/method.md, "Hasimoto's force and mean
+velocity"): F the driving force per cell, rho g L^3 (the drag the fluid puts on the sphere,
+rho g (L^3 - V), plus the load the equivalent pressure gradient puts on the sphere's own volume), U
+the superficial velocity, the volume flux per unit area (the whole cell's mean, the sphere's nodes
+counting zero). The fluid starts at the velocity Hasimoto's drag predicts for radius a; the run goes
+on in blocks of L^2/nu until the force changes by less than 1e-4 over a block."""
 
 import dataclasses
 
@@ -46,7 +49,9 @@ def steady_drag(platform, box, a=4.0, g=1e-6, tau=1.0, properties=None, precisio
     context._keep = (system, builder)
     fluid_nodes = fluid.getSolidField(context) < 0
     u = np.zeros((box, box, box, 3))
-    u[fluid_nodes, 0] = fluid_nodes.sum() * g * hasimoto_factor(a / box) / (6 * np.pi * nu * a)
+    # Hasimoto's U for radius a under the force per cell g L^3, carried by the fluid nodes
+    U = box ** 3 * g * hasimoto_factor(a / box) / (6 * np.pi * nu * a)
+    u[fluid_nodes, 0] = U * box ** 3 / fluid_nodes.sum()
     fluid.setVelocityField(context, u)
     block = int(round(box * box / nu))
     previous = None
@@ -58,8 +63,9 @@ def steady_drag(platform, box, a=4.0, g=1e-6, tau=1.0, properties=None, precisio
         previous = force
     else:
         raise RuntimeError("sphere_array: no steady drag after %d blocks of L^2/nu" % blocks)
-    mean_velocity = fluid.getVelocityField(context)[..., 0][fluid_nodes].mean()
-    return hydrodynamic_radius(force, nu, mean_velocity, box), force, blocks, context, fluid, integrator
+    superficial = fluid.getVelocityField(context)[..., 0][fluid_nodes].sum() / box ** 3
+    per_cell = force * box ** 3 / fluid_nodes.sum()  # the drag is rho g per fluid node; Hasimoto's F is rho g L^3
+    return hydrodynamic_radius(per_cell, nu, superficial, box), force, blocks, context, fluid, integrator
 
 
 def run(name, p, platform_name, threads, out, quiet=False):
