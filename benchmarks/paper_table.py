@@ -25,7 +25,9 @@ ROOT = os.path.dirname(HERE)
 def command(summary, folder):
     """The command that reproduces a run: the parameters that differ from the case's defaults."""
     name = summary["case"]
-    defaults = dataclasses.asdict(cases.parameters(name))
+    diameter = summary["params"].get("diameter")
+    scaled = diameter is not None and diameter != cases.parameters(name).diameter
+    defaults = dataclasses.asdict(cases.parameters(name, diameter=diameter if scaled else None))
     sets = []
     for key, value in summary["params"].items():
         default = defaults.get(key)
@@ -36,8 +38,9 @@ def command(summary, folder):
                 "%g" % value if isinstance(value, float) else str(value).lower() if isinstance(value, bool) else str(value))
             sets.append("%s=%s" % (key, text))
     threads = summary.get("threads")
-    return "`python -m openmmlb.cases %s%s%s --out out/paper/%s`" % (
-        name, " --threads %d" % threads if threads else "", " --set " + " ".join(sets) if sets else "", folder)
+    return "`python -m openmmlb.cases %s%s%s%s --out out/paper/%s`" % (
+        name, " --diameter %g" % diameter if scaled else "", " --threads %d" % threads if threads else "",
+        " --set " + " ".join(sets) if sets else "", folder)
 
 
 def where(summary):
@@ -57,6 +60,12 @@ def verdict(ok):
 # the paper's orbits (section 3.1, Figs 3-4) by its modulus at D = 8
 PAPER_F1 = {3.75: "rigid (nearly)", 1.25: "springy", 0.25: "springy (more bending)", 0.1: "snake or S-turn",
             0.025: "complex (never straight)"}
+
+
+def paper_f1(modulus):
+    """The paper's orbit at the modulus within 0.1% of this one (E at D = 8), or "-"."""
+    near = min(PAPER_F1, key=lambda E: abs(E / modulus - 1))
+    return PAPER_F1[near] if abs(near / modulus - 1) < 1e-3 else "-"
 
 
 def rows_for(folder, summary, runs):
@@ -97,17 +106,24 @@ def rows_for(folder, summary, runs):
             out.append(("%s: flexible/rigid gap" % name, "%.1f%%" % (100 * m["gap"]), "5%" if name != "e2" else "< 4%",
                         "reported, not a target (this model's gear modes)"))
     elif name == "f1":
-        falls = m.get("period_falls_with_E")
+        # the case's own test (falls, or stays within the placement scatter), from the periods in the order run
+        periods = [value["period"] for key, value in m.items() if key.startswith("E=") and "period" in value]
+        scatter = cases.flexibility_series.PERIOD_SCATTER
+        falls = all(b <= a * (1 + scatter) for a, b in zip(periods[:-1], periods[1:])) if len(periods) > 1 else None
         D = summary["params"]["diameter"]
+        bow, torsion = summary["params"].get("bow", 0.0), summary["params"].get("shear_ratio", 1 / 2.6)
+        start = "bowed start, %g° per joint" % bow if bow else "straight start"
+        variant = start + ("" if torsion else ", no torsion")
         for key, value in m.items():
             if key.startswith("E="):
                 E = float(key[2:])
-                paper = PAPER_F1.get(round(E * D / 8, 4), "-")  # the paper's modulus of the same bending ratio (D = 8)
-                out.append(("f1, r = 9, D = %g, E = %g (the paper's %g)" % (D, E, E * D / 8),
-                            "Tλ = %s, %s, l_min = %.3f" % ("%.2f" % value["period"] if "period" in value else "none",
+                paper = paper_f1(E * D / 8)  # the paper's modulus of the same bending ratio (D = 8)
+                out.append(("f1, r = 9, D = %g, %s, E = %.4g (the paper's %.3g)" % (D, variant, E, E * D / 8),
+                            "Tλ = %s, %s, l_min = %.4f" % ("%.2f" % value["period"] if "period" in value else "none",
                                                             value["orbit"], value["l_min"]), paper,
                             verdict(paper.split(" (")[0].startswith(value["orbit"].split(" ")[0])) if paper != "-" else "-"))
-        out.append(("f1: Tλ falls as E falls", str(falls), "yes (Fig. 4)", verdict(bool(falls))))
+        out.append(("f1 (%s, D = %g): Tλ falls as E falls (or stays within %.1f%%)" % (variant, D, 100 * scatter),
+                    str(falls), "yes (Fig. 4)", verdict(bool(falls)) if falls is not None else "-"))
     elif name == "f2":
         measured_elsewhere = {key for other, run in runs.items() if other != folder and run["case"] == "f2"
                               for key, value in run["measured"].items() if key.startswith("R=") and "period" in value}
@@ -135,7 +151,8 @@ def rows_for(folder, summary, runs):
     return out
 
 
-ORDER = ["d1", "d3", "d3_rigid", "e1", "e2", "e3", "f1", "f2", "f2_R10-40", "f2_R30", "f2_R57.6"]
+ORDER = ["d1", "d3", "d3_rigid", "e1", "e2", "e3", "f1", "f1_straight", "f1_no_torsion", "f1_bow0.1", "f1_D6", "f2",
+         "f2_R10-40", "f2_R30", "f2_R57.6"]
 
 
 def position(folder):

@@ -42,6 +42,36 @@ def test_e1_scene_has_the_papers_reynolds_number():
     assert cases.five_sphere.scene(cases.parameters("e1"), True).wall_speed == pytest.approx(0.05)
 
 
+def test_bowed_start_is_an_arc_strained_against_a_straight_rest_shape():
+    # The f1 seed: every joint bent by the bow, bonds exactly D, the centre of mass on the cell's
+    # centre, the chord along the requested angle, and the bending energy that of 7 joints at the bow
+    # against a straight rest shape, E_b = (kb/2) theta^2 per joint (eq. 2; kb = EI/D).
+    from openmmlb.cases import _common
+    import numpy as np
+    import openmm as mm
+
+    centre, bow = np.array([13.0, 15.5, 15.5]), 2.0
+    chain = _common.bowed_chain(9, 3.0, centre, 30.0, bow)
+    bonds = np.diff(chain, axis=0)
+    assert np.linalg.norm(bonds, axis=1) == pytest.approx([3.0] * 8, abs=1e-12)
+    turns = [math.degrees(math.acos(np.dot(a, b) / 9.0)) for a, b in zip(bonds[:-1], bonds[1:])]
+    assert turns == pytest.approx([bow] * 7, abs=1e-9)
+    assert chain.mean(axis=0) == pytest.approx(centre, abs=1e-12) and np.all(chain[:, 2] == 15.5)
+    chord = chain[-1] - chain[0]
+    assert math.degrees(math.atan2(chord[1], chord[0])) == pytest.approx(30.0, abs=1e-9)
+    scene = _common.TumblingScene(spheres=9, diameter=3.0, H=26, W=31, tau=1.0, wall_speed=0.0, quadratic=False,
+                                  young_modulus=0.2, shear_modulus=0.0, rigid=False, angle=30.0, bow=bow)
+    system, fluid, integrator, builder, fibre, context = _common.build_tumbling(scene, mm.Platform.getPlatformByName("CPU"), {})
+    state = context.getState(getPositions=True, getEnergy=True, groups=1 << builder.bending_force_group)
+    positions = state.getPositions(asNumpy=True)._value[fibre.particles]
+    assert np.abs(positions - chain).max() < 1e-12
+    expected = 7 * 0.5 * fibre.bending_constant * math.radians(bow) ** 2
+    assert state.getPotentialEnergy()._value == pytest.approx(expected, rel=1e-6)
+    assert fibre.rest_angles == [0.0] * 7
+    with pytest.raises(ValueError, match=r"bow = 45 degrees is outside \[0, 10\]"):
+        _common.bowed_chain(9, 3.0, centre, 30.0, 45)
+
+
 def test_small_rigid_fibre_tumbles_on_jefferys_orbit(tmp_path):
     # e1's rigid fibre at D = 3 (a 22 x 32 x 32 cell) and R = 8: Jeffery-Cox (31.99) is a lower
     # bound (the walls at 1.5 L slow it), and the paper's 33.5 at D = 8 is met within 15% (measured
@@ -83,8 +113,9 @@ def test_command_line_end_to_end(tmp_path):
 
 def test_sphere_cases_against_stokes_and_hasimoto(tmp_path):
     # b1 at D = 4 (a 20^3 cell): the torque-free spin lambda/2 within 1% (measured 0.4982); c1 with
-    # a = 2 in L = 12 and 16: a_h within 12% of a (measured 1.798 and 1.820, the staircase of a D = 4
-    # sphere), the two boxes agreeing within 2% through Hasimoto's box correction (measured 1.2%)
+    # a = 2 in L = 12 and 16: a_h within 12% of a (measured 1.839 and 1.840, the staircase of a D = 4
+    # sphere), the two boxes agreeing within 0.3% through Hasimoto's box correction (measured 0.04%;
+    # with the drag for his force and the fluid-node mean it was 1.2%)
     spin = cases.run("sphere_in_shear", cases.parameters("sphere_in_shear", diameter=4.0, steps=1200), "CPU",
                      out=str(tmp_path / "b1"), quiet=True)
     assert spin["measured"]["spin_over_shear"] == pytest.approx(0.5, rel=0.01)
@@ -94,6 +125,6 @@ def test_sphere_cases_against_stokes_and_hasimoto(tmp_path):
     for L in (12, 16):
         assert array["measured"]["a_h_L%d" % L] == pytest.approx(2.0, rel=0.12)
         assert os.path.getsize(tmp_path / "c1" / ("flow_L%d.png" % L)) > 0
-    assert array["measured"]["a_h_L16"] == pytest.approx(array["measured"]["a_h_L12"], rel=0.02)
+    assert array["measured"]["a_h_L16"] == pytest.approx(array["measured"]["a_h_L12"], rel=0.003)
     wave = cases.run("shear_wave", cases.parameters("shear_wave", n=16), "CPU", out=str(tmp_path / "a3"), quiet=True)
     assert os.path.getsize(tmp_path / "a3" / "decay.png") > 0

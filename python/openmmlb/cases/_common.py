@@ -114,6 +114,7 @@ class TumblingScene:
     density: float = 1.0
     angle: float = 45.0
     precision: int = None  # LBFluidForce.Single or .Double (the default)
+    bow: float = 0.0  # degrees: every joint starts bent by this in the xy plane (a C-shaped seed); the rest shape stays straight
 
 
 def build_tumbling(scene, platform, properties):
@@ -127,10 +128,33 @@ def build_tumbling(scene, platform, properties):
     fibre = builder.add_fibre(scene.spheres, scene.diameter, centre - axis * scene.diameter * (scene.spheres - 1) / 2, axis,
                               scene.density, scene.young_modulus, shear_modulus=scene.shear_modulus or None,
                               rigid=scene.rigid)
+    if scene.bow:
+        for particle, position in zip(fibre.particles, bowed_chain(scene.spheres, scene.diameter, centre, scene.angle, scene.bow)):
+            builder.positions[particle] = position
     context = mm.Context(system, integrator, platform, properties)
     context.setPositions(builder.get_positions())
     fluid.setVelocityField(context, couette_profile(fluid, scene.wall_speed))
     return system, fluid, integrator, builder, fibre, context
+
+
+MAX_BOW = 10.0  # degrees per joint
+
+
+def bowed_chain(spheres, diameter, centre, angle, bow):
+    """Centres of a chain bent into a circular arc in the xy plane: bonds D long, each joint turning
+    by `bow` degrees, the chord at `angle` degrees from x, the centre of mass at `centre`. A perfectly
+    straight fibre centred in the cell keeps the scene's 180-degree symmetry about the centre, which
+    never seeds the C-shaped (lowest) buckling mode; this bow is the imperfection that does. With the
+    centre of mass (not the chord) on the centre, a fibre that straightens again ends up where the
+    straight one sits and does not drift along the flow through the lattice."""
+    if not 0 <= bow <= MAX_BOW:
+        raise ValueError("bow = %r degrees is outside [0, %g]: it seeds buckling, it is not a shape (a bent rest "
+                         "shape is FibreBuilder.add_fibre's rest_angle)" % (bow, MAX_BOW))
+    first = math.radians(angle) - math.radians(bow) * (spheres - 2) / 2
+    phis = first + math.radians(bow) * np.arange(spheres - 1)
+    bonds = diameter * np.stack([np.cos(phis), np.sin(phis), np.zeros_like(phis)], axis=1)
+    chain = np.vstack([np.zeros(3), np.cumsum(bonds, axis=0)])
+    return chain - chain.mean(axis=0) + np.asarray(centre, dtype=float)
 
 
 def run_tumbling(scene, periods, expected_period, out, platform, properties, label, samples_per_period=200,

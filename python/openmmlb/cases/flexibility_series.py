@@ -6,6 +6,10 @@ and complex ones that never straighten (0.025).
 
 The default runs at D = 4, lambda = 2e-3 (the cell of d3), where the same bending ratios need twice
 the moduli: E = 7.5, 2.5, 0.5, 0.2, 0.05. G = E/2.6.
+
+The fibre starts slightly bowed (0.5 degrees at every joint, in the flow-gradient plane, its rest
+shape straight): a straight fibre centred in the cell keeps the scene's symmetry under a half turn
+about the cell's centre, which rules out the C-shaped buckling mode for the whole run (docs/cases.md).
 """
 
 import dataclasses
@@ -24,6 +28,8 @@ class Params:
     tau: float = 1.0
     periods: float = 3.5
     angle: float = 45.0
+    shear_ratio: float = 1 / 2.6  # G/E; 0: no torsion
+    bow: float = 0.5  # degrees per joint of a C-shaped start (the rest shape is straight); 0: straight
 
 
 def defaults(name):
@@ -37,6 +43,7 @@ def scaled(p, diameter):
 
 
 PAPER_MODULI = (3.75, 1.25, 0.25, 0.1, 0.025)  # at D = 8, lambda = 1e-3
+PERIOD_SCATTER = 0.005
 
 
 PAPER = {"f1": {"trend": "T lambda falls as E falls; orbits rigid, springy, snake/S-turn, complex"}}
@@ -45,17 +52,23 @@ PAPER = {"f1": {"trend": "T lambda falls as E falls; orbits rigid, springy, snak
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
     H, W = _common.couette_cell(9, p.diameter)
+    if not p.shear_ratio >= 0:
+        raise ValueError("f1: shear_ratio = %r must be >= 0 (G/E; 0: no torsion)" % (p.shear_ratio,))
     measured, wall = {}, 0.0
     for E in p.moduli:
         scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=p.shear * H / 2,
-                                      quadratic=False, young_modulus=E, shear_modulus=E / 2.6, rigid=False, angle=p.angle)
+                                      quadratic=False, young_modulus=E, shear_modulus=E * p.shear_ratio, rigid=False, angle=p.angle,
+                                      bow=p.bow)
         result = _common.run_tumbling(scene, p.periods, 45.0, os.path.join(out, "E%g" % E), platform, properties,
                                       "%s E = %g" % (name, E), quiet=quiet)
         wall += result["wall_s"]
         measured["E=%g" % E] = {k: result[k] for k in ("period", "orbit", "l_min", "substeps") if k in result}
     periods = [measured["E=%g" % E].get("period") for E in p.moduli]
     known = [t for t in periods if t is not None]
-    measured["period_falls_with_E"] = all(a >= b for a, b in zip(known[:-1], known[1:])) if len(known) > 1 else None
+    # falls, or stays within the scatter a fibre that stays straight shows with its place on the lattice
+    # at D = 4 (0.5%: 55.52 held still on the cell's centre, 54.8-55.2 per period once it drifts)
+    measured["period_falls_with_E"] = (all(b <= a * (1 + PERIOD_SCATTER) for a, b in zip(known[:-1], known[1:]))
+                                       if len(known) > 1 else None)
     _draw_series(out, p.moduli, measured)
     return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
                 wall_s=wall, notes=["periods in units of 1/lambda; a fibre whose orbit never repeats has none"])

@@ -25,6 +25,7 @@ class Params:
     reynolds: tuple = (0.0, 10.0, 20.0, 30.0, 40.0, 57.6)  # 0: the linear equilibrium at the R = 10 parameters
     periods: float = 3.5
     angle: float = 45.0
+    bow: float = 0.0  # degrees per joint of a C-shaped start (f1's seed); 0: straight, as in the README's f2 runs
 
 
 def defaults(name):
@@ -51,7 +52,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
         tau = 0.5 + 3 * nu
         scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=tau, wall_speed=shear * H / 2,
                                       quadratic=R > 0, young_modulus=p.young_modulus, shear_modulus=p.young_modulus / 2.6,
-                                      rigid=False, angle=p.angle)
+                                      rigid=False, angle=p.angle, bow=p.bow)
         result = _common.run_tumbling(scene, p.periods, 45.0, os.path.join(out, "R%g" % R), platform, properties,
                                       "%s R = %g" % (name, R), quiet=quiet)
         wall += result["wall_s"]
