@@ -125,34 +125,37 @@ def rows_for(folder, summary, runs):
         out.append(("f1 (%s, D = %g): Tλ falls as E falls (or stays within %.1f%%)" % (variant, D, 100 * scatter),
                     str(falls), "yes (Fig. 4)", verdict(bool(falls)) if falls is not None else "-"))
     elif name == "f2":
-        measured_elsewhere = {key for other, run in runs.items() if other != folder and run["case"] == "f2"
+        # runs from the same start (straight, or bowed as f1's) make one series
+        bow = summary["params"].get("bow", 0.0)
+        series = {other: run for other, run in runs.items() if run["case"] == "f2" and run["params"].get("bow", 0.0) == bow}
+        start = ", bowed start, %g° per joint" % bow if bow else ""
+        measured_elsewhere = {key for other, run in series.items() if other != folder
                               for key, value in run["measured"].items() if key.startswith("R=") and "period" in value}
         for key, value in m.items():
             if key.startswith("R=") and not ("period" not in value and key in measured_elsewhere):
-                out.append(("f2, r = 9, D = %g, E = %g, %s (tau = %.3f)" % (summary["params"]["diameter"],
-                                                                             summary["params"]["young_modulus"],
-                                                                             key.replace("R=", "R = "), value["tau"]),
-                            "Tλ = %s, %s, l_min = %.3f" % ("%.2f" % value["period"] if "period" in value else
+                out.append(("f2, r = 9, D = %g%s, E = %g, %s (tau = %.3f)" % (summary["params"]["diameter"], start,
+                                                                               summary["params"]["young_modulus"],
+                                                                               key.replace("R=", "R = "), value["tau"]),
+                            "Tλ = %s, %s, l_min = %.4f" % ("%.2f" % value["period"] if "period" in value else
                                                             "none (under two periods in the run)", value["orbit"], value["l_min"]),
                             "rises with R", "-"))
-        # the trend over every f2 run (a value may have been measured in a longer run of its own)
+        # the trend over the series (a value may have been measured in a longer run of its own)
         known = {}
-        for run in runs.values():
-            if run["case"] == "f2":
-                for key, value in run["measured"].items():
-                    if key.startswith("R=") and "period" in value:
-                        known[float(key[2:])] = value["period"]
+        for other in sorted(series, key=position):
+            for key, value in series[other]["measured"].items():
+                if key.startswith("R=") and "period" in value:
+                    known[float(key[2:])] = value["period"]
         periods = [known[R] for R in sorted(known)]
         rises = all(a <= b for a, b in zip(periods[:-1], periods[1:])) if len(periods) > 1 else None
-        if folder == max((f for f, run in runs.items() if run["case"] == "f2"), key=position):
-            out.append(("f2: Tλ rises with R (all f2 runs: %s)" % ", ".join("R = %g: %.2f" % (R, known[R]) for R in sorted(known)),
+        if folder == max(series, key=position):
+            out.append(("f2%s: Tλ rises with R (%s)" % (start, ", ".join("R = %g: %.2f" % (R, known[R]) for R in sorted(known))),
                         str(rises) if rises is not None else "undecided (fewer than two periods measured)",
                         "yes (Figs. 7-8)", verdict(bool(rises)) if rises is not None else "-"))
     return out
 
 
 ORDER = ["d1", "d3", "d3_rigid", "e1", "e2", "e3", "f1", "f1_straight", "f1_no_torsion", "f1_bow0.1", "f1_D6", "f2",
-         "f2_R10-40", "f2_R30", "f2_R57.6"]
+         "f2_R10-40", "f2_R30", "f2_R57.6", "f2_bow0.5"]
 
 
 def position(folder):
