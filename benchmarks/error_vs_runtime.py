@@ -275,7 +275,9 @@ def write_report(results):
         lines.append("- Hydrodynamic radius: a_h with Hasimoto's force and mean velocity (the force per cell and the "
                      "superficial velocity, docs/method.md), which take the box out of it: `benchmarks/hasimoto_box_scan.py` "
                      "finds a_h the same in every box from L = 5 a to 10 a. So what is left, %s at D = %s, is the staircase "
-                     "sphere's own size against its nominal radius." % (
+                     "sphere's own size against its nominal radius. It is not monotone in D (it depends on where the "
+                     "surface cuts the lattice), so this line's order and its row in the resolution table are "
+                     "indicative only." % (
                          ", ".join("%+.2f%%" % (100 * r["signed"]) for r in has), ", ".join("%d" % r["N"] for r in has)))
     if rows:
         fine = max(r["N"] for r in rows if r["variant"] == "CPU double")

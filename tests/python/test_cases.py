@@ -1,6 +1,7 @@
 """The paper's cases (openmmlb.cases) at small sizes, against independent numbers, and the command
 line end to end. The full-size runs and their results are in the README."""
 
+import dataclasses
 import json
 import math
 import os
@@ -29,6 +30,9 @@ def test_every_case_has_paper_defaults_and_a_runner():
     f1 = cases.parameters("f1", diameter=8.0)
     assert f1.moduli == pytest.approx((3.75, 1.25, 0.25, 0.1, 0.025)) and f1.shear == pytest.approx(1e-3)
     assert cases.parameters("f1").moduli == pytest.approx((7.5, 2.5, 0.5, 0.2, 0.05))
+    # f1 starts bowed (docs/cases.md), f2 straight like its README runs; both with G = E/2.6
+    assert cases.parameters("f1").bow == 0.5 and cases.parameters("f2").bow == 0.0
+    assert cases.parameters("f1").shear_ratio == pytest.approx(1 / 2.6)
 
 
 def test_e1_scene_has_the_papers_reynolds_number():
@@ -56,6 +60,12 @@ def test_bowed_start_is_an_arc_strained_against_a_straight_rest_shape():
     assert np.linalg.norm(bonds, axis=1) == pytest.approx([3.0] * 8, abs=1e-12)
     turns = [math.degrees(math.acos(np.dot(a, b) / 9.0)) for a, b in zip(bonds[:-1], bonds[1:])]
     assert turns == pytest.approx([bow] * 7, abs=1e-9)
+    assert np.all(np.cross(bonds[:-1], bonds[1:])[:, 2] > 0)  # every joint turns the same way: a C, no zigzag
+    # the middle sphere off the end-to-end line by the arc's sagitta: radius D/(2 sin(bow/2)), 8 bonds
+    radius, half = 3.0 / (2 * math.sin(math.radians(bow) / 2)), 4 * math.radians(bow)
+    chord = (chain[-1] - chain[0]) / np.linalg.norm(chain[-1] - chain[0])
+    offset = chain[4] - chain[0] - np.dot(chain[4] - chain[0], chord) * chord
+    assert np.linalg.norm(offset) == pytest.approx(radius * (1 - math.cos(half)), rel=1e-9)
     assert chain.mean(axis=0) == pytest.approx(centre, abs=1e-12) and np.all(chain[:, 2] == 15.5)
     chord = chain[-1] - chain[0]
     assert math.degrees(math.atan2(chord[1], chord[0])) == pytest.approx(30.0, abs=1e-9)
@@ -70,6 +80,9 @@ def test_bowed_start_is_an_arc_strained_against_a_straight_rest_shape():
     assert fibre.rest_angles == [0.0] * 7
     with pytest.raises(ValueError, match=r"bow = 45 degrees is outside \[0, 10\]"):
         _common.bowed_chain(9, 3.0, centre, 30.0, 45)
+    rigid = dataclasses.replace(scene, rigid=True)
+    with pytest.raises(ValueError, match=r"bow = 2.0 degrees with rigid = True"):
+        _common.build_tumbling(rigid, mm.Platform.getPlatformByName("CPU"), {})
 
 
 def test_small_rigid_fibre_tumbles_on_jefferys_orbit(tmp_path):

@@ -165,7 +165,7 @@ def test_fixed_sphere_drag_matches_hasimoto(platform):
     # Case c1: a = 4 (D = 8) in periodic boxes L = 28 and 32, tau = 1, run to a steady drag; F the
     # force per cell and U the superficial velocity, as Hasimoto's series has them (docs/method.md).
     # a_h belongs to the sphere, so the series must take the box out of it: the two boxes agree within
-    # 0.002 (measured 3e-5; with the drag itself for F they differ by 0.009, with the drag and the
+    # 0.002 (measured 4e-5; with the drag itself for F they differ by 0.009, with the drag and the
     # fluid-node mean by 0.018). Measured a_h = 4.0165 in both (a staircase sphere at tau = 1 is
     # 0.4% larger than its nominal radius). The README quotes these numbers; they must be the ones
     # computed here.

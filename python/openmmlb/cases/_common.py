@@ -129,6 +129,9 @@ def build_tumbling(scene, platform, properties):
                               scene.density, scene.young_modulus, shear_modulus=scene.shear_modulus or None,
                               rigid=scene.rigid)
     if scene.bow:
+        if scene.rigid:
+            raise ValueError("bow = %r degrees with rigid = True: a rigid fibre would keep the bow as its shape; "
+                             "the bow seeds the buckling of a flexible fibre" % (scene.bow,))
         for particle, position in zip(fibre.particles, bowed_chain(scene.spheres, scene.diameter, centre, scene.angle, scene.bow)):
             builder.positions[particle] = position
     context = mm.Context(system, integrator, platform, properties)
@@ -144,9 +147,10 @@ def bowed_chain(spheres, diameter, centre, angle, bow):
     """Centres of a chain bent into a circular arc in the xy plane: bonds D long, each joint turning
     by `bow` degrees, the chord at `angle` degrees from x, the centre of mass at `centre`. A perfectly
     straight fibre centred in the cell keeps the scene's 180-degree symmetry about the centre, which
-    never seeds the C-shaped (lowest) buckling mode; this bow is the imperfection that does. With the
-    centre of mass (not the chord) on the centre, a fibre that straightens again ends up where the
-    straight one sits and does not drift along the flow through the lattice."""
+    never seeds the C-shaped (lowest) buckling mode; this bow is the imperfection that does. The centre
+    of mass (not the chord) goes on the centre, so a fibre that straightens again starts out where the
+    straight one sits; the bend still pushes it a fraction of a node off, and it then drifts with the
+    flow (docs/cases.md)."""
     if not 0 <= bow <= MAX_BOW:
         raise ValueError("bow = %r degrees is outside [0, %g]: it seeds buckling, it is not a shape (a bent rest "
                          "shape is FibreBuilder.add_fibre's rest_angle)" % (bow, MAX_BOW))
