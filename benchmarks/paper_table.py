@@ -68,6 +68,12 @@ def paper_f1(modulus):
     return PAPER_F1[near] if abs(near / modulus - 1) < 1e-3 else "-"
 
 
+def start_label(summary):
+    """How a tumbling run's fibre started: straight, or bowed (f1's seed)."""
+    bow = summary["params"].get("bow", 0.0)
+    return "bowed start, %g° per joint" % bow if bow else "straight start"
+
+
 def rows_for(folder, summary, runs):
     m, name = summary["measured"], summary["case"]
     out = []
@@ -106,14 +112,11 @@ def rows_for(folder, summary, runs):
             out.append(("%s: flexible/rigid gap" % name, "%.1f%%" % (100 * m["gap"]), "5%" if name != "e2" else "< 4%",
                         "reported, not a target (this model's gear modes)"))
     elif name == "f1":
-        # the case's own test (falls, or stays within the placement scatter), from the periods in the order run
-        periods = [value["period"] for key, value in m.items() if key.startswith("E=") and "period" in value]
+        # the case's own rule, applied to every f1 summary alike (some were written before the rule)
+        falls = cases.flexibility_series.period_falls([v.get("period") for k, v in m.items() if k.startswith("E=")])
         scatter = cases.flexibility_series.PERIOD_SCATTER
-        falls = all(b <= a * (1 + scatter) for a, b in zip(periods[:-1], periods[1:])) if len(periods) > 1 else None
         D = summary["params"]["diameter"]
-        bow, torsion = summary["params"].get("bow", 0.0), summary["params"].get("shear_ratio", 1 / 2.6)
-        start = "bowed start, %g° per joint" % bow if bow else "straight start"
-        variant = start + ("" if torsion else ", no torsion")
+        variant = start_label(summary) + ("" if summary["params"].get("shear_ratio", 1 / 2.6) else ", no torsion")
         for key, value in m.items():
             if key.startswith("E="):
                 E = float(key[2:])
@@ -128,7 +131,7 @@ def rows_for(folder, summary, runs):
         # runs from the same start (straight, or bowed as f1's) make one series
         bow = summary["params"].get("bow", 0.0)
         series = {other: run for other, run in runs.items() if run["case"] == "f2" and run["params"].get("bow", 0.0) == bow}
-        start = ", bowed start, %g° per joint" % bow if bow else ""
+        start = ", " + start_label(summary) if bow else ""
         measured_elsewhere = {key for other, run in series.items() if other != folder
                               for key, value in run["measured"].items() if key.startswith("R=") and "period" in value}
         for key, value in m.items():

@@ -14,7 +14,7 @@ from openmm import app, unit
 
 from .. import analysis
 from ..core import LBFluidForce
-from ..fibres import FibreBuilder
+from ..fibres import FibreBuilder, _rest_shape
 from ..reporters import write_pdb, write_vti
 from ..scenes import couette_profile, fluid_box
 
@@ -154,10 +154,10 @@ def bowed_chain(spheres, diameter, centre, angle, bow):
     if not 0 <= bow <= MAX_BOW:
         raise ValueError("bow = %r degrees is outside [0, %g]: it seeds buckling, it is not a shape (a bent rest "
                          "shape is FibreBuilder.add_fibre's rest_angle)" % (bow, MAX_BOW))
+    # the builder's planar chain, its first bond turned back by half the arc so the chord lies at angle
     first = math.radians(angle) - math.radians(bow) * (spheres - 2) / 2
-    phis = first + math.radians(bow) * np.arange(spheres - 1)
-    bonds = diameter * np.stack([np.cos(phis), np.sin(phis), np.zeros_like(phis)], axis=1)
-    chain = np.vstack([np.zeros(3), np.cumsum(bonds, axis=0)])
+    axis, normal = np.array([math.cos(first), math.sin(first), 0.0]), np.array([-math.sin(first), math.cos(first), 0.0])
+    chain = _rest_shape(np.zeros(3), axis, diameter, [math.radians(bow)] * (spheres - 2), normal)
     return chain - chain.mean(axis=0) + np.asarray(centre, dtype=float)
 
 

@@ -46,6 +46,14 @@ PAPER_MODULI = (3.75, 1.25, 0.25, 0.1, 0.025)  # at D = 8, lambda = 1e-3
 PERIOD_SCATTER = 0.005
 
 
+def period_falls(periods):
+    """Whether the periods (stiffest first; None where none was measured) fall, or stay within the
+    scatter a fibre that stays straight shows with its place on the lattice at D = 4 (0.5%: 55.52
+    held still on the cell's centre, 54.8-55.2 per period once it drifts); None below two periods."""
+    known = [t for t in periods if t is not None]
+    return all(b <= a * (1 + PERIOD_SCATTER) for a, b in zip(known[:-1], known[1:])) if len(known) > 1 else None
+
+
 PAPER = {"f1": {"trend": "T lambda falls as E falls; orbits rigid, springy, snake/S-turn, complex"}}
 
 
@@ -63,12 +71,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
                                       "%s E = %g" % (name, E), quiet=quiet)
         wall += result["wall_s"]
         measured["E=%g" % E] = {k: result[k] for k in ("period", "orbit", "l_min", "substeps") if k in result}
-    periods = [measured["E=%g" % E].get("period") for E in p.moduli]
-    known = [t for t in periods if t is not None]
-    # falls, or stays within the scatter a fibre that stays straight shows with its place on the lattice
-    # at D = 4 (0.5%: 55.52 held still on the cell's centre, 54.8-55.2 per period once it drifts)
-    measured["period_falls_with_E"] = (all(b <= a * (1 + PERIOD_SCATTER) for a, b in zip(known[:-1], known[1:]))
-                                       if len(known) > 1 else None)
+    measured["period_falls_with_E"] = period_falls([measured["E=%g" % E].get("period") for E in p.moduli])
     _draw_series(out, p.moduli, measured)
     return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
                 wall_s=wall, notes=["periods in units of 1/lambda; a fibre whose orbit never repeats has none"])
