@@ -1,0 +1,40 @@
+"""Mutants of the fluid seen only in 3D: the vector lanes of the CPU sweep, the velocity-dependent
+part of Guo's forcing, and the wall velocity at edges and corners."""
+
+F3D = "test_fluid_3d.py::"
+
+MUTANTS = {
+    "single-precision lane repeated (CPU)": {
+        "why": "the float permutation Lanes<float>::previous() of the odd AA sweep repeats lane 29 in its last lane",
+        "edits": [("platforms/cpu/src/CpuLBFluid.cpp",
+                   "return mask{15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30};",
+                   "return mask{15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 29};")],
+        "first": [F3D + "test_shear_wave_along_z_decays_at_the_lattice_rate",
+                  F3D + "test_taylor_green_vortex_decays"]},
+    "double-precision lane repeated (CPU)": {
+        "why": "the double permutation Lanes<double>::previous() of the odd AA sweep repeats lane 13 in its last lane",
+        "edits": [("platforms/cpu/src/CpuLBFluid.cpp",
+                   "return mask{7, 8, 9, 10, 11, 12, 13, 14};",
+                   "return mask{7, 8, 9, 10, 11, 12, 13, 13};")],
+        "first": [F3D + "test_shear_wave_along_z_decays_at_the_lattice_rate",
+                  F3D + "test_taylor_green_vortex_decays"]},
+    "Guo velocity-dependent terms dropped (both platforms)": {
+        "why": "Guo's source without its u-dependent part 3(-u.F) + 9(c.u)(c.F), on the Reference and CPU platforms at once",
+        "edits": [("openmmapi/include/internal/D3Q15.h",
+                   "return prefactor*(3.0*(cF - uF) + 9.0*cdot(q, u)*cF);",
+                   "return prefactor*(3.0*cF) + 0.0*uF;"),
+                  ("platforms/cpu/src/CpuLBFluid.cpp",
+                   "s0 = -(k.p0*(Real(3)*uF));",
+                   "s0 = Real(0)*uF;"),
+                  ("platforms/cpu/src/CpuLBFluid.cpp",
+                   "fPlus = fPlus + prefactor[p]*(Real(3)*(cF - uF) + nine);",
+                   "fPlus = fPlus + prefactor[p]*(Real(3)*cF) + Real(0)*nine;"),
+                  ("platforms/cpu/src/CpuLBFluid.cpp",
+                   "fMinus = fMinus + prefactor[p]*(nine - Real(3)*(cF + uF));",
+                   "fMinus = fMinus - prefactor[p]*(Real(3)*cF);")],
+        "first": [F3D + "test_guo_forcing_advects_a_shear_wave_with_the_accelerating_stream"]},
+    "wall edge velocity summed, not averaged": {
+        "why": "links through an edge or corner of the walls see the sum of the walls' velocities, not their mean",
+        "edits": [("openmmapi/src/LBFluid.cpp", "U[t] /= count[t];", "U[t] /= 1;")],
+        "first": [F3D + "test_duct_with_all_walls_sliding_moves_as_one"]},
+}

@@ -1,0 +1,38 @@
+"""Mutants of the fluid: the moving-wall term, Guo's forcing, the equilibrium."""
+
+GUO_REFERENCE = ("openmmapi/src/LBFluid.cpp", "forcing = 1.0 - 0.5/params.tau;",
+                 "forcing = 1.1*(1.0 - 0.5/params.tau);")
+GUO_CPU = ("platforms/cpu/src/CpuLBFluid.cpp", "const double forcing = 1.0 - 0.5/this->params.tau;",
+           "const double forcing = 1.1*(1.0 - 0.5/this->params.tau);")
+QUADRATIC_REFERENCE = ("openmmapi/include/internal/D3Q15.h",
+                       "return w[q]*(drho + rho*(3.0*cu + 4.5*cu*cu - 1.5*uu));",
+                       "return w[q]*(drho + rho*(3.0*cu + 1.02*(4.5*cu*cu - 1.5*uu)));")
+QUADRATIC_CPU = [("platforms/cpu/src/CpuLBFluid.cpp",  # the moving populations, then the rest population
+                  "square = (Real(4.5)*cu)*cu, uu15 = Real(1.5)*uu;",
+                  "square = Real(1.02)*((Real(4.5)*cu)*cu), uu15 = Real(1.02)*(Real(1.5)*uu);"),
+                 ("platforms/cpu/src/CpuLBFluid.cpp",
+                  "eq0 = w0*(drho - rho*(Real(1.5)*uu));",
+                  "eq0 = w0*(drho - rho*(Real(1.02)*(Real(1.5)*uu)));")]
+
+MUTANTS = {
+    "wall moving-wall term x0.9": {
+        "why": "eq. 13 at walls: the moving-wall term 6 w c.U scaled by 0.9",
+        "edits": [("openmmapi/src/LBFluid.cpp", "link.shift = 6.0*lattice::w[q]*lattice::cdot(q, U);",
+                   "link.shift = 0.9*6.0*lattice::w[q]*lattice::cdot(q, U);")]},
+    "sphere moving-wall term x0.9": {
+        "why": "eq. 13 at spheres: the moving-wall term scaled by 0.9",
+        "edits": [("openmmapi/include/internal/D3Q15.h", "return gPost - 6.0*w[q]*cU;",
+                   "return gPost - 0.9*6.0*w[q]*cU;")]},
+    "Guo prefactor x1.1 (Reference)": {
+        "why": "Guo's prefactor 1 - 1/(2 tau) scaled by 1.1 on the Reference platform",
+        "edits": [GUO_REFERENCE]},
+    "Guo prefactor x1.1 (CPU)": {
+        "why": "Guo's prefactor scaled by 1.1 in the CPU sweep",
+        "edits": [GUO_CPU]},
+    "quadratic term x1.02 (Reference)": {
+        "why": "the quadratic part of the equilibrium (eq. 8) scaled by 1.02 on the Reference platform",
+        "edits": [QUADRATIC_REFERENCE]},
+    "quadratic term x1.02 (CPU)": {
+        "why": "the quadratic part of the equilibrium scaled by 1.02 in the CPU sweep",
+        "edits": QUADRATIC_CPU},
+}
