@@ -9,8 +9,12 @@ one of
     refused  an openmm.OpenMMException (or the builder's ValueError/TypeError) that names the
              class and the cause;
     FAILED   anything else: a crash, another exception, a NaN, a momentum leak, a message without
-             its class name.
+             its class name, or an instability ("went unstable", a sphere moving more than a node
+             in a step) in a scene inside the limits the stability map documents as stable.
 Parameters are drawn wide on purpose, past the allowed ranges, so that refusals are exercised too.
+The fluid starts on a smooth random flow (a few Fourier modes, up to 0.03 dx/dt), and every free
+body with a random rigid motion (up to 0.02 dx/dt and 0.005 rad/dt), so that the momentum check
+has momentum to keep.
 Every outcome can be reproduced from its seed: python benchmarks/fuzz_scenes.py --seeds 17.
 
     python benchmarks/fuzz_scenes.py [--count 300] [--platforms Reference CPU] [--steps 300]
@@ -28,6 +32,29 @@ import openmm as mm
 import openmmlb
 
 CLASSES = ("LBFluidForce", "FibreIntegrator", "FibreBuilder", "add_fibre", "add_sphere")
+# Stops that mean an instability, not a refused input.
+UNSTABLE = ("went unstable", "more than the lattice spacing", "singular")
+
+
+def inside_limits(tau, quadratic, wall_speed, fibre_moduli, diameters):
+    """Whether a scene lies where the README's stability map says every run is stable: the linear
+    equilibrium from tau = 0.51, the quadratic one from tau = 0.6, wall speeds up to 0.2 dx/dt, free
+    bodies of D = 4 dx or more (the map's smallest) at densities 0.01-10 of the fluid's (all the fuzz
+    draws), fibres up to E = 1e4 with automatic substeps."""
+    return (tau >= (0.6 if quadratic else 0.51) and wall_speed <= 0.2 and all(E <= 1e4 for E in fibre_moduli)
+            and all(D >= 4 for D in diameters))
+
+
+def smooth_flow(rng, n, amplitude):
+    """A periodic flow of three random Fourier modes, at most amplitude on each component."""
+    axes = np.meshgrid(*[2 * np.pi * (np.arange(m) + 0.5) / m for m in n], indexing="ij")
+    u = np.zeros(tuple(n) + (3,))
+    for d in range(3):
+        for _ in range(3):
+            k = rng.integers(-2, 3, size=3)
+            u[..., d] += np.cos(sum(k[a] * axes[a] for a in range(3)) + rng.uniform(0, 2 * np.pi))
+        u[..., d] *= amplitude / 3
+    return u
 
 
 def build(seed):
@@ -44,6 +71,7 @@ def build(seed):
     if single:
         fluid.setPrecision(openmmlb.LBFluidForce.Single)
     walls = [bool(rng.random() < 0.4) for _ in range(3)]
+    wall_speed = 0.0
     for axis in range(3):
         if walls[axis]:
             velocities = []
@@ -51,6 +79,7 @@ def build(seed):
                 v = np.zeros(3)
                 if rng.random() < 0.6:
                     v[(axis + 1 + int(rng.integers(0, 2))) % 3] = rng.uniform(-0.15, 0.15) if rng.random() < 0.95 else 0.25
+                wall_speed = max(wall_speed, float(np.abs(v).max()))
                 velocities.append(mm.Vec3(*v))
             fluid.setWalls(axis, *velocities)
     force = rng.random() < 0.3
@@ -61,13 +90,17 @@ def build(seed):
     system.addForce(fluid)
     integrator = openmmlb.FibreIntegrator(1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    things = []
+    things, moduli, bodies, diameters = [], [], [], []
     for _ in range(int(rng.integers(0, 3))):
         D = float(rng.uniform(1.5, 6.0))
         inside = rng.random() < 0.8  # mostly clear of the walls, sometimes anywhere
         centre = rng.uniform(0, 1, size=3) * (np.array(n) - D) + D / 2 if inside else rng.uniform(0, 1, size=3) * n
         fixed = bool(rng.random() < 0.3)
+        first = system.getNumParticles()
         builder.add_sphere(centre, D, float(10 ** rng.uniform(-2, 1)), fixed=fixed)
+        if not fixed:
+            bodies.append(list(range(first, system.getNumParticles())))
+            diameters.append(D)
         things.append("%s sphere D %.1f" % ("fixed" if fixed else "free", D))
     for _ in range(int(rng.integers(0, 3))):
         count = int(rng.integers(2, 7))
@@ -82,7 +115,11 @@ def build(seed):
         rigid = bool(rng.random() < 0.3)
         E = float(10 ** rng.uniform(0, 4))
         G = float(E / 2.6) if rng.random() < 0.5 else None
+        first = system.getNumParticles()
         builder.add_fibre(count, D, start, direction, float(10 ** rng.uniform(-2, 1)), E, shear_modulus=G, rigid=rigid)
+        bodies.append(list(range(first, system.getNumParticles())))
+        moduli.append(E)
+        diameters.append(D)
         things.append("%s fibre %dx%.1f E %.3g%s" % ("rigid" if rigid else "flexible", count, D, E, "" if G is None else " G %.3g" % G))
     positions = builder.get_positions()
     if system.getNumParticles() == 0:
@@ -94,7 +131,21 @@ def build(seed):
         ", ".join(things) or "fluid only")
     # momentum is kept in a periodic box without body force or fixed obstacles
     periodic = not any(walls) and not force and not any(t.startswith("fixed") for t in things)
-    return system, fluid, integrator, positions, description, periodic
+    # a smooth random flow and a random rigid motion of every free body (U + Omega x (x - centre))
+    flow = smooth_flow(rng, n, 0.03)
+    velocities = [mm.Vec3(0, 0, 0)] * system.getNumParticles()
+    spins = [mm.Vec3(0, 0, 0)] * system.getNumParticles()
+    x = np.array(positions.value_in_unit(mm.unit.nanometer)) if bodies else None
+    for body in bodies:
+        U, Omega = rng.uniform(-0.02, 0.02, size=3), rng.uniform(-0.005, 0.005, size=3)
+        centre = x[body].mean(axis=0)
+        for i in body:
+            velocities[i] = mm.Vec3(*(U + np.cross(Omega, x[i] - centre)))
+            spins[i] = mm.Vec3(*Omega)
+    start = dict(flow=flow, velocities=velocities, spins=spins,
+                 inside=inside_limits(tau, quadratic, wall_speed, moduli, diameters))
+    description += ", %s the stability map's stable region" % ("inside" if start["inside"] else "outside")
+    return system, fluid, integrator, positions, description, periodic, start
 
 
 def momentum(fluid, context, system):
@@ -109,7 +160,7 @@ def momentum(fluid, context, system):
 def run(seed, platform_name, steps=300):
     """(outcome, detail) for a seed on a platform."""
     try:
-        system, fluid, integrator, positions, description, periodic = build(seed)
+        system, fluid, integrator, positions, description, periodic, start = build(seed)
     except (ValueError, TypeError) as error:
         return _refused(str(error), "build")
     except mm.OpenMMException as error:
@@ -117,9 +168,14 @@ def run(seed, platform_name, steps=300):
     try:
         context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name))
         context.setPositions(positions)
+        fluid.setVelocityField(context, start["flow"])
+        context.setVelocities(start["velocities"])
+        integrator.setAngularVelocities(start["spins"])
         p0, scale = momentum(fluid, context, system)
         integrator.step(steps)
     except mm.OpenMMException as error:
+        if start["inside"] and any(word in str(error) for word in UNSTABLE):
+            return "FAILED", "%s: stopped inside the documented limits: %s" % (description, error)
         return _refused(str(error), description)
     except Exception as error:  # anything else is a defect
         return "FAILED", "%s: %s: %s" % (description, type(error).__name__, error)
@@ -134,8 +190,10 @@ def run(seed, platform_name, steps=300):
     if periodic:
         p1, _ = momentum(fluid, context, system)
         leak = np.abs(p1 - p0).max() / scale
-        # OpenMM's CPU platform computes the repulsion in single precision.
-        if leak > (1e-9 if platform_name == "Reference" else 1e-5):
+        # OpenMM's CPU platform computes the repulsion in single precision; with single-precision
+        # populations, bodies moving through them leak momentum (seed 20: 1.6e-9 of the scale).
+        limit = 1e-5 if platform_name != "Reference" else (1e-7 if " single" in description else 1e-9)
+        if leak > limit:
             return "FAILED", description + ": momentum changed by %.3g of its scale" % leak
     return "ran", description
 

@@ -1,6 +1,8 @@
-"""A seeded subset of benchmarks/fuzz_scenes.py: random small scenes either run 300 steps with finite
-fields (and, fully periodic, conserved momentum) or stop with a message naming its class; none may
-crash, produce NaN or leak momentum. The full set: python benchmarks/fuzz_scenes.py (300 seeds)."""
+"""A seeded subset of benchmarks/fuzz_scenes.py: random small scenes, started on a random flow with
+randomly moving bodies, either run 300 steps with finite fields (and, fully periodic, conserved
+momentum) or stop with a message naming its class; none may crash, produce NaN or leak momentum, and
+none inside the stability map's stable region may stop as unstable. The full set: python
+benchmarks/fuzz_scenes.py (300 seeds)."""
 
 import collections
 import os
@@ -19,8 +21,10 @@ def test_random_scenes_run_or_stop_with_a_message(platform_name):
     for seed in range(30):
         outcome, detail = fuzz_scenes.run(seed, platform_name)
         outcomes[outcome] += 1
+        outcomes["ran inside"] += outcome == "ran" and detail.endswith("inside the stability map's stable region")
         if outcome == "FAILED":
             failures.append("seed %d: %s" % (seed, detail))
     assert not failures, "\n".join(failures)
     # the subset exercises both ends: scenes that run and inputs that are refused
     assert outcomes["ran"] >= 10 and outcomes["refused"] >= 5
+    assert outcomes["ran inside"] >= 5  # the instability rule has scenes to judge (7 of these 30)
