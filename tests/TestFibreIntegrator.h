@@ -117,11 +117,14 @@ void testStraightFibreStaysStraight(Platform& platform) {
     Context& context = makeContext(scene, platform);
     scene.integrator.step(200);
     const vector<Vec3> x = positionsOf(context);
+    // By symmetry a straight fibre in fluid at rest feels nothing: it stays where it is and straight
+    // to round-off (measured: moved 6e-16 D, off its axis 3e-16 D on Reference; 7e-12 D and 1e-12 D on
+    // CPU, whose bending force, OpenMM's CustomCompoundBondForce, rounds differently).
     for (int i = 0; i < 5; i++) {
-        ASSERT(norm(x[i] - scene.positions[i]) < 1e-9*6.0);
+        ASSERT(norm(x[i] - scene.positions[i]) < 2e-11*6.0);
         const Vec3 r = x[i] - x[0];
         const Vec3 axis = (x[4] - x[0])/norm(x[4] - x[0]);
-        ASSERT(norm(r - axis*r.dot(axis)) < 1e-10*6.0);
+        ASSERT(norm(r - axis*r.dot(axis)) < 3e-12*6.0);
     }
 }
 
@@ -149,8 +152,8 @@ void testBendingFibreKeepsBondsAndContacts(Platform& platform) {
         x0 = x1;
     }
     ASSERT(moved);
-    ASSERT(worstBond < 1e-10);
-    ASSERT(worstSlip < 1e-8);
+    ASSERT(worstBond < 1e-10); // the constraint solve's tolerance (measured 2.2e-11)
+    ASSERT(worstSlip < 1e-8);  // measured 9.5e-9
     // It relaxed towards straight.
     ASSERT(norm(x1[4] - x1[0]) > norm(scene.positions[4] - scene.positions[0]));
 }
@@ -208,7 +211,7 @@ void testDryFlexibleFibreConservesAsLeapFrogAllows(Platform& platform) {
     runDryFlexible(platform, 0.5, spread2, drift2);
     ASSERT(spread1 < 0.02);
     ASSERT(spread2 < spread1/3);
-    ASSERT(drift1 <= 1e-9 && drift2 <= 1e-9);
+    ASSERT(drift1 <= 5e-10 && drift2 <= 5e-10); // round-off (measured 5.6e-13 on Reference, 1.6e-10 on CPU)
 }
 
 /**
@@ -235,7 +238,7 @@ void testSubstepsAreLeapFrogAtTheSubstep(Platform& platform) {
         double worst = 0;
         for (int i = 0; i < 5; i++)
             worst = max(worst, norm(sub[i] - fine[i]));
-        ASSERT(worst < 1e-12*D);
+        ASSERT(worst < 1e-15*D); // the same operations: measured 0
     }
 }
 
@@ -296,9 +299,9 @@ void testSubstepForcesWithAndWithoutTheForcePass(Platform& platform) {
         return worst;
     };
     const vector<Vec3> alone = run(None), withZero = run(Zero), bond = run(SpringBond), pair = run(SpringNonbonded);
-    ASSERT(distance(alone, withZero) <= 1e-12*D);
+    ASSERT(distance(alone, withZero) <= 1e-15*D); // a zero force changes nothing (measured 0)
     ASSERT(distance(bond, alone) > 0.05*D);      // the spring matters (measured 0.09 D)
-    ASSERT(distance(pair, bond) <= 1e-5*D);      // and is the same spring either way (CPU: 6e-7 D)
+    ASSERT(distance(pair, bond) <= 2e-6*D);      // and is the same spring either way (Reference 0; CPU 6e-7 D: OpenMM's single-precision nonbonded kernel)
 }
 
 /**
@@ -474,10 +477,10 @@ void testLongFibreKeepsConstraints(Platform& platform) {
     State state = context.getState(State::Positions | State::Velocities);
     x1 = state.getPositions();
     scene.integrator.getAngularVelocities(w);
-    ASSERT(bondError(x1, scene.fibres[0], D) < 1e-10);
+    ASSERT(bondError(x1, scene.fibres[0], D) < 1e-10); // the constraint solve's tolerance (measured 1.1e-12)
     const double speed = speedScale(state.getVelocities(), w, scene.fibres[0], 0.5*D);
     ASSERT(speed > 0);
-    ASSERT(contactSlip(x0, x1, state.getVelocities(), w, scene.fibres[0], 0.5*D) < 1e-8*speed);
+    ASSERT(contactSlip(x0, x1, state.getVelocities(), w, scene.fibres[0], 0.5*D) < 3e-11*speed); // measured 8.6e-12
 }
 
 /** The largest offset of a chain's spheres from its principal axis, nm. */
@@ -519,8 +522,8 @@ void testTooStiffFibreStopsWithAMessage(Platform& platform) {
             const double start = offsetFromAxis(scene.positions, scene.fibres[0]);
             scene.integrator.step(3000);
             const vector<Vec3> x = positionsOf(context);
-            ASSERT(bondError(x, scene.fibres[0], 4.0) < 1e-10);
-            ASSERT(offsetFromAxis(x, scene.fibres[0]) < 3*start);
+            ASSERT(bondError(x, scene.fibres[0], 4.0) < 1e-10); // the solve's tolerance (measured 2.7e-13)
+            ASSERT(offsetFromAxis(x, scene.fibres[0]) < 2*start); // the kink does not grow (measured 0.66 of it)
         }
     }
 }
@@ -561,8 +564,8 @@ void testStiffFibresTakeSubsteps(Platform& platform) {
         }
         std::cout << "E = " << E << ": " << scene.integrator.getSubsteps() << " substeps, bond error " << worstBond
                   << ", largest joint angle " << worstBend*180/PI << " deg, turned " << turned*180/PI << " deg" << std::endl;
-        ASSERT(worstBond < 1e-10);
-        ASSERT(worstBend < PI/180);
+        ASSERT(worstBond < 1e-10);  // the constraint solve's tolerance (measured 2.2e-11)
+        ASSERT(worstBend < 1e-3);   // straight fibres stay straight in shear (measured 3.5e-4 rad)
         turnedAngles.push_back(turned);
     }
     // Jeffery's orbit from phi0 = 80 degrees (from the gradient axis x toward the flow y) over the strain

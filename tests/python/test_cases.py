@@ -126,9 +126,11 @@ def test_command_line_end_to_end(tmp_path):
 
 def test_sphere_cases_against_stokes_and_hasimoto(tmp_path):
     # b1 at D = 4 (a 20^3 cell): the torque-free spin lambda/2 within 1% (measured 0.4982); c1 with
-    # a = 2 in L = 12 and 16: a_h within 12% of a (measured 1.839 and 1.840, the staircase of a D = 4
-    # sphere), the two boxes agreeing within 0.3% through Hasimoto's box correction (measured 0.04%;
-    # with the drag for his force and the fluid-node mean it was 1.2%)
+    # a = 2 in L = 12 and 16: a_h between 0.9 and 1 times the radius of the sphere with the volume
+    # of the staircase's 32 solid nodes, (3 * 32/(4 pi))^(1/3) = 1.9695 (measured 0.934 of it, 1.839
+    # and 1.840; the ratio is 0.990 at a = 4 and 0.999 at a = 6, where the staircase is finer), the
+    # two boxes agreeing within 0.3% through Hasimoto's box correction (measured 0.04%; with the drag
+    # for his force and the fluid-node mean it was 1.2%)
     spin = cases.run("sphere_in_shear", cases.parameters("sphere_in_shear", diameter=4.0, steps=1200), "CPU",
                      out=str(tmp_path / "b1"), quiet=True)
     assert spin["measured"]["spin_over_shear"] == pytest.approx(0.5, rel=0.01)
@@ -136,7 +138,8 @@ def test_sphere_cases_against_stokes_and_hasimoto(tmp_path):
     array = cases.run("sphere_array", cases.parameters("sphere_array", radius=2.0, boxes=(12, 16)), "CPU",
                       out=str(tmp_path / "c1"), quiet=True)
     for L in (12, 16):
-        assert array["measured"]["a_h_L%d" % L] == pytest.approx(2.0, rel=0.12)
+        volume_radius = (3 * 32 / (4 * math.pi)) ** (1 / 3)
+        assert 0.9 * volume_radius <= array["measured"]["a_h_L%d" % L] <= volume_radius
         assert os.path.getsize(tmp_path / "c1" / ("flow_L%d.png" % L)) > 0
     assert array["measured"]["a_h_L16"] == pytest.approx(array["measured"]["a_h_L12"], rel=0.003)
     wave = cases.run("shear_wave", cases.parameters("shear_wave", n=16), "CPU", out=str(tmp_path / "a3"), quiet=True)

@@ -18,7 +18,7 @@ OFF_LATTICE = (0.23, -0.31, 0.17)
 # dx/dt, masses x rho dx^3, moduli x rho dx^2/dt^2) repeats the lattice run up to the round-off of
 # the unit conversions: measured relative differences 0 to 4e-14 below (both platforms alike). A wrong
 # power of dx or dt in a conversion changes them at O(1).
-SAME = 1e-11
+SAME = 1.5e-13
 
 
 # ---- 1. scale invariance, with the implicit drag mattering (light spheres: drag dt/m >> 1) -------
@@ -167,7 +167,7 @@ def test_angular_momentum_of_fluid_and_a_moving_spinning_sphere_is_conserved(pla
 
 def test_spinning_sphere_decays_at_the_stokes_rotlet_rate(platform):
     """A heavy sphere (rho_s/rho_f = 500) spun at Omega0 in a quiescent periodic box decays as
-    I dOmega/dt = -T with the Stokes torque T = 8 pi mu a_h^3 Omega/(1 - phi), once the boundary layer has
+    I dOmega/dt = -T with the Stokes torque T = 8 pi mu a^3 Omega/(1 - phi), once the boundary layer has
     formed (t >> a^2/nu = 96 steps). In physical units (dx = 2.5 nm, dt = 0.3 ps, rho = 602.2)."""
     dx, dt, rho = PHYSICAL["spacing"], PHYSICAL["step"], PHYSICAL["density"]
     box, D, ratio, tau = 20, 8.0, 500.0, 1.0
@@ -180,14 +180,12 @@ def test_spinning_sphere_decays_at_the_stokes_rotlet_rate(platform):
     context.setPositions(builder.get_positions())
     integrator.setAngularVelocities([mm.Vec3(0, 0, 1e-3 / dt)])
     mu = rho * (tau - 0.5) / 3 * dx * dx / dt
-    # a_h = 4.0165 nodes: the hydrodynamic radius of this staircase sphere (a = 4, centre on a vertex,
-    # tau = 1) from Hasimoto's translational drag (test_fixed_sphere_drag_matches_hasimoto, README).
-    a_h = 4.0165 * dx
+    a = D / 2 * dx  # the nominal radius
     # Periodic cubic array of rotating spheres: the images' rotlets leave a mean counter-vorticity
     # -T/(3 mu L^3) at the sphere (the cell's mean vorticity vanishes), so T = 8 pi mu a^3 Omega/(1 - phi),
     # phi = 4 pi a^3/(3 L^3) = 0.034 here (derived for this test, leading order in phi).
-    phi = 4 * np.pi * a_h ** 3 / (3 * (box * dx) ** 3)
-    stokes = 8 * np.pi * mu * a_h ** 3 / (1 - phi)
+    phi = 4 * np.pi * a ** 3 / (3 * (box * dx) ** 3)
+    stokes = 8 * np.pi * mu * a ** 3 / (1 - phi)
     inertia = 0.4 * system.getParticleMass(0)._value * (D / 2 * dx) ** 2
     integrator.step(300)
     before = integrator.getAngularVelocities()[0].z
@@ -195,10 +193,11 @@ def test_spinning_sphere_decays_at_the_stokes_rotlet_rate(platform):
     after = integrator.getAngularVelocities()[0].z
     rate = -np.log(after / before) / (100 * dt)
     torque = fluid.getSphereTorques(context)[0].z
-    # Measured: I rate/T_Stokes = 0.9979 and -torque/(T_Stokes Omega) = 0.9980 (in L = 24: 0.9976 and
-    # 0.9976; without the 1/(1 - phi) the two boxes would differ by 1.4%). What is left is the unsteady
-    # rotlet (the boundary layer's lag, (a^2/3 nu) rate = 5 rho_f/rho_s = 1% at leading order) and a_h of
-    # rotation against that of translation; 2% covers both.
+    # Measured: I rate/T_Stokes = 1.010 and -torque/(T_Stokes Omega) = 1.010 (in L = 24 the same to
+    # 0.03%; without the 1/(1 - phi) the two boxes would differ by 1.4%). What is left: the staircase
+    # sphere is hydrodynamically 0.4% larger than nominal in translation (test_spheres.py, Hasimoto),
+    # +1.2% in a^3, and the unsteady rotlet's lag, (a^2/3 nu) rate = 5 rho_f/rho_s = 1% at leading
+    # order; 2% covers both.
     assert inertia * rate / stokes == pytest.approx(1.0, rel=0.02)
     assert -torque / (stokes * after) == pytest.approx(1.0, rel=0.02)
     assert abs(integrator.getAngularVelocities()[0].x) < 1e-12 * abs(after)

@@ -43,12 +43,12 @@ def test_sphere_in_shear_example(tmp_path):
 def test_rigid_fibre_jeffery_example(tmp_path):
     pytest.importorskip("mdtraj")
     # Jeffery's period with Cox's r_e = 1.24 r/sqrt(ln r) = 4.887 is T lambda = 31.99 for a slender
-    # cylinder in unbounded flow; Cox's r_e is an estimate for a cylinder, not for a chain of
-    # spheres in walls 1.5 L apart, so the bound allows 5% below and 10% above it (measured: 33.53 at
-    # D = 4, +4.8%; 31.99 at D = 8, the example's default).
+    # cylinder in unbounded flow. The walls 1.5 L apart slow the tumbling, so it is a lower bound; the
+    # paper's rigid chain (case e1, D = 8) takes 33.5, and +5% of it allows for D = 4, as in
+    # tests/TestFibreIntegrator.h (measured 33.53 at D = 4).
     output = run_example("rigid_fibre_jeffery.py", "--output", str(tmp_path / "fibre"), "--diameter", "4")
     jeffery = number(r"Jeffery period T lambda = ([0-9.]+)", output)
     assert jeffery == pytest.approx(31.99, abs=0.01)
     measured = number(r"measured   period T lambda = ([0-9.]+)", output)
-    assert 0.95 < measured / jeffery < 1.10
+    assert jeffery <= measured <= 1.05 * 33.5
     assert re.search(r"read \d+ frames of 5 spheres with mdtraj", output)

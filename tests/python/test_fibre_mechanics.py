@@ -249,7 +249,9 @@ def test_checkpoint_of_a_flexible_fibre_with_substeps_and_torsion_is_bit_identic
 def test_wall_repulsion_follows_eq_18_at_both_walls(platform, gap):
     # Eq. 18 against a wall: F = K exp(-H g/D) for the surface gap g >= 0 and K for g < 0, pointing away
     # from the wall (walls at x = 0 and x = nx dx); D = 4, K = rho dx^4/dt^2 = 1, H = 10. The same
-    # magnitude at both walls by symmetry, nothing along y, z. Measured: 4e-13 relative, y and z exactly 0.
+    # magnitude at both walls by symmetry, nothing along y, z. The far wall pushes back with its own
+    # term, exp(-H g'/D) with g' = nx - D - g its gap (4e-13 of the near one at g = 0.3). Measured:
+    # within 1e-14 relative, y and z exactly 0.
     nx, D = 16, 4.0
     system, fluid, integrator = openmmlb.fluid_box((nx, 12, 12), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
                                                    wall_speed=0.0)
@@ -259,8 +261,9 @@ def test_wall_repulsion_follows_eq_18_at_both_walls(platform, gap):
               if system.getForce(i).getName() == "FibreWallRepulsionX"}
     context = mm.Context(system, integrator, platform)
     K, H = 1.0, 10.0
-    expected = K * np.exp(-H * max(gap, 0.0) / D)
+    far = nx - D - gap
+    expected = K * (np.exp(-H * max(gap, 0.0) / D) - np.exp(-H * far / D))
     for x, sign in ((D / 2 + gap, 1.0), (nx - D / 2 - gap, -1.0)):
         context.setPositions([mm.Vec3(x, 6.3, 5.7)])
         f = context.getState(getForces=True, groups=groups).getForces(asNumpy=True)._value[0]
-        assert f == pytest.approx([sign * expected, 0, 0], rel=1.5e-12, abs=0)  # 3x measured
+        assert f == pytest.approx([sign * expected, 0, 0], rel=1e-14, abs=0)  # round-off of exp

@@ -94,7 +94,7 @@ def taylor_green(shape, A):
 def test_taylor_green_vortex_decays(platform, precision, equilibrium):
     """A 3D Taylor-Green vortex on 16 x 16 x 64 decays at nu (kx^2 + ky^2 + kz^2) (Stokes; the
     nonlinear terms are O(A k t) relative), keeps its shape, u_z = 0, and keeps rho = 1 (linear) or
-    rho - 1 within the Navier-Stokes pressure 3 p, p = (A^2/16)(cos 2x + cos 2y)(cos 2z + 2)."""
+    rho - 1 = 3 p (quadratic) within the pressure scale of order A^2 that the nonlinear terms build."""
     tau, A, shape = 0.8, 1e-3, (16, 16, 64)
     fluid = box(shape, tau, precision, equilibrium)
     context, integrator = fluid_context(fluid, platform)
@@ -117,7 +117,7 @@ def test_taylor_green_vortex_decays(platform, precision, equilibrium):
     # 3e-9 (Reference single), 2.7e-7 (CPU single); quadratic 2e-7 (the O(A) nonlinear terms).
     exact = lattice_shear_rate(k, tau)
     assert abs(exact / (nu * k @ k) - 1) < 1e-2  # dispersion at kx = ky = 2 pi/16: 4.0e-3
-    assert np.all(np.abs(rate / exact - 1) < 1e-6)
+    assert np.all(np.abs(rate / exact - 1) < (1e-10 if equilibrium == Linear and precision == Double else 1e-6))
     shape_error = np.max(np.abs(u - a2.mean() * modes)) / a2.mean()
     rho = fluid.getDensityField(context) - 1
     t = 2 * steps
@@ -129,9 +129,11 @@ def test_taylor_green_vortex_decays(platform, precision, equilibrium):
     else:
         # The nonlinear terms: second harmonics of relative size ~ A k t / 2 = 6e-3 at most; measured 4.3e-4.
         assert shape_error < 1.5e-3
-        # rho - 1 = 3 p at most 9 A^2/8 (the full Navier-Stokes pressure; measured 1.2e-7 = 0.1 of it,
-        # as sound needs L/c_s ~ 50 steps to set it up). u_z from -dp/dz = (A^2 kz/8)(cos 2x + cos 2y)
-        # sin 2z over t steps: at most A^2 kz t/4 = 7e-7; measured 1.6e-7.
+        # rho - 1 = 3 p and u_z (driven by -dp/dz) stay within bounds of the size of the pressure the
+        # nonlinear terms build, about A^2, and of A^2 kz t/4 = 7e-7; these are not its exact maxima
+        # (the box is not cubic), but sound needs
+        # L/c_s ~ 50 steps to set the pressure up, so after 30 steps it is at 0.1 of it (measured
+        # rho - 1 = 1.2e-7, u_z = 1.6e-7).
         assert np.max(np.abs(rho)) < 9 * A * A / 8
         assert np.max(np.abs(u[..., 2])) < A * A * k[2] * t / 4
 

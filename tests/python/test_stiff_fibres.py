@@ -4,6 +4,8 @@ e1 period's independence of E, leap-frog at the substep) is tested in C++ (tests
 
 import math
 
+import numpy as np
+
 import openmm as mm
 import pytest
 
@@ -52,7 +54,10 @@ def test_substeps_follow_the_stiffest_mode(platform, young):
     assert integrator.getFibreSubsteps(0) == 0  # automatic
     assert integrator.getSubsteps() == math.ceil(omega)  # omega h <= 1
     integrator.step(20)
-    assert fluid.getVelocityField(context).max() < 0.1
+    # Stable: the fluid stays slower than the walls that drive it (measured 0.04815 at every E, 4%
+    # below; not a strict maximum principle, as bodies move in it, but a runaway elastic mode would
+    # throw the fluid near the fibre far past the walls' 0.05).
+    assert np.abs(fluid.getVelocityField(context)).max() < 0.05
 
 
 def test_substeps_can_be_set_and_are_checked(platform):

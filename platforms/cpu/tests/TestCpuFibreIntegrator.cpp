@@ -1,6 +1,6 @@
 /*
  * The shared bodies of TestFibreIntegrator.h on the CPU platform, and the CPU platform against the
- * Reference platform: the same scenes after 200 steps agree to 1e-12 relative in double precision
+ * Reference platform: the same scenes after 200 steps agree bit for bit in double precision
  * (fields, forces, positions, velocities, angular velocities; the sweeps do the same operations in the
  * same order, so they agree to the last bit), on 1 and on 2 threads.
  */
@@ -74,8 +74,8 @@ static void manySpheres(Scene& scene, Platform& platform) {
 void runPlatformTests(Platform& platform) {
     Platform& reference = Platform::getPlatformByName("Reference");
     const tuple<const char*, void (*)(Scene&, Platform&), double> cases[] = {
-        {"moving spheres with walls and a body force", movingSpheres, 1e-12}, {"flexible fibre", flexibleFibre<false>, 1e-12},
-        {"rigid fibre", rigidFibre, 1e-12}, {"flexible fibre with pair repulsion", flexibleFibre<true>, 1e-8}};
+        {"moving spheres with walls and a body force", movingSpheres, 0.0}, {"flexible fibre", flexibleFibre<false>, 0.0},
+        {"rigid fibre", rigidFibre, 0.0}, {"flexible fibre with pair repulsion", flexibleFibre<true>, 1e-8}};
     for (const auto& c : cases) {
         const Outcome expected = comparison::run(get<1>(c), reference, 200);
         const Outcome found = comparison::run(get<1>(c), platform, 200);
@@ -86,5 +86,5 @@ void runPlatformTests(Platform& platform) {
     const Outcome two = comparison::run(manySpheres, platform, 100, {{"Threads", "2"}});
     comparison::assertSame("CPU on 1 and 2 threads", two, one, 0.0);
     const Outcome expected = comparison::run(manySpheres, reference, 100);
-    comparison::assertSame("CPU against Reference, 40 spheres", two, expected, 1e-12);
+    comparison::assertSame("CPU against Reference, 40 spheres", two, expected, 0.0);
 }

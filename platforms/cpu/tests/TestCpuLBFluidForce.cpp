@@ -1,6 +1,6 @@
 /*
  * The shared bodies of TestLBFluidForce.h on the CPU platform; and the CPU platform's own: the fluid
- * against the Reference platform (1e-12 relative after 200 steps, double precision), the same on 1
+ * against the Reference platform (bit for bit after 200 steps, double precision), the same on 1
  * and 2 threads bit for bit, the kernel variant each scene gets, and its worker pool.
  */
 #include "TestLBFluidForce.h"
@@ -87,7 +87,7 @@ void runPlatformTests(Platform& platform) {
     for (const auto& c : cases) {
         const Outcome expected = comparison::run(c.second, reference, 200);
         const Outcome found = comparison::run(c.second, platform, 200);
-        comparison::assertSame(string("CPU against Reference, ") + c.first, found, expected, 1e-12);
+        comparison::assertSame(string("CPU against Reference, ") + c.first, found, expected, 0.0);
         const Outcome one = comparison::run(c.second, platform, 200, {{"Threads", "1"}});
         const Outcome two = comparison::run(c.second, platform, 200, {{"Threads", "2"}});
         comparison::assertSame(string("CPU on 1 and 2 threads, ") + c.first, two, one, 0.0);
