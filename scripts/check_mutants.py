@@ -17,6 +17,7 @@ keeps the patched copy and its build between runs (the first build takes a few m
 
 import argparse
 import importlib
+import json
 import os
 import pkgutil
 import shutil
@@ -91,6 +92,25 @@ def install(src, build, pkg):
     shutil.copy2(os.path.join(build, "python", "core.py"), os.path.join(pkg, "openmmlb", "core.py"))  # made by SWIG
 
 
+def pytest_verdict(rc, out):
+    """A failing test kills the mutant (exit code 1); any other failure of pytest (a test id that
+    does not exist, no test collected) is a fault of the mutant's definition, not a kill."""
+    if rc == 1:
+        return pytest_failure(out)
+    if rc != 0:
+        sys.exit(f"pytest could not run the tests (exit code {rc}):\n{out[-2000:]}")
+    return None
+
+
+def ctest_verdict(rc, out):
+    """A failed test program kills the mutant; ctest failing otherwise (no test matched) is a fault."""
+    if rc == 0:
+        return None
+    if "***Failed" in out or "***Exception" in out or "***Timeout" in out:
+        return ctest_failure(out)
+    sys.exit(f"ctest could not run the tests (exit code {rc}):\n{out[-2000:]}")
+
+
 def run_tests(src, build, env, log, first):
     """The first failing test, or None: the named tests first, then every test."""
     tests = os.path.join(src, "tests", "python")
@@ -98,29 +118,44 @@ def run_tests(src, build, env, log, first):
     ctests = [t[len("ctest:"):] for t in first if t.startswith("ctest:")]
     pytests = [os.path.join(tests, t) for t in first if not t.startswith("ctest:")]
     if ctests:
-        rc, out = run(["ctest", "--test-dir", build, "-j2", "--output-on-failure", "-R", "|".join(ctests)], ROOT, env=env, log=log)
-        if rc != 0:
-            return ctest_failure(out)
+        rc, out = run(["ctest", "--test-dir", build, "-j2", "--output-on-failure", "--no-tests=error", "-R", "|".join(ctests)],
+                      ROOT, env=env, log=log)
+        if ctest_verdict(rc, out):
+            return ctest_verdict(rc, out)
     if pytests:
         rc, out = run(pytest + pytests, tests, env=env, log=log)
-        if rc != 0:
-            return pytest_failure(out)
+        if pytest_verdict(rc, out):
+            return pytest_verdict(rc, out)
     rc, out = run(["ctest", "--test-dir", build, "-j2", "--output-on-failure"], ROOT, env=env, log=log)
-    if rc != 0:
-        return ctest_failure(out)
+    if ctest_verdict(rc, out):
+        return ctest_verdict(rc, out)
     rc, out = run(pytest + [tests], tests, env=env, log=log)
-    return pytest_failure(out) if rc != 0 else None
+    return pytest_verdict(rc, out)
 
 
 def write_table(path, results, mutants):
+    """The markdown table of every mutant: this run's results, with earlier runs' kept (in
+    benchmarks/results/mutants.json, each with the commit it ran on)."""
+    store = os.path.join(ROOT, "benchmarks", "results", "mutants.json")
+    known = {}
+    if os.path.exists(store):
+        with open(store) as f:
+            known = json.load(f)
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, stdout=subprocess.PIPE, text=True).stdout.strip()
+    known.update({name: {"killed by": caught, "tree": head} for name, caught in results})
+    with open(store, "w") as f:
+        json.dump(known, f, indent=1, sort_keys=True)
     lines = ["# Mutants and the tests that kill them", "",
              "Made by `scripts/check_mutants.py --table docs/mutants.md`: each mutant changes one term of the method",
-             "(scripts/mutants/), the tree is rebuilt and the tests run against it; the first failing test is named.",
+             "(scripts/mutants/), the tree is rebuilt and the tests run against it: first the tests the mutant names,",
+             "then, if they pass, every C++ and Python test on every platform. The first failing test is named.",
              "Every mutant must be killed.", "",
-             "| area | mutant | what it changes | killed by |", "|---|---|---|---|"]
-    for name, caught in results:
-        m = mutants[name]
-        lines.append(f"| {m['area']} | {name} | {m['why']} | {('`' + caught + '`') if caught else '**not killed**'} |")
+             "| area | mutant | what it changes | killed by | run on |", "|---|---|---|---|---|"]
+    for name, m in mutants.items():
+        entry = known.get(name, {})
+        caught = entry.get("killed by")
+        cell = ("`" + caught + "`") if caught else ("**not killed**" if entry else "not run")
+        lines.append(f"| {m['area']} | {name} | {m['why']} | {cell} | {entry.get('tree', '')} |")
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
 
@@ -147,6 +182,19 @@ def main():
     src, build = prepare(scratch, log)
     pkg = os.path.join(scratch, "pkg")
     env = dict(os.environ, PYTHONPATH=pkg, PATH=os.path.dirname(sys.executable) + os.pathsep + os.environ["PATH"])
+    # Baseline: the unmutated build must pass the tests the mutants name first, or a failure
+    # there would count as a kill.
+    rc, out = run(["cmake", "--build", build], ROOT, env=env, log=log)
+    if rc != 0:
+        sys.exit("the unmutated tree does not build:\n" + out[-3000:])
+    install(src, build, pkg)
+    baseline = sorted({t for n in names for t in mutants[n].get("first", []) if not t.startswith("ctest:")})
+    if baseline:
+        tests = os.path.join(src, "tests", "python")
+        rc, out = run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"] + [os.path.join(tests, t) for t in baseline],
+                      tests, env=env, log=log)
+        if rc != 0:
+            sys.exit("the unmutated tree fails the mutants' first tests:\n" + out[-3000:])
     results = []
     for name in names:
         mutant = mutants[name]

@@ -14,25 +14,30 @@ QUADRATIC_CPU = [("platforms/cpu/src/CpuLBFluid.cpp",  # the moving populations,
                   "eq0 = w0*(drho - rho*(Real(1.5)*uu));",
                   "eq0 = w0*(drho - rho*(Real(1.02)*(Real(1.5)*uu)));")]
 
+CHANNEL = "test_fluid_flows.py::test_channel_is_parabola_plus_tau_dependent_slip"
+ADVECTS = "test_fluid_flows.py::test_quadratic_equilibrium_advects"
+
 MUTANTS = {
     "wall moving-wall term x0.9": {
         "why": "eq. 13 at walls: the moving-wall term 6 w c.U scaled by 0.9",
         "edits": [("openmmapi/src/LBFluid.cpp", "link.shift = 6.0*lattice::w[q]*lattice::cdot(q, U);",
-                   "link.shift = 0.9*6.0*lattice::w[q]*lattice::cdot(q, U);")]},
+                   "link.shift = 0.9*6.0*lattice::w[q]*lattice::cdot(q, U);")],
+        "first": ["test_fluid_3d.py::test_duct_with_all_walls_sliding_moves_as_one"]},
     "sphere moving-wall term x0.9": {
         "why": "eq. 13 at spheres: the moving-wall term scaled by 0.9",
         "edits": [("openmmapi/include/internal/D3Q15.h", "return gPost - 6.0*w[q]*cU;",
-                   "return gPost - 0.9*6.0*w[q]*cU;")]},
+                   "return gPost - 0.9*6.0*w[q]*cU;")],
+        "first": ["test_coupling_scales.py::test_free_sphere_in_shear_is_the_same_in_physical_units"]},
     "Guo prefactor x1.1 (Reference)": {
         "why": "Guo's prefactor 1 - 1/(2 tau) scaled by 1.1 on the Reference platform",
-        "edits": [GUO_REFERENCE]},
+        "edits": [GUO_REFERENCE], "first": [CHANNEL]},
     "Guo prefactor x1.1 (CPU)": {
         "why": "Guo's prefactor scaled by 1.1 in the CPU sweep",
-        "edits": [GUO_CPU]},
+        "edits": [GUO_CPU], "first": [CHANNEL]},
     "quadratic term x1.02 (Reference)": {
         "why": "the quadratic part of the equilibrium (eq. 8) scaled by 1.02 on the Reference platform",
-        "edits": [QUADRATIC_REFERENCE]},
+        "edits": [QUADRATIC_REFERENCE], "first": [ADVECTS]},
     "quadratic term x1.02 (CPU)": {
         "why": "the quadratic part of the equilibrium scaled by 1.02 in the CPU sweep",
-        "edits": QUADRATIC_CPU},
+        "edits": QUADRATIC_CPU, "first": [ADVECTS]},
 }
