@@ -92,17 +92,20 @@ void* LBFluidForceProxy::deserialize(const SerializationNode& node) const {
 FibreIntegratorProxy::FibreIntegratorProxy() : SerializationProxy("FibreIntegrator") {
 }
 
+// Version 2 adds the substeps of each fibre and the substep force groups.
 void FibreIntegratorProxy::serialize(const void* object, SerializationNode& node) const {
-    node.setIntProperty("version", 1);
+    node.setIntProperty("version", 2);
     const FibreIntegrator& integrator = *reinterpret_cast<const FibreIntegrator*>(object);
     node.setDoubleProperty("stepSize", integrator.getStepSize());
     node.setDoubleProperty("constraintTolerance", integrator.getConstraintTolerance());
     node.setIntProperty("integrationForceGroups", integrator.getIntegrationForceGroups());
+    node.setIntProperty("substepForceGroups", integrator.getSubstepForceGroups());
     SerializationNode& fibres = node.createChildNode("Fibres");
     for (int f = 0; f < integrator.getNumFibres(); f++) {
         SerializationNode& fibre = fibres.createChildNode("Fibre");
         fibre.setIntProperty("rigid", integrator.getFibreRigid(f) ? 1 : 0);
         fibre.setDoubleProperty("torsionalStiffness", integrator.getFibreTorsionalStiffness(f));
+        fibre.setIntProperty("substeps", integrator.getFibreSubsteps(f));
         const vector<int>& particles = integrator.getFibreParticles(f);
         const vector<double>& radii = integrator.getFibreRadii(f);
         for (size_t i = 0; i < particles.size(); i++) {
@@ -114,11 +117,12 @@ void FibreIntegratorProxy::serialize(const void* object, SerializationNode& node
 }
 
 void* FibreIntegratorProxy::deserialize(const SerializationNode& node) const {
-    checkVersion("FibreIntegrator", node, 1);
+    checkVersion("FibreIntegrator", node, 2);
     FibreIntegrator* integrator = new FibreIntegrator(node.getDoubleProperty("stepSize"));
     integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
     try {
         integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
+        integrator->setSubstepForceGroups(node.getIntProperty("substepForceGroups", -1));
         for (const SerializationNode& fibre : node.getChildNode("Fibres").getChildren()) {
             vector<int> particles;
             vector<double> radii;
@@ -130,6 +134,7 @@ void* FibreIntegratorProxy::deserialize(const SerializationNode& node) const {
             const int index = integrator->addFibre(particles, radii);
             integrator->setFibreRigid(index, fibre.getIntProperty("rigid") != 0);
             integrator->setFibreTorsionalStiffness(index, fibre.getDoubleProperty("torsionalStiffness"));
+            integrator->setFibreSubsteps(index, fibre.getIntProperty("substeps", 0));
         }
     }
     catch (...) {
