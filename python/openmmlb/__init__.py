@@ -38,3 +38,42 @@ def _load_kernels():
 
 
 _load_kernels()
+
+
+def max_threads():
+    """The largest CPU ``Threads`` property openmm-lb accepts: 8 times the hardware threads, at least 64."""
+    return max(64, 8 * (_os.cpu_count() or 1))
+
+
+def check_threads_property(value):
+    """The CPU platform's ``Threads`` property as an int; a ValueError names a value that is not an integer in
+    [1, max_threads()] (OpenMM would silently take the default for "0", "-1", "abc" or "", and abort on 999999)."""
+    text = str(value).strip()
+    try:
+        threads = int(text)
+    except ValueError:
+        threads = None
+    if threads is None or not 1 <= threads <= max_threads():
+        raise ValueError("FibreIntegrator: the CPU platform's Threads property is %r; it must be an integer from 1 to %d "
+                         "(8 times this machine's %d hardware threads, at least 64)" % (value, max_threads(), _os.cpu_count() or 1))
+    return threads
+
+
+# Validate the Threads property of Contexts that run FibreIntegrator before OpenMM sees it (OpenMM makes its
+# thread pool before any openmm-lb kernel could refuse it).
+_context_init = _openmm.Context.__init__
+
+
+def _checked_context_init(self, *args, **kwargs):
+    values = list(args) + list(kwargs.values())
+    if any(isinstance(a, FibreIntegrator) for a in values):
+        platform = next((a for a in values if isinstance(a, _openmm.Platform)), None)
+        properties = next((a for a in values if isinstance(a, dict)), None)
+        if platform is not None and platform.getName() == "CPU" and properties:
+            for key in ("Threads", "CpuThreads"):
+                if key in properties:
+                    check_threads_property(properties[key])
+    _context_init(self, *args, **kwargs)
+
+
+_openmm.Context.__init__ = _checked_context_init

@@ -7,6 +7,9 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <sstream>
+#include <thread>
+#include <algorithm>
 
 using namespace OpenMMLB;
 using namespace OpenMM;
@@ -33,6 +36,15 @@ KernelImpl* CpuLBKernelFactory::createKernelImpl(std::string name, const Platfor
     // One WorkerPool per Context, sized by the platform's "Threads" property, for its fluid and its
     // integrator (their workers would otherwise compete for the cores).
     const int numThreads = CpuPlatform::getPlatformData(context).threads.getNumThreads();
+    // The Python package refuses bad values before OpenMM makes its pool; this is the bound for C++ users.
+    const int hardware = max(1, (int) thread::hardware_concurrency()), bound = max(64, 8*hardware);
+    if (numThreads < 1 || numThreads > bound) {
+        stringstream msg;
+        msg << (name == IntegrateFibreStepKernel::Name() ? "FibreIntegrator" : "LBFluidForce") << ": the CPU platform's Threads property is "
+            << numThreads << "; it must be an integer from 1 to " << bound << " (8 times this machine's " << hardware
+            << " hardware threads, at least 64)";
+        throw OpenMMException(msg.str());
+    }
     shared_ptr<WorkerPool> threads;
     {
         static mutex poolsMutex;
