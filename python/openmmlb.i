@@ -15,7 +15,12 @@
 #include "openmm/DrudeNoseHooverIntegrator.h"
 #include "openmm/DrudeSCFIntegrator.h"
 #include "openmm/amoebaKernels.h"
+#include <chrono>
 #include <cstring>
+namespace OpenMMLB {
+/* A Python exception is already set (a signal's, e.g. KeyboardInterrupt); the wrapper returns NULL. */
+struct PythonErrorSet {};
+}
 // typemaps.i spells OpenMM types without their namespace, as OpenMM's own wrapper does,
 // and reads numpy arrays directly, as there.
 using namespace OpenMM;
@@ -242,27 +247,52 @@ public:
 class FibreIntegrator : public OpenMM::Integrator {
 public:
     explicit FibreIntegrator(double stepSize);
-    /* Release the GIL while stepping; errors are raised after it is taken back. */
+    /* step() runs in chunks of about 0.1 s with the GIL released; between chunks Python handles its
+       signals, so Ctrl-C ends it with KeyboardInterrupt after a whole LB step, the Context usable. */
     %exception step {
-        std::string error;
-        Py_BEGIN_ALLOW_THREADS
         try {
             $action
+        } catch (OpenMMLB::PythonErrorSet&) {
+            return NULL;
         } catch (std::exception& e) {
-            error = e.what();
-            if (error.empty())
-                error = "unknown error";
-        }
-        Py_END_ALLOW_THREADS
-        if (!error.empty()) {
             PyObject* mm = PyImport_AddModule("openmm");
             PyObject* openmm_exception = PyObject_GetAttrString(mm, "OpenMMException");
-            PyErr_SetString(openmm_exception, error.c_str());
+            PyErr_SetString(openmm_exception, const_cast<char*>(e.what()));
             Py_DECREF(openmm_exception);
             return NULL;
         }
     }
-    void step(int steps);
+    %extend {
+        void step(int steps) {
+            if (steps < 0) {
+                self->step(steps); // its own error
+                return;
+            }
+            int done = 0, chunk = 1;
+            while (done < steps) {
+                const int n = std::min(chunk, steps - done);
+                std::string error;
+                const auto start = std::chrono::steady_clock::now();
+                Py_BEGIN_ALLOW_THREADS
+                try {
+                    self->step(n);
+                } catch (std::exception& e) {
+                    error = e.what();
+                    if (error.empty())
+                        error = "unknown error";
+                }
+                Py_END_ALLOW_THREADS
+                if (!error.empty())
+                    throw OpenMM::OpenMMException(error);
+                done += n;
+                if (PyErr_CheckSignals() != 0)
+                    throw OpenMMLB::PythonErrorSet();
+                const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+                if (seconds < 0.05 && chunk < (1 << 20))
+                    chunk *= 2;
+            }
+        }
+    }
     int addFibre(const std::vector<int>& particles, const std::vector<double>& radii = std::vector<double>());
     int getNumFibres() const;
     void setFibreRigid(int fibre, bool rigid);
