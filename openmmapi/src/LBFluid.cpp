@@ -322,6 +322,13 @@ void LBFluid::updateSolidMap(const vector<Sphere>& newSpheres, bool impulses) {
             double momentum[3], torque[3];
             for (int d = 0; d < 3; d++)
                 momentum[d] = rhoNew*ub[d];
+            if (isSinglePrecision()) {
+                // the sphere pays what the node holds after rounding
+                double rho, u[3];
+                nodeMoments(node, rho, u);
+                for (int d = 0; d < 3; d++)
+                    momentum[d] = rho*u[d];
+            }
             cross(r, momentum, torque);
             for (int d = 0; d < 3; d++) {
                 impulse[before].w[d] -= momentum[d];
@@ -460,12 +467,25 @@ static void writeVector(ostream& stream, const vector<T>& v) {
     stream.write((const char*) v.data(), sizeof(T)*v.size());
 }
 
+/** Read exactly `bytes`, or throw naming what (the framing checks the whole section first; this is the second line). */
+static void readChecked(istream& stream, void* data, size_t bytes, const char* what) {
+    stream.read((char*) data, bytes);
+    if (!stream || (size_t) stream.gcount() != bytes)
+        throw OpenMM::OpenMMException(string("LBFluidForce: the checkpoint ends inside ") + what + "; it is truncated or corrupt");
+}
+
+/** A vector of 0 to `most` elements. */
 template <class T>
-static void readVector(istream& stream, vector<T>& v) {
+static void readVector(istream& stream, vector<T>& v, long long most, const char* what) {
     long long size;
-    stream.read((char*) &size, sizeof(size));
+    readChecked(stream, &size, sizeof(size), what);
+    if (size < 0 || size > most) {
+        stringstream msg;
+        msg << "LBFluidForce: the checkpoint gives " << what << " " << size << " elements, more than the " << most << " possible; it is corrupt";
+        throw OpenMM::OpenMMException(msg.str());
+    }
     v.resize(size);
-    stream.read((char*) v.data(), sizeof(T)*v.size());
+    readChecked(stream, v.data(), sizeof(T)*v.size(), what);
 }
 
 void LBFluid::writeState(ostream& stream) const {
@@ -482,8 +502,8 @@ void LBFluid::writeState(ostream& stream) const {
 
 void LBFluid::readState(istream& stream) {
     int stored[3], single;
-    stream.read((char*) stored, sizeof(stored));
-    stream.read((char*) &single, sizeof(single));
+    readChecked(stream, stored, sizeof(stored), "the grid size");
+    readChecked(stream, &single, sizeof(single), "the precision");
     if (stored[0] != grid.n[0] || stored[1] != grid.n[1] || stored[2] != grid.n[2] || single != (int) isSinglePrecision()) {
         stringstream msg;
         msg << "LBFluidForce: the checkpoint holds a " << stored[0] << " x " << stored[1] << " x " << stored[2] << " fluid grid in "
@@ -491,12 +511,18 @@ void LBFluid::readState(istream& stream) {
             << " x " << grid.n[2] << " in " << (isSinglePrecision() ? "single" : "double") << " precision";
         throw OpenMM::OpenMMException(msg.str());
     }
-    stream.read((char*) &stepCount, sizeof(stepCount));
+    readChecked(stream, &stepCount, sizeof(stepCount), "the step count");
     readPopulations(stream);
-    readVector(stream, owner);
-    readVector(stream, spheres);
-    readVector(stream, pending);
-    readVector(stream, applied);
+    const long long N = grid.numNodes();
+    readVector(stream, owner, N, "the solid map");
+    if (!owner.empty() && (long long) owner.size() != N)
+        throw OpenMM::OpenMMException("LBFluidForce: the checkpoint's solid map does not cover the grid; it is corrupt");
+    readVector(stream, spheres, N, "the spheres");
+    readVector(stream, pending, spheres.size(), "the pending impulses");
+    readVector(stream, applied, spheres.size(), "the applied wrenches");
+    for (int o : owner)
+        if (o < -1 || o >= (int) spheres.size())
+            throw OpenMM::OpenMMException("LBFluidForce: the checkpoint's solid map names a sphere it does not hold; it is corrupt");
     solidNodes.clear();
     mapScratch.clear();
     rowSolid.clear();
@@ -648,8 +674,9 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
                 double ub[3];
                 rigidVelocity(spheres[s], link.r, ub);
                 const double cu = lattice::cdot(link.q, ub);
-                const double gPost = link.post;
-                g[link.slot[1-P]] = (Real) lattice::movingWallBounceBack(link.q, gPost, cu);
+                const double gPost = link.post, bounced = lattice::movingWallBounceBack(link.q, gPost, cu);
+                const Real stored = (Real) bounced;
+                g[link.slot[1-P]] = stored;
                 const double exchanged = lattice::exchangedMomentum(link.q, gPost, cu);
                 const double dP[3] = {exchanged*lattice::c[link.q][0], exchanged*lattice::c[link.q][1], exchanged*lattice::c[link.q][2]};
                 double torque[3];
@@ -657,6 +684,17 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
                 for (int d = 0; d < 3; d++) {
                     w.w[d] += dP[d];
                     w.w[3+d] += torque[d];
+                }
+                // Single precision: the fluid got the rounded value, the sphere the exact one; the
+                // difference goes to the sphere with the next step's impulses, so the sum is kept.
+                const double rounding = (double) stored - bounced;
+                if (rounding != 0.0) {
+                    const double dR[3] = {rounding*lattice::c[link.q][0], rounding*lattice::c[link.q][1], rounding*lattice::c[link.q][2]};
+                    cross(link.r, dR, torque);
+                    for (int d = 0; d < 3; d++) {
+                        pending[s].w[d] += dR[d];
+                        pending[s].w[3+d] += torque[d];
+                    }
                 }
             }
         }
@@ -731,7 +769,7 @@ void LBFluidT<Real>::writePopulations(ostream& stream) const {
 
 template <class Real>
 void LBFluidT<Real>::readPopulations(istream& stream) {
-    stream.read((char*) g, sizeof(Real)*lattice::Q*stride);
+    readChecked(stream, g, sizeof(Real)*lattice::Q*stride, "the populations");
 }
 
 template class OpenMMLB::LBFluidT<double>;
