@@ -10,8 +10,10 @@
 #include "ReferencePlatform.h"
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <istream>
+#include <mutex>
 #include <new>
 #include <ostream>
 #include <sstream>
@@ -32,14 +34,68 @@ static void writeString(ostream& stream, const string& text) {
     stream.write(text.data(), length);
 }
 
+/** Read exactly `bytes` into data, or throw naming what was being read (a truncated or corrupt checkpoint). */
+static void readChecked(istream& stream, void* data, size_t bytes, const string& what) {
+    stream.read((char*) data, bytes);
+    if (!stream || (size_t) stream.gcount() != bytes)
+        throw OpenMMException("FibreIntegrator: the checkpoint ends inside " + what + "; it is truncated or corrupt");
+}
+
 static string readString(istream& stream) {
     int length = 0;
-    stream.read((char*) &length, sizeof(length));
-    if (!stream || length < 0 || length > 1000)
+    readChecked(stream, &length, sizeof(length), "a section name");
+    if (length < 0 || length > 1000)
         return "";
     string text(length, ' ');
-    stream.read(&text[0], length);
+    readChecked(stream, &text[0], length, "a section name");
     return text;
+}
+
+// The openmm-lb part of a checkpoint: a tag, the payload's length and its FNV-1a checksum, then the payload,
+// so that a truncated or altered checkpoint is refused before any of it is used.
+static const char checkpointTag[8] = {'O', 'p', 'e', 'n', 'M', 'M', 'L', 'B'};
+
+static unsigned long long checksum(const string& data) {
+    unsigned long long hash = 14695981039346656037ULL;
+    for (unsigned char c : data)
+        hash = (hash ^ c)*1099511628211ULL;
+    return hash;
+}
+
+static void writeFramed(ostream& stream, const string& payload) {
+    const unsigned long long length = payload.size(), sum = checksum(payload);
+    stream.write(checkpointTag, sizeof(checkpointTag));
+    stream.write((const char*) &length, sizeof(length));
+    stream.write((const char*) &sum, sizeof(sum));
+    stream.write(payload.data(), payload.size());
+}
+
+static string readFramed(istream& stream) {
+    char tag[sizeof(checkpointTag)] = {};
+    unsigned long long length = 0, sum = 0;
+    stream.read(tag, sizeof(tag));
+    if (!stream || memcmp(tag, checkpointTag, sizeof(tag)) != 0)
+        throw OpenMMException("FibreIntegrator: the checkpoint holds no openmm-lb section where one should start; it is truncated, "
+                              "corrupt, or was not written by a Context with a FibreIntegrator of this version of openmm-lb");
+    readChecked(stream, &length, sizeof(length), "the length of the openmm-lb section");
+    readChecked(stream, &sum, sizeof(sum), "the checksum of the openmm-lb section");
+    // read in pieces, so that a wrong length never allocates more than the stream holds
+    string payload;
+    vector<char> piece(1 << 20);
+    while (payload.size() < length) {
+        const size_t want = (size_t) min<unsigned long long>(piece.size(), length - payload.size());
+        stream.read(piece.data(), want);
+        payload.append(piece.data(), stream.gcount());
+        if ((size_t) stream.gcount() != want) {
+            stringstream msg;
+            msg << "FibreIntegrator: the checkpoint is truncated: its openmm-lb section should hold " << length << " bytes, but only "
+                << payload.size() << " are left";
+            throw OpenMMException(msg.str());
+        }
+    }
+    if (checksum(payload) != sum)
+        throw OpenMMException("FibreIntegrator: the checkpoint's openmm-lb section does not match its checksum; the checkpoint is corrupt");
+    return payload;
 }
 
 /** Each section of a checkpoint starts with its name, its version and the platform that wrote it. */
@@ -52,7 +108,7 @@ static void writeSectionHeader(ostream& stream, const string& section, int versi
 static void readSectionHeader(istream& stream, const string& section, int version, const Platform& platform) {
     const string name = readString(stream);
     int stored = 0;
-    stream.read((char*) &stored, sizeof(stored));
+    readChecked(stream, &stored, sizeof(stored), "a section version");
     const string from = readString(stream);
     if (name != section || stored != version) {
         stringstream msg;
@@ -140,6 +196,17 @@ vector<LBFluid::Sphere> CommonCalcLBFluidForceKernel::spheresNow(ContextImpl& co
     vector<LBFluid::Sphere> spheres(sphereParticles.size());
     for (size_t s = 0; s < spheres.size(); s++) {
         const int p = sphereParticles[s];
+        // a NaN or infinite centre would index the solid map anywhere
+        for (int k = 0; k < 2; k++) {
+            const Vec3& v = (k == 0 ? positions[p] : velocities[p]);
+            if (!isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2])) {
+                stringstream msg;
+                msg << "LBFluidForce: sphere " << s << " (particle " << p << ") has " << (k == 0 ? "position" : "velocity") << " ("
+                    << v[0] << ", " << v[1] << ", " << v[2] << ") " << (k == 0 ? "nm" : "nm/ps") << ", which is not finite; "
+                    << "every sphere needs a finite position and velocity (check what set them, or the forces of the last step)";
+                throw OpenMMException(msg.str());
+            }
+        }
         spheres[s].radius = sphereRadii[s]/units.spacing();
         for (int d = 0; d < 3; d++) {
             spheres[s].centre[d] = positions[p][d]/units.spacing() - 0.5;
@@ -268,6 +335,7 @@ void CommonCalcLBFluidForceKernel::checkBox(ContextImpl& context) const {
 }
 
 double CommonCalcLBFluidForceKernel::execute(ContextImpl& context, bool includeForces, bool includeEnergy) {
+    lock_guard<recursive_mutex> guard(lock);
     // Report the hydrodynamic force of the last step; the fluid itself never advances here.
     if (!includeForces || !forcesReported || fluid->getNumSpheres() != (int) sphereParticles.size())
         return 0.0;
@@ -335,11 +403,13 @@ void CommonCalcLBFluidForceKernel::streamAndMoveSpheres(ContextImpl& context, co
 }
 
 void CommonCalcLBFluidForceKernel::setSpins(const vector<Vec3>& spins) {
+    lock_guard<recursive_mutex> guard(lock);
     for (size_t s = 0; s < sphereParticles.size(); s++)
         sphereSpins[s] = spins[sphereParticles[s]];
 }
 
 void CommonCalcLBFluidForceKernel::getVelocityField(ContextImpl& context, vector<Vec3>& velocities) {
+    lock_guard<recursive_mutex> guard(lock);
     synchronizeSpheres(context, false);
     velocities.resize(grid.numNodes());
     for (long long node = 0; node < grid.numNodes(); node++) {
@@ -353,6 +423,7 @@ void CommonCalcLBFluidForceKernel::getVelocityField(ContextImpl& context, vector
 }
 
 void CommonCalcLBFluidForceKernel::getDensityField(ContextImpl& context, vector<double>& densities) {
+    lock_guard<recursive_mutex> guard(lock);
     synchronizeSpheres(context, false);
     densities.resize(grid.numNodes());
     for (long long node = 0; node < grid.numNodes(); node++) {
@@ -364,6 +435,7 @@ void CommonCalcLBFluidForceKernel::getDensityField(ContextImpl& context, vector<
 }
 
 void CommonCalcLBFluidForceKernel::getSolidField(ContextImpl& context, vector<int>& owners) {
+    lock_guard<recursive_mutex> guard(lock);
     synchronizeSpheres(context, false);
     owners.resize(grid.numNodes());
     for (long long node = 0; node < grid.numNodes(); node++)
@@ -371,6 +443,7 @@ void CommonCalcLBFluidForceKernel::getSolidField(ContextImpl& context, vector<in
 }
 
 void CommonCalcLBFluidForceKernel::getSphereTorques(ContextImpl& context, vector<Vec3>& torques) {
+    lock_guard<recursive_mutex> guard(lock);
     torques.assign(sphereParticles.size(), Vec3());
     if (fluid->getNumSpheres() != (int) sphereParticles.size())
         return;
@@ -380,6 +453,7 @@ void CommonCalcLBFluidForceKernel::getSphereTorques(ContextImpl& context, vector
 }
 
 void CommonCalcLBFluidForceKernel::setVelocityField(ContextImpl& context, const vector<Vec3>& velocities) {
+    lock_guard<recursive_mutex> guard(lock);
     vector<double> u(3*velocities.size());
     for (size_t node = 0; node < velocities.size(); node++)
         for (int d = 0; d < 3; d++)
@@ -388,6 +462,7 @@ void CommonCalcLBFluidForceKernel::setVelocityField(ContextImpl& context, const 
 }
 
 void CommonCalcLBFluidForceKernel::getTotals(ContextImpl& context, double& mass, Vec3& momentum) {
+    lock_guard<recursive_mutex> guard(lock);
     synchronizeSpheres(context, false);
     double m, p[3];
     fluid->totals(m, p);
@@ -396,11 +471,13 @@ void CommonCalcLBFluidForceKernel::getTotals(ContextImpl& context, double& mass,
 }
 
 string CommonCalcLBFluidForceKernel::getKernelVariant(ContextImpl& context) {
+    lock_guard<recursive_mutex> guard(lock);
     synchronizeSpheres(context, false);
     return getPlatform().getName() + " platform: " + fluid->describe();
 }
 
 void CommonCalcLBFluidForceKernel::copyParametersToContext(ContextImpl& context, const LBFluidForce& force, double tau) {
+    lock_guard<recursive_mutex> guard(lock);
     int n[3];
     force.getGridSize(n[0], n[1], n[2]);
     if (n[0] != grid.n[0] || n[1] != grid.n[1] || n[2] != grid.n[2] || force.getSpacing() != units.spacing() ||
@@ -430,7 +507,10 @@ void CommonCalcLBFluidForceKernel::copyParametersToContext(ContextImpl& context,
 }
 
 void CommonCalcLBFluidForceKernel::createCheckpoint(ContextImpl& context, ostream& stream) {
-    writeSectionHeader(stream, "LBFluidForce", 2, getPlatform());
+    lock_guard<recursive_mutex> guard(lock);
+    writeSectionHeader(stream, "LBFluidForce", 3, getPlatform());
+    const long long spheres = sphereParticles.size();
+    stream.write((const char*) &spheres, sizeof(spheres));
     fluid->writeState(stream);
     stream.write((const char*) sphereSpins.data(), sizeof(Vec3)*sphereSpins.size());
     const long long size = target.size();
@@ -439,13 +519,26 @@ void CommonCalcLBFluidForceKernel::createCheckpoint(ContextImpl& context, ostrea
 }
 
 void CommonCalcLBFluidForceKernel::loadCheckpoint(ContextImpl& context, istream& stream) {
-    readSectionHeader(stream, "LBFluidForce", 2, getPlatform());
+    lock_guard<recursive_mutex> guard(lock);
+    readSectionHeader(stream, "LBFluidForce", 3, getPlatform());
+    long long spheres = 0;
+    readChecked(stream, &spheres, sizeof(spheres), "the fluid's number of spheres");
+    if (spheres != (long long) sphereParticles.size()) {
+        stringstream msg;
+        msg << "LBFluidForce: the checkpoint holds a fluid with " << spheres << " spheres, but this Context's has "
+            << sphereParticles.size() << "; load it into a Context made from the same System";
+        throw OpenMMException(msg.str());
+    }
     fluid->readState(stream);
-    stream.read((char*) sphereSpins.data(), sizeof(Vec3)*sphereSpins.size());
+    if (fluid->getNumSpheres() != 0 && fluid->getNumSpheres() != (int) sphereParticles.size())
+        throw OpenMMException("LBFluidForce: the checkpoint's spheres do not match this Context's; it is corrupt");
+    readChecked(stream, sphereSpins.data(), sizeof(Vec3)*sphereSpins.size(), "the spheres' spins");
     long long size = 0;
-    stream.read((char*) &size, sizeof(size));
+    readChecked(stream, &size, sizeof(size), "the spheres' pending move");
+    if (size != 0 && size != (long long) sphereParticles.size())
+        throw OpenMMException("LBFluidForce: the checkpoint's pending move of the spheres does not match this Context's spheres; it is corrupt");
     target.resize(size);
-    stream.read((char*) target.data(), sizeof(LBFluid::Sphere)*target.size());
+    readChecked(stream, target.data(), sizeof(LBFluid::Sphere)*target.size(), "the spheres' pending move");
 }
 
 // ---- the integrator --------------------------------------------------------------------------
@@ -458,8 +551,14 @@ void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const Syst
     particleFibre.assign(numParticles, -1);
     angularVelocities.assign(numParticles, Vec3());
     tolerance = integrator.getConstraintTolerance();
-    for (int i = 0; i < numParticles; i++)
+    for (int i = 0; i < numParticles; i++) {
         masses[i] = system.getParticleMass(i);
+        if (!(masses[i] >= 0) || !isfinite(masses[i])) {
+            stringstream msg;
+            msg << "FibreIntegrator: particle " << i << " has mass " << masses[i] << " amu; a mass must be finite and 0 (fixed) or more";
+            throw OpenMMException(msg.str());
+        }
+    }
     fluid = NULL;
     if (fluidForce != NULL) {
         for (ForceImpl* impl : context.getForceImpls()) {
@@ -476,8 +575,20 @@ void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const Syst
             double radius;
             fluidForce->getSphereParameters(s, particle, radius);
             radii[particle] = radius;
+            // a free sphere far lighter than the fluid it displaces has a meaningless (or infinite) inverse mass
+            const double displaced = fluidForce->getDensity()*4.0/3.0*M_PI*radius*radius*radius, lightest = 1e-6*displaced;
+            if (masses[particle] != 0.0 && masses[particle] < lightest) {
+                stringstream msg;
+                msg << "FibreIntegrator: sphere " << s << " (particle " << particle << ", radius " << radius << " nm) has mass "
+                    << masses[particle] << " amu, less than 1e-6 of the " << displaced << " amu of fluid it displaces; give it a mass "
+                    << "of at least " << lightest << " amu (or 0 for a fixed sphere)";
+                throw OpenMMException(msg.str());
+            }
         }
     }
+    vector<char> coupled(numParticles, 0);
+    for (int i = 0; i < numParticles; i++)
+        coupled[i] = (radii[i] != 0.0);
     this->fluidForce = fluidForce;
     fibres.clear();
     for (int f = 0; f < integrator.getNumFibres(); f++) {
@@ -517,6 +628,13 @@ void CommonIntegrateFibreStepKernel::initialize(ContextImpl& context, const Syst
             }
             fibre.radii.push_back(radii[p]);
             particleFibre[p] = f;
+            if (fluid != NULL && coupled[p] != coupled[fibre.particles[0]]) {
+                stringstream msg;
+                msg << "FibreIntegrator: fibre " << f << " has particle " << fibre.particles[0] << (coupled[fibre.particles[0]] ? "" : " not")
+                    << " in the LBFluidForce but particle " << p << (coupled[p] ? "" : " not") << "; a fibre's spheres must all be "
+                    << "coupled to the fluid (LBFluidForce.addSphere) or all dry";
+                throw OpenMMException(msg.str());
+            }
         }
         fibres.push_back(fibre);
     }
@@ -808,6 +926,11 @@ void CommonIntegrateFibreStepKernel::updateFibre(int index, double h, const vect
 }
 
 void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIntegrator& integrator) {
+    // the whole step holds both locks (always in this order), so queries from other threads wait for it
+    lock_guard<recursive_mutex> guard(lock);
+    unique_lock<recursive_mutex> fluidGuard;
+    if (fluid != NULL)
+        fluidGuard = unique_lock<recursive_mutex>(fluid->getLock());
     const double dt = integrator.getStepSize();
     if (fluid != NULL && dt != fluid->getStepSize()) {
         stringstream msg;
@@ -912,13 +1035,51 @@ void CommonIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreIn
         if (!sub || fibres[f].rigid)
             updateFibre(f, dt, bodies, start, positions, velocities, 1.0, surfaceVelocities, surfaceSpins, true);
     });
-    if (fluid != NULL)
+    if (fluid != NULL) {
+        checkWalls(positions, velocities, start, bodies);
         fluid->streamAndMoveSpheres(context, surfaceVelocities, surfaceSpins);
+    }
     data.time += dt;
     data.stepCount++;
 }
 
+void CommonIntegrateFibreStepKernel::checkWalls(const vector<Vec3>& positions, const vector<Vec3>& velocities, const vector<Vec3>& systemForces,
+                                                const vector<BodyTerms>& bodies) const {
+    const LBGrid& grid = fluid->getGrid();
+    const char* axes = "xyz";
+    for (int d = 0; d < 3; d++) {
+        if (!grid.walls[d])
+            continue;
+        const double L = grid.n[d]*fluid->getSpacing();
+        for (size_t i = 0; i < positions.size(); i++) {
+            if (masses[i] == 0.0 || radii[i] == 0.0)
+                continue;
+            const double x = positions[i][d], a = radii[i];
+            if (x - a >= 0 && x + a <= L)
+                continue;
+            const bool low = (x - a < 0);
+            // the fluid's force at the new twist: W - drag xi
+            Vec3 fluidForce(bodies[i].wrench[0], bodies[i].wrench[1], bodies[i].wrench[2]);
+            for (int e = 0; e < 3; e++)
+                for (int k = 0; k < 3; k++)
+                    fluidForce[e] -= bodies[i].drag.m[e][k]*velocities[i][k] + bodies[i].drag.m[e][3+k]*angularVelocities[i][k];
+            stringstream msg;
+            msg << "FibreIntegrator: the sphere of particle " << i;
+            if (particleFibre[i] >= 0)
+                msg << " (fibre " << particleFibre[i] << ")";
+            msg << " reached the no-slip wall at " << axes[d] << " = " << (low ? 0.0 : L) << " nm: after this step its centre is at "
+                << axes[d] << " = " << x << " nm, its surface " << (low ? -(x - a) : x + a - L) << " nm beyond the wall (radius " << a
+                << " nm). The forces on it this step: " << systemForces[i][d] << " kJ/mol/nm along " << axes[d]
+                << " from the System's forces (" << systemForces[i][0] << ", " << systemForces[i][1] << ", " << systemForces[i][2]
+                << "), " << fluidForce[d] << " from the fluid. A wall repulsion must be stronger than what pushes the sphere: "
+                << "lower that force, or raise the repulsion's strength";
+            throw OpenMMException(msg.str());
+        }
+    }
+}
+
 double CommonIntegrateFibreStepKernel::computeKineticEnergy(ContextImpl& context, const FibreIntegrator& integrator) {
+    lock_guard<recursive_mutex> guard(lock);
     // Translation at the full step, v(t) = v(t-dt/2) + (dt/2) F(t)/m (exact for free particles),
     // plus the spin energy (1/2) I omega^2 of every sphere at the half step.
     ReferencePlatform::PlatformData& data = platformData(context);
@@ -935,10 +1096,12 @@ double CommonIntegrateFibreStepKernel::computeKineticEnergy(ContextImpl& context
 }
 
 void CommonIntegrateFibreStepKernel::getAngularVelocities(ContextImpl& context, vector<Vec3>& result) {
+    lock_guard<recursive_mutex> guard(lock);
     result = angularVelocities;
 }
 
 void CommonIntegrateFibreStepKernel::setAngularVelocities(ContextImpl& context, const vector<Vec3>& values) {
+    lock_guard<recursive_mutex> guard(lock);
     for (size_t i = 0; i < values.size(); i++)
         angularVelocities[i] = (masses[i] == 0.0 || radii[i] == 0.0 ? Vec3() : values[i]);
     if (fluid != NULL)
@@ -946,6 +1109,7 @@ void CommonIntegrateFibreStepKernel::setAngularVelocities(ContextImpl& context, 
 }
 
 void CommonIntegrateFibreStepKernel::stateChanged(ContextImpl& context) {
+    lock_guard<recursive_mutex> guard(lock);
     for (Fibre& fibre : fibres) {
         fibre.angularMomentumKnown = false;
         fibre.lastSpins.clear();
@@ -955,11 +1119,21 @@ void CommonIntegrateFibreStepKernel::stateChanged(ContextImpl& context) {
 }
 
 void CommonIntegrateFibreStepKernel::getFibreTwists(ContextImpl& context, int fibre, vector<double>& twists) {
+    lock_guard<recursive_mutex> guard(lock);
     twists = fibres[fibre].twist;
 }
 
-void CommonIntegrateFibreStepKernel::createCheckpoint(ContextImpl& context, ostream& stream) {
-    writeSectionHeader(stream, "FibreIntegrator", 2, getPlatform());
+void CommonIntegrateFibreStepKernel::createCheckpoint(ContextImpl& context, ostream& out) {
+    lock_guard<recursive_mutex> guard(lock);
+    stringstream stream;
+    writeSectionHeader(stream, "FibreIntegrator", 3, getPlatform());
+    // the layout it needs: particles, fibres and their sizes, whether there is a fluid
+    const int layout[3] = {(int) angularVelocities.size(), (int) fibres.size(), fluid != NULL};
+    stream.write((const char*) layout, sizeof(layout));
+    for (const Fibre& fibre : fibres) {
+        const int size = fibre.particles.size();
+        stream.write((const char*) &size, sizeof(size));
+    }
     stream.write((const char*) angularVelocities.data(), sizeof(Vec3)*angularVelocities.size());
     for (const Fibre& fibre : fibres) {
         stream.write((const char*) fibre.twist.data(), sizeof(double)*fibre.twist.size());
@@ -968,15 +1142,44 @@ void CommonIntegrateFibreStepKernel::createCheckpoint(ContextImpl& context, ostr
     }
     if (fluid != NULL)
         fluid->createCheckpoint(context, stream);
+    writeFramed(out, stream.str());
 }
 
-void CommonIntegrateFibreStepKernel::loadCheckpoint(ContextImpl& context, istream& stream) {
-    readSectionHeader(stream, "FibreIntegrator", 2, getPlatform());
-    stream.read((char*) angularVelocities.data(), sizeof(Vec3)*angularVelocities.size());
+void CommonIntegrateFibreStepKernel::loadCheckpoint(ContextImpl& context, istream& in) {
+    lock_guard<recursive_mutex> guard(lock);
+    istringstream stream(readFramed(in));
+    readSectionHeader(stream, "FibreIntegrator", 3, getPlatform());
+    int layout[3];
+    readChecked(stream, layout, sizeof(layout), "the integrator's layout");
+    vector<int> sizes(max(0, min(layout[1], 1 << 24)));
+    readChecked(stream, sizes.data(), sizeof(int)*sizes.size(), "the fibres' sizes");
+    vector<int> here;
+    for (const Fibre& fibre : fibres)
+        here.push_back(fibre.particles.size());
+    if (layout[2] != (fluid != NULL)) {
+        stringstream msg;
+        msg << "FibreIntegrator: the checkpoint was written by a Context " << (layout[2] ? "with" : "without") << " an LBFluidForce, "
+            << "but this Context has " << (fluid != NULL ? "one" : "none") << "; load it into a Context made from the same System";
+        throw OpenMMException(msg.str());
+    }
+    if (layout[0] != (int) angularVelocities.size() || layout[1] != (int) fibres.size() || sizes != here) {
+        const auto describe = [](const vector<int>& v) {
+            stringstream text;
+            for (size_t i = 0; i < v.size(); i++)
+                text << (i > 0 ? " + " : "") << v[i];
+            return v.empty() ? string("none") : text.str();
+        };
+        stringstream msg;
+        msg << "FibreIntegrator: the checkpoint holds " << layout[0] << " particles and fibres of " << describe(sizes)
+            << " spheres, but this Context has " << angularVelocities.size() << " particles and fibres of " << describe(here)
+            << " spheres; load it into a Context made from the same System";
+        throw OpenMMException(msg.str());
+    }
+    readChecked(stream, angularVelocities.data(), sizeof(Vec3)*angularVelocities.size(), "the angular velocities");
     for (Fibre& fibre : fibres) {
-        stream.read((char*) fibre.twist.data(), sizeof(double)*fibre.twist.size());
-        stream.read((char*) &fibre.angularMomentum, sizeof(Vec3));
-        stream.read((char*) &fibre.angularMomentumKnown, sizeof(bool));
+        readChecked(stream, fibre.twist.data(), sizeof(double)*fibre.twist.size(), "a fibre's twists");
+        readChecked(stream, &fibre.angularMomentum, sizeof(Vec3), "a fibre's angular momentum");
+        readChecked(stream, &fibre.angularMomentumKnown, sizeof(bool), "a fibre's angular momentum");
     }
     if (fluid != NULL) {
         fluid->loadCheckpoint(context, stream);

@@ -16,6 +16,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 namespace OpenMMLB {
@@ -64,6 +65,10 @@ public:
     double getSpacing() const {
         return units.spacing();
     }
+    /** The grid and which axes have walls. */
+    const LBGrid& getGrid() const {
+        return grid;
+    }
     /** The particle of each sphere, in the order of the LBFluidForce. */
     const std::vector<int>& getSphereParticles() const {
         return sphereParticles;
@@ -79,6 +84,10 @@ public:
                               const std::vector<OpenMM::Vec3>& spins);
     /** The spins of the spheres, indexed by particle (the integrator owns them; queries show them). */
     void setSpins(const std::vector<OpenMM::Vec3>& spins);
+    /** Held by every query and by the integrator's whole step: a query from another thread waits for the step. */
+    std::recursive_mutex& getLock() {
+        return lock;
+    }
 protected:
     /**
      * The platform's fluid: the sweep is the only part of the fluid that differs between platforms.
@@ -116,6 +125,7 @@ private:
     void checkBox(OpenMM::ContextImpl& context) const;
     /** Where the last step moved the spheres to, with their velocities; the next step's collide() moves the map there. */
     std::vector<LBFluid::Sphere> target;
+    std::recursive_mutex lock;
 };
 
 class CommonIntegrateFibreStepKernel : public IntegrateFibreStepKernel {
@@ -190,6 +200,13 @@ private:
     void updateFibre(int index, double h, const std::vector<BodyTerms>& bodies, const std::vector<OpenMM::Vec3>& forces,
                      std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, double weight,
                      std::vector<OpenMM::Vec3>& surfaceVelocities, std::vector<OpenMM::Vec3>& surfaceSpins, bool firstSubstep);
+    /**
+     * Stop the step if a free sphere reached a wall (its surface beyond it), naming the sphere, the wall and
+     * the forces of this step on it: the System's (systemForces) and the fluid's explicit part (bodies).
+     */
+    void checkWalls(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities,
+                    const std::vector<OpenMM::Vec3>& systemForces,
+                    const std::vector<BodyTerms>& bodies) const;
     /** The error for a fibre whose internal motion ran away, naming its stiffness and omega h. */
     std::string unstableFibreMessage(int index, double h, const std::string& what) const;
     std::vector<double> masses, radii;   // radius 0: not a sphere
@@ -203,6 +220,7 @@ private:
     int substeps = 1;                    // per LB step, the largest of the flexible fibres'
     std::map<int, std::pair<bool, std::vector<OpenMM::ForceImpl*> > > direct; // see directForces
     std::vector<OpenMM::Vec3> firstForces, heldForces, meanForces; // with substeps: the forces at x(t) (all, held groups), their mean
+    std::recursive_mutex lock;            // held by the step and by every query (see the fluid's)
 };
 
 } // namespace OpenMMLB
