@@ -53,6 +53,7 @@ UNITS(OpenMMLB::LBFluidForce::setViscosity, viscosity = _units.strip(viscosity, 
 UNITS(OpenMMLB::LBFluidForce::setDensity, density = _units.strip(density, _units.DENSITY, "LBFluidForce.setDensity: density"))
 UNITS(OpenMMLB::LBFluidForce::setWalls, lowVelocity = _units.strip(lowVelocity, _units.VELOCITY, "LBFluidForce.setWalls: lowVelocity"); highVelocity = _units.strip(highVelocity, _units.VELOCITY, "LBFluidForce.setWalls: highVelocity"))
 UNITS(OpenMMLB::LBFluidForce::setBodyAcceleration, acceleration = _units.strip(acceleration, _units.ACCELERATION, "LBFluidForce.setBodyAcceleration: acceleration"))
+UNITS(OpenMMLB::LBFluidForce::getRelaxationTime, stepSize = _units.strip(stepSize, _units.PICOSECOND, "LBFluidForce.getRelaxationTime: stepSize"))
 UNITS(OpenMMLB::LBFluidForce::addSphere, radius = _units.strip(radius, _units.NANOMETER, "LBFluidForce.addSphere: radius"))
 UNITS(OpenMMLB::FibreIntegrator::FibreIntegrator, stepSize = _units.strip(stepSize, _units.PICOSECOND, "FibreIntegrator: stepSize"))
 UNITS(OpenMMLB::FibreIntegrator::addFibre, args = args[:1] + tuple(_units.strip(r, _units.NANOMETER, "FibreIntegrator.addFibre: radii") for r in args[1:]))
@@ -122,6 +123,7 @@ public:
     double getSpacing() const;
     double getViscosity() const;
     void setViscosity(double viscosity);
+    double getRelaxationTime(double stepSize) const;
     double getDensity() const;
     void setDensity(double density);
     EquilibriumType getEquilibrium() const;

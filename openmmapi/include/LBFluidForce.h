@@ -79,6 +79,13 @@ public:
      * @param viscosity  the kinematic viscosity, measured in nm^2/ps (positive)
      */
     void setViscosity(double viscosity);
+    /**
+     * Get the relaxation time tau = 1/2 + 3 nu dt/dx^2 (eq. 12) the fluid would have with an LB step
+     * dt (the FibreIntegrator's step size); an error if it is below the smallest allowed, 0.51.
+     *
+     * @param stepSize  the LB step dt, measured in ps
+     */
+    double getRelaxationTime(double stepSize) const;
     /** Get the fluid density, measured in amu/nm^3. */
     double getDensity() const;
     /**

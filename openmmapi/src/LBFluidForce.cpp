@@ -61,6 +61,15 @@ double LBFluidForce::getSpacing() const {
     return spacing;
 }
 
+double LBFluidForce::getRelaxationTime(double stepSize) const {
+    if (!(stepSize > 0)) {
+        stringstream msg;
+        msg << "LBFluidForce.getRelaxationTime: stepSize = " << stepSize << " ps is not allowed: it must be positive";
+        throw OpenMMException(msg.str());
+    }
+    return LBFluidForceImpl::computeTau(*this, stepSize);
+}
+
 double LBFluidForce::getViscosity() const {
     return viscosity;
 }

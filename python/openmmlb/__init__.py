@@ -7,6 +7,7 @@ Reference and CPU platforms can run :class:`LBFluidForce` with :class:`FibreInte
 import os as _os
 
 import openmm as _openmm  # registers OpenMM's platforms first
+import openmm.app  # noqa: F401 (Simulation, patched below)
 
 from . import analysis, scenes, units
 from . import core as _core
@@ -64,16 +65,73 @@ def check_threads_property(value):
 _context_init = _openmm.Context.__init__
 
 
+def _fluids(system):
+    return [LBFluidForce.cast(f) for f in system.getForces() if LBFluidForce.isinstance(f)]
+
+
 def _checked_context_init(self, *args, **kwargs):
     values = list(args) + list(kwargs.values())
-    if any(isinstance(a, FibreIntegrator) for a in values):
-        platform = next((a for a in values if isinstance(a, _openmm.Platform)), None)
+    system = next((a for a in values if isinstance(a, _openmm.System)), None)
+    fluids = _fluids(system) if system is not None else []
+    platform = next((a for a in values if isinstance(a, _openmm.Platform)), None)
+    if any(isinstance(a, FibreIntegrator) for a in values) or fluids:
+        if platform is not None and platform.getName() not in ("Reference", "CPU"):
+            raise _openmm.OpenMMException(
+                "LBFluidForce: openmm-lb has kernels for the Reference and CPU platforms only, not %s; create the Context "
+                "with openmm.Platform.getPlatformByName('CPU')" % platform.getName())
         properties = next((a for a in values if isinstance(a, dict)), None)
         if platform is not None and platform.getName() == "CPU" and properties:
             for key in ("Threads", "CpuThreads"):
                 if key in properties:
                     check_threads_property(properties[key])
+    if fluids and system.getNumParticles() == 0:
+        raise ValueError("LBFluidForce: the System holds the fluid but no particle, and OpenMM needs at least one; add a "
+                         "massless particle (system.addParticle(0)), which neither moves nor couples to the fluid")
     _context_init(self, *args, **kwargs)
+    integrator = next((a for a in values if isinstance(a, FibreIntegrator)), None)
+    for fluid in fluids:
+        _warn_outside_stable_region(fluid, integrator)
+
+
+def _warn_outside_stable_region(fluid, integrator):
+    """A warning (not an error) for a scene in the stability map's "wrong" region: the quadratic
+    equilibrium at a grid Reynolds number U dx/nu above 3 (README, stability map)."""
+    if fluid.getEquilibrium() != LBFluidForce.Quadratic:
+        return
+    speed = 0.0
+    for axis in range(3):
+        if fluid.hasWalls(axis):
+            low, high = fluid.getWallVelocities(axis)
+            speed = max(speed, max(abs(v) for v in tuple(low) + tuple(high)))
+    reynolds = speed * fluid.getSpacing() / fluid.getViscosity()
+    if reynolds > 3:
+        import warnings
+        tau = fluid.getRelaxationTime(integrator.getStepSize()) if integrator is not None else float("nan")
+        warnings.warn("LBFluidForce: the walls move at a grid Reynolds number U dx/nu = %.3g (tau = %.3g) with the quadratic "
+                      "equilibrium; the stability map found spurious steady flows above about 3: raise tau (the viscosity) "
+                      "or refine the lattice" % (reynolds, tau), RuntimeWarning, stacklevel=3)
 
 
 _openmm.Context.__init__ = _checked_context_init
+
+
+# OpenMM's XML State (Simulation.saveState/loadState) holds positions, velocities and parameters, not
+# the fluid's populations nor the spheres' spins: a run restored from it would silently go on with
+# another fluid. Refuse, and point to checkpoints, which carry everything.
+def _refuse_xml_state(name):
+    original = getattr(_openmm.app.Simulation, name)
+
+    def refusing(self, *args, **kwargs):
+        if _fluids(self.system):
+            raise _openmm.OpenMMException(
+                "LBFluidForce: Simulation.%s uses OpenMM's XML State, which does not hold the fluid or the spheres' spins; "
+                "use simulation.saveCheckpoint() and loadCheckpoint() (or context.createCheckpoint()/loadCheckpoint()), "
+                "which carry them" % name)
+        return original(self, *args, **kwargs)
+
+    refusing.__doc__ = original.__doc__
+    setattr(_openmm.app.Simulation, name, refusing)
+
+
+for _name in ("saveState", "loadState"):
+    _refuse_xml_state(_name)

@@ -26,18 +26,33 @@ class FibreReporter:
     angle over the bond length) and the total twist (rad, the sum of its bonds' twists).
 
     fibres: a FibreBuilder (its fibres) or a list of openmmlb.Fibre.
+    append: continue an existing file after a restart from a checkpoint (keeps its rows and goes on
+    unwrapping each fibre's angle from its last row) instead of starting it anew.
     """
 
     COLUMNS = ("time_ps", "fibre", "angle_deg", "end_to_end_ratio", "max_joint_angle_deg", "max_curvature_per_nm",
                "twist_rad")
 
-    def __init__(self, file, reportInterval, fibres):
-        self._interval = int(reportInterval)
+    def __init__(self, file, reportInterval, fibres, append=False):
+        self._interval = _interval("FibreReporter", reportInterval)
         self._fibres = list(fibres.fibres if hasattr(fibres, "fibres") else fibres)
         self._own = isinstance(file, str)
-        self._out = open(file, "w") if self._own else file
-        self._out.write(",".join(self.COLUMNS) + "\n")
         self._angles = {}
+        if append and not self._own:
+            raise ValueError("FibreReporter: append=True needs a file name, not an open file")
+        if append and os.path.exists(file) and os.path.getsize(file) > 0:
+            with open(file) as f:
+                header = f.readline().strip()
+                if header != ",".join(self.COLUMNS):
+                    raise ValueError("FibreReporter: cannot append to %s: its header %r is not a FibreReporter's" % (file, header))
+                for line in f:  # the last unwrapped angle of each fibre
+                    fields = line.split(",")
+                    if len(fields) == len(self.COLUMNS):
+                        self._angles[int(fields[1])] = np.radians(float(fields[2]))
+            self._out = open(file, "a")
+        else:
+            self._out = open(file, "w") if self._own else file
+            self._out.write(",".join(self.COLUMNS) + "\n")
 
     def describeNextReport(self, simulation):
         steps = self._interval - simulation.currentStep % self._interval
@@ -73,6 +88,13 @@ class FibreReporter:
     def __del__(self):
         if getattr(self, "_own", False):
             self._out.close()
+
+
+def _interval(reporter, value):
+    """The report interval as a positive int; a ValueError names any other value."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError("%s: reportInterval = %r is not allowed: it must be a whole number of steps, 1 or more" % (reporter, value))
+    return int(value)
 
 
 def write_vti(path, fluid, context, extra=None):
@@ -130,13 +152,19 @@ def read_vti(path):
 class FlowFieldReporter:
     """Writes the flow every reportInterval steps as VTK image data, prefix_000123.vti (the step
     number), with the velocity, density and solid owner of every node, and a ParaView collection
-    prefix.pvd that lists them with their times."""
+    prefix.pvd that lists them with their times. append: after a restart from a checkpoint, keep the
+    entries already in prefix.pvd (those of later steps than the restart are replaced as they are
+    written again) instead of starting the collection anew."""
 
-    def __init__(self, prefix, reportInterval, fluid):
+    def __init__(self, prefix, reportInterval, fluid, append=False):
         self._prefix = prefix
-        self._interval = int(reportInterval)
+        self._interval = _interval("FlowFieldReporter", reportInterval)
         self._fluid = LBFluidForce.cast(fluid) if not isinstance(fluid, LBFluidForce) else fluid
         self._entries = []
+        if append and os.path.exists(prefix + ".pvd"):
+            import xml.etree.ElementTree as ET
+            for dataset in ET.parse(prefix + ".pvd").getroot().iter("DataSet"):
+                self._entries.append((float(dataset.get("timestep")), dataset.get("file")))
         directory = os.path.dirname(prefix)
         if directory:
             os.makedirs(directory, exist_ok=True)
@@ -148,7 +176,9 @@ class FlowFieldReporter:
     def report(self, simulation, state):
         path = "%s_%06d.vti" % (self._prefix, simulation.currentStep)
         write_vti(path, self._fluid, simulation.context)
-        self._entries.append((state.getTime().value_in_unit(unit.picosecond), os.path.basename(path)))
+        time = state.getTime().value_in_unit(unit.picosecond)
+        # a restart writes steps again: their entries (and any later ones) give way to the new ones
+        self._entries = [e for e in self._entries if e[0] < time] + [(time, os.path.basename(path))]
         with open(self._prefix + ".pvd", "w") as f:
             f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n')
             for time, name in self._entries:

@@ -328,3 +328,162 @@ def test_single_precision_keeps_the_momentum_of_fluid_and_a_moving_sphere(platfo
     integrator.step(1000)
     # the issue's bound, 1e-6 of it per 1e4 steps, for 1000 steps
     assert np.linalg.norm(total() - p0) <= 1e-7 * np.linalg.norm(p0)
+
+
+# ---- messages, reporters, packaging -------------------------------------------------------------
+
+def two_spheres(platform, walls=None):
+    system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0, wall_speed=walls)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.add_sphere((5, 8, 8), 4.0, 1.0)
+    builder.add_sphere((11, 8, 8), 4.0, 1.0)
+    context = mm.Context(system, integrator, platform)
+    context._keep = (system, builder)
+    return context, integrator, builder
+
+
+def test_a_query_or_step_before_set_positions_says_so(platform):
+    context, integrator, builder = two_spheres(platform)
+    fluid = openmmlb.LBFluidForce.cast(context.getSystem().getForce(0))
+    for query in (fluid.getSolidField, fluid.getVelocityField):  # these build the solid map
+        with pytest.raises(mm.OpenMMException, match=r"LBFluidForce: every particle is at \(0, 0, 0\): the positions were not "
+                                                     r"set; call context.setPositions\(\)"):
+            query(context)
+    with pytest.raises(mm.OpenMMException, match=r"Particle positions have not been set"):  # OpenMM's own check
+        integrator.step(1)
+    context.setPositions(builder.get_positions())
+    integrator.step(1)  # and then it runs
+    assert (fluid.getSolidField(context) >= 0).sum() > 0
+
+
+def test_a_fluid_only_system_needs_a_particle_and_says_so(platform):
+    system, fluid, integrator = openmmlb.fluid_box((8, 8, 8), tau=1.0)
+    with pytest.raises(ValueError, match=r"LBFluidForce: the System holds the fluid but no particle.*system.addParticle\(0\)"):
+        mm.Context(system, integrator, platform)
+    system.addParticle(0.0)
+    mm.Context(system, integrator, platform)
+
+
+def test_platforms_without_kernels_are_named():
+    others = [mm.Platform.getPlatform(i) for i in range(mm.Platform.getNumPlatforms())
+              if mm.Platform.getPlatform(i).getName() not in ("Reference", "CPU")]
+    if not others:
+        pytest.skip("OpenMM has no platform here beyond Reference and CPU")
+    system, fluid, integrator = openmmlb.fluid_box((8, 8, 8), tau=1.0)
+    system.addParticle(0.0)
+    with pytest.raises(mm.OpenMMException, match=r"openmm-lb has kernels for the Reference and CPU platforms only, not %s"
+                       % others[0].getName()):
+        mm.Context(system, integrator, others[0])
+
+
+def test_relaxation_time_is_eq_12():
+    fluid = openmmlb.LBFluidForce(8, 8, 8, 2.0)
+    fluid.setViscosity(0.3)
+    # tau = 1/2 + 3 nu dt/dx^2
+    assert fluid.getRelaxationTime(0.5) == pytest.approx(0.5 + 3 * 0.3 * 0.5 / 4, rel=1e-15)
+    assert fluid.getRelaxationTime(500 * unit.femtosecond) == pytest.approx(0.5 + 3 * 0.3 * 0.5 / 4, rel=1e-15)
+    with pytest.raises(mm.OpenMMException, match=r"tau = 1/2 \+ 3 nu dt/dx\^2 = 0.5001.*at least 0.51"):
+        fluid.getRelaxationTime(1e-4 * 4 / (3 * 0.3))  # tau = 0.5001
+    with pytest.raises(mm.OpenMMException, match=r"getRelaxationTime: stepSize = -1 ps is not allowed"):
+        fluid.getRelaxationTime(-1.0)
+
+
+def test_a_scene_in_the_stability_maps_wrong_region_warns(platform, recwarn):
+    # Quadratic equilibrium, walls at 0.1 dx/dt, tau = 0.52: U dx/nu = 0.1/(0.02/3) = 15 > 3 (the map's
+    # spurious steady flows); at tau = 1 and 0.05 it is 0.3: no warning.
+    for tau, speed, warns in ((0.52, 0.1, True), (1.0, 0.05, False)):
+        system, fluid, integrator = openmmlb.fluid_box((8, 8, 8), tau=tau, wall_speed=speed)
+        system.addParticle(0.0)
+        recwarn.clear()
+        mm.Context(system, integrator, platform)
+        messages = [str(w.message) for w in recwarn if issubclass(w.category, RuntimeWarning)]
+        assert bool(messages) == warns, messages
+        if warns:
+            assert "grid Reynolds number U dx/nu = 15" in messages[0] and "tau = 0.52" in messages[0]
+
+
+def test_xml_state_is_refused_for_a_fluid(platform, tmp_path):
+    from openmm import app
+    context, integrator, builder = two_spheres(platform)
+    simulation = app.Simulation(builder.topology, context.getSystem(), openmmlb.FibreIntegrator(1.0), platform)
+    simulation.context.setPositions(builder.get_positions())
+    for call in (lambda: simulation.saveState(str(tmp_path / "s.xml")), lambda: simulation.loadState(str(tmp_path / "s.xml"))):
+        with pytest.raises(mm.OpenMMException, match=r"LBFluidForce: Simulation.(save|load)State uses OpenMM's XML State.*saveCheckpoint"):
+            call()
+    simulation.saveCheckpoint(str(tmp_path / "s.chk"))  # what to use instead
+    simulation.loadCheckpoint(str(tmp_path / "s.chk"))
+
+
+@pytest.mark.parametrize("interval", [0, -5, 2.5, "10"])
+def test_reporter_intervals_are_checked(tmp_path, interval):
+    fluid = openmmlb.LBFluidForce(4, 4, 4, 1.0)
+    for make in (lambda: openmmlb.FibreReporter(str(tmp_path / "f.csv"), interval, []),
+                 lambda: openmmlb.FlowFieldReporter(str(tmp_path / "flow"), interval, fluid)):
+        with pytest.raises(ValueError, match=r"reportInterval = %s is not allowed: it must be a whole number of steps, 1 or more"
+                           % repr(interval).replace(".", r"\.")):
+            make()
+
+
+def sheared_fibre_simulation(platform, angle_deg):
+    from openmm import app
+    system, fluid, integrator = openmmlb.fluid_box((16, 24, 16), tau=1.0, wall_speed=0.01)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    axis = (np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg)), 0.0)
+    builder.add_fibre(3, 3.0, np.array([8, 12, 8]) - 3.0 * np.array(axis), axis, 1.0, 37.5)
+    simulation = app.Simulation(builder.topology, system, integrator, platform)
+    simulation.context.setPositions(builder.get_positions())
+    return simulation, builder, fluid
+
+
+def test_reporters_append_across_a_restart(platform, tmp_path):
+    csv, prefix = str(tmp_path / "fibres.csv"), str(tmp_path / "flow")
+    # A fibre at -170 degrees whose history (another run's rows) had unwrapped its angle to 190.
+    simulation, builder, fluid = sheared_fibre_simulation(platform, -170.0)
+    with open(csv, "w") as f:
+        f.write(",".join(openmmlb.FibreReporter.COLUMNS) + "\n0,0,190.0,1.0,0,0,0\n")
+    reporter = openmmlb.FibreReporter(csv, 5, builder, append=True)
+    simulation.reporters.append(reporter)
+    simulation.reporters.append(openmmlb.FlowFieldReporter(prefix, 5, fluid))
+    simulation.step(10)
+    checkpoint = simulation.context.createCheckpoint()
+    simulation.step(10)
+    simulation.reporters.clear()
+    with open(csv) as f:
+        lines = f.read().splitlines()
+    assert lines[0] == ",".join(openmmlb.FibreReporter.COLUMNS) and lines[1].startswith("0,0,190.0")  # kept
+    angles = [float(line.split(",")[2]) for line in lines[1:]]
+    assert len(angles) == 5 and max(abs(a - 190) for a in angles) < 5  # continued from 190, not -170
+    # Restart from the checkpoint at step 10: the .pvd keeps steps 5 and 10 and the new 15 and 20.
+    simulation.context.loadCheckpoint(checkpoint)
+    simulation.currentStep = 10
+    simulation.reporters.append(openmmlb.FlowFieldReporter(prefix, 5, fluid, append=True))
+    simulation.step(10)
+    import xml.etree.ElementTree as ET
+    files = [d.get("file") for d in ET.parse(prefix + ".pvd").getroot().iter("DataSet")]
+    assert files == ["flow_000005.vti", "flow_000010.vti", "flow_000015.vti", "flow_000020.vti"]
+
+
+def test_the_package_depends_on_what_it_imports():
+    # Every third-party module imported anywhere in python/openmmlb is a dependency of the package
+    # (pip install . alone runs the cases and the analysis).
+    import ast
+    import re
+    import sys
+    root = os.path.join(os.path.dirname(__file__), "..", "..")
+    package = os.path.join(root, "python", "openmmlb")
+    imported = set()
+    for folder, _, files in os.walk(package):
+        for name in files:
+            if name.endswith(".py"):
+                with open(os.path.join(folder, name)) as f:
+                    for node in ast.walk(ast.parse(f.read())):
+                        if isinstance(node, ast.Import):
+                            imported.update(a.name.split(".")[0] for a in node.names)
+                        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                            imported.add(node.module.split(".")[0])
+    third_party = {m for m in imported if m not in sys.stdlib_module_names and m != "openmmlb"}
+    with open(os.path.join(root, "pyproject.toml")) as f:
+        declared = re.search(r"^dependencies = \[(.*?)\]", f.read(), re.M | re.S).group(1)
+    names = {re.split(r"[<>=!~ ]", d.strip().strip('"'))[0] for d in declared.split(",") if d.strip()}
+    assert third_party <= names, third_party - names
+    assert {"matplotlib", "scipy"} <= third_party  # the check sees the imports it is about
