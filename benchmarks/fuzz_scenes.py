@@ -12,6 +12,10 @@ one of
              its class name, or an instability ("went unstable", a sphere moving more than a node
              in a step) in a scene inside the limits the stability map documents as stable.
 Parameters are drawn wide on purpose, past the allowed ranges, so that refusals are exercised too.
+Four seeds in ten add a fault, a tenth each (drawn from a stream of their own, so the scene stays the same): a
+NaN or infinite sphere position, a push of 1.5-3 times the repulsion's strength K, a checkpoint cut
+short (5-99%) and loaded, or a bad Threads property; each must be refused with its class named (the
+push may also run: a wall stops it by name, a periodic box lets it go).
 The fluid starts on a smooth random flow (a few Fourier modes, up to 0.03 dx/dt), and every free
 body with a random rigid motion (up to 0.02 dx/dt and 0.005 rad/dt), so that the momentum check
 has momentum to keep.
@@ -157,6 +161,40 @@ def momentum(fluid, context, system):
     return p, scale
 
 
+FAULTS = ("none", "non-finite position", "force beyond the repulsion", "truncated checkpoint", "threads")
+
+
+def fault_of(seed):
+    """The fault a seed adds to its scene (its own random stream, so the scenes stay those of the seed)."""
+    return str(np.random.default_rng([seed, 17]).choice(FAULTS, p=[0.6, 0.1, 0.1, 0.1, 0.1]))
+
+
+def add_fault(fault, seed, system, positions, platform_name):
+    """Apply a fault to a built scene: (positions, Context properties, what was done)."""
+    rng = np.random.default_rng([seed, 18])
+    spheres = [i for i in range(system.getNumParticles()) if system.getParticleMass(i)._value > 0]
+    properties = {}
+    if fault == "non-finite position" and spheres:
+        x = [list(p) for p in positions.value_in_unit(mm.unit.nanometer)]
+        i = int(rng.choice(spheres))
+        x[i][int(rng.integers(0, 3))] = float(rng.choice([np.nan, np.inf, -np.inf]))
+        return [mm.Vec3(*p) for p in x] * mm.unit.nanometer, properties, "particle %d at %s" % (i, x[i])
+    if fault == "force beyond the repulsion" and spheres:
+        # K = rho dx^4/dt^2 = 1 here: 1.5 to 3 times the largest force eq. 18 can hold against
+        i, F = int(rng.choice(spheres)), float(rng.uniform(1.5, 3.0))
+        direction = rng.normal(size=3)
+        direction *= F / np.linalg.norm(direction)
+        push = mm.CustomExternalForce("-(%.17g*x + %.17g*y + %.17g*z)" % tuple(float(c) for c in direction))
+        push.addParticle(i, [])
+        system.addForce(push)
+        return positions, properties, "particle %d pushed with %.2f K" % (i, F)
+    if fault == "threads" and platform_name == "CPU":
+        value = str(rng.choice(["0", "-1", "abc", "", "999999", "1", "2"]))
+        properties["Threads"] = value
+        return positions, properties, "Threads %r" % value
+    return positions, properties, fault if fault == "truncated checkpoint" else "none"
+
+
 def run(seed, platform_name, steps=300):
     """(outcome, detail) for a seed on a platform."""
     try:
@@ -165,8 +203,15 @@ def run(seed, platform_name, steps=300):
         return _refused(str(error), "build")
     except mm.OpenMMException as error:
         return _refused(str(error), "build")
+    positions, properties, fault = add_fault(fault_of(seed), seed, system, positions, platform_name)
+    if fault != "none":
+        description += "; fault: " + fault
+        periodic = periodic and fault.startswith("truncated")  # a push adds momentum
     try:
-        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name))
+        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties)
+    except (ValueError, mm.OpenMMException) as error:
+        return _refused(str(error), description)
+    try:
         context.setPositions(positions)
         fluid.setVelocityField(context, start["flow"])
         context.setVelocities(start["velocities"])
@@ -174,11 +219,25 @@ def run(seed, platform_name, steps=300):
         p0, scale = momentum(fluid, context, system)
         integrator.step(steps)
     except mm.OpenMMException as error:
-        if start["inside"] and any(word in str(error) for word in UNSTABLE):
+        if start["inside"] and fault == "none" and any(word in str(error) for word in UNSTABLE):
             return "FAILED", "%s: stopped inside the documented limits: %s" % (description, error)
         return _refused(str(error), description)
     except Exception as error:  # anything else is a defect
         return "FAILED", "%s: %s: %s" % (description, type(error).__name__, error)
+    if fault.startswith("particle") and "at [" in fault:
+        return "FAILED", description + ": a non-finite position ran"
+    if fault.startswith("Threads") and fault not in ("Threads '1'", "Threads '2'"):
+        return "FAILED", description + ": an invalid Threads property ran"
+    if fault == "truncated checkpoint":
+        checkpoint = context.createCheckpoint()
+        cut = checkpoint[:int(len(checkpoint) * np.random.default_rng([seed, 19]).uniform(0.05, 0.99))]
+        try:
+            context.loadCheckpoint(cut)
+            return "FAILED", description + ": a checkpoint cut to %d of %d bytes loaded" % (len(cut), len(checkpoint))
+        except mm.OpenMMException as error:
+            if not any(str(error).startswith(c) for c in CLASSES):
+                return "FAILED", "%s: a message without its class: %s" % (description, error)
+        context.loadCheckpoint(checkpoint)  # the whole one still loads
     u = fluid.getVelocityField(context)
     rho = fluid.getDensityField(context)
     x = context.getState(getPositions=True).getPositions(asNumpy=True)._value

@@ -1,8 +1,10 @@
 """A seeded subset of benchmarks/fuzz_scenes.py: random small scenes, started on a random flow with
 randomly moving bodies, either run 300 steps with finite fields (and, fully periodic, conserved
 momentum) or stop with a message naming its class; none may crash, produce NaN or leak momentum, and
-none inside the stability map's stable region may stop as unstable. The full set: python
-benchmarks/fuzz_scenes.py (300 seeds)."""
+none inside the stability map's stable region may stop as unstable. Four seeds in ten add a
+fault: a non-finite sphere position, a push beyond the repulsion's strength, a truncated checkpoint,
+a bad Threads property; each must be refused with a message naming its class, or (the push) run
+correctly. The full set: python benchmarks/fuzz_scenes.py (300 seeds)."""
 
 import collections
 import os
@@ -28,3 +30,5 @@ def test_random_scenes_run_or_stop_with_a_message(platform_name):
     # the subset exercises both ends: scenes that run and inputs that are refused
     assert outcomes["ran"] >= 10 and outcomes["refused"] >= 5
     assert outcomes["ran inside"] >= 5  # the instability rule has scenes to judge (7 of these 30)
+    faults = collections.Counter(fuzz_scenes.fault_of(seed) for seed in range(30))
+    assert sum(faults.values()) - faults["none"] >= 5  # and faults to survive
