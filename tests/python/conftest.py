@@ -44,3 +44,23 @@ def node_coordinates(n, dx=1.0):
 def tau_to_viscosity(tau, dx=1.0, dt=1.0):
     """nu = (tau - 1/2)/3 in lattice units (eq. 12), converted to nm^2/ps."""
     return (tau - 0.5) / 3.0 * dx * dx / dt
+
+
+def sphere_box(platform, centres, radii, masses=None, walls=True, n=20, properties=None):
+    """A cube of n^3 nodes (tau = 1, lattice units) with no-slip walls on x (or periodic) and free
+    spheres of the given radii and masses (default 10) at the centres; returns (fluid, integrator, context)."""
+    fluid = openmmlb.LBFluidForce(n, n, n, 1.0)
+    fluid.setViscosity(1 / 6)
+    fluid.setDensity(1.0)
+    if walls:
+        fluid.setWalls(0, mm.Vec3(0, 0, 0), mm.Vec3(0, 0, 0))
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(n, 0, 0), mm.Vec3(0, n, 0), mm.Vec3(0, 0, n))
+    system.addForce(fluid)
+    for i, radius in enumerate(radii):
+        fluid.addSphere(system.addParticle(10.0 if masses is None else masses[i]), radius)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    context = mm.Context(system, integrator, platform, properties or {})
+    context.setPositions([mm.Vec3(*c) for c in centres])
+    context._keep = system
+    return fluid, integrator, context

@@ -10,24 +10,7 @@ import pytest
 from openmm import unit
 
 import openmmlb
-
-
-def sphere_box(platform, centres, radii, masses=None, walls=True, n=20):
-    fluid = openmmlb.LBFluidForce(n, n, n, 1.0)
-    fluid.setViscosity(1 / 6)
-    fluid.setDensity(1.0)
-    if walls:
-        fluid.setWalls(0, mm.Vec3(0, 0, 0), mm.Vec3(0, 0, 0))
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(n, 0, 0), mm.Vec3(0, n, 0), mm.Vec3(0, 0, n))
-    system.addForce(fluid)
-    for i, radius in enumerate(radii):
-        fluid.addSphere(system.addParticle(10.0 if masses is None else masses[i]), radius)
-    integrator = openmmlb.FibreIntegrator(1.0)
-    context = mm.Context(system, integrator, platform)
-    context.setPositions([mm.Vec3(*c) for c in centres])
-    context._keep = system
-    return fluid, integrator, context
+from conftest import sphere_box
 
 
 @pytest.mark.parametrize("centre, radius, mass, message", [

@@ -11,6 +11,7 @@ import pytest
 from openmm import unit
 
 import openmmlb
+import conftest
 
 
 def _setters(cls, base):
@@ -73,21 +74,7 @@ def test_fluid_xml_carries_every_setting():
 
 
 def sphere_box(platform, centres, radii, masses, n=16, walls=True, properties=None):
-    fluid = openmmlb.LBFluidForce(n, n, n, 1.0)
-    fluid.setViscosity(1 / 6)
-    fluid.setDensity(1.0)
-    if walls:
-        fluid.setWalls(0, mm.Vec3(0, 0, 0), mm.Vec3(0, 0, 0))
-    system = mm.System()
-    system.setDefaultPeriodicBoxVectors(mm.Vec3(n, 0, 0), mm.Vec3(0, n, 0), mm.Vec3(0, 0, n))
-    system.addForce(fluid)
-    for radius, mass in zip(radii, masses):
-        fluid.addSphere(system.addParticle(mass), radius)
-    integrator = openmmlb.FibreIntegrator(1.0)
-    context = mm.Context(system, integrator, platform, properties or {})
-    context.setPositions([mm.Vec3(*c) for c in centres])
-    context._keep = system
-    return fluid, integrator, context
+    return conftest.sphere_box(platform, centres, radii, masses, walls=walls, n=n, properties=properties)
 
 
 NAN, INF = float("nan"), float("inf")
