@@ -249,9 +249,8 @@ def run(seed, platform_name, steps=300):
     if periodic:
         p1, _ = momentum(fluid, context, system)
         leak = np.abs(p1 - p0).max() / scale
-        # OpenMM's CPU platform computes the repulsion in single precision; with single-precision
-        # populations, bodies moving through them leak momentum (seed 20: 1.6e-9 of the scale).
-        limit = 1e-5 if platform_name != "Reference" else (1e-7 if " single" in description else 1e-9)
+        # OpenMM's CPU platform computes the repulsion in single precision.
+        limit = 1e-5 if platform_name != "Reference" else 1e-9
         if leak > limit:
             return "FAILED", description + ": momentum changed by %.3g of its scale" % leak
     return "ran", description
