@@ -301,11 +301,9 @@ def test_a_sphere_pushed_through_a_wall_stops_the_step(platform):
             assert x >= 2.0  # until the step that takes it there
 
 
-def test_single_precision_keeps_the_momentum_of_fluid_and_a_moving_sphere(platform, request):
-    if platform.getName() == "CPU":
-        # measured 1.0e-4 per 1e4 steps: the vectorised collision computes in single precision, and next to
-        # a solid its rounding does not cancel (the Reference platform collides in double: 4e-8)
-        request.applymarker(pytest.mark.xfail(strict=True, reason="CPU single-precision collision next to solids (issue 17)"))
+def test_single_precision_keeps_the_momentum_of_fluid_and_a_moving_sphere(platform):
+    # The CPU platform's single-precision collision once drifted 9.4e-6 per 1000 steps here: its equilibrium's
+    # odd part 3 w c.m with rounded weights gave the nodes (1 + 9.5e-9) of their momentum every step.
     n, a = 16, 3.0
     fluid = openmmlb.LBFluidForce(n, n, n, 1.0)
     fluid.setViscosity(1 / 6)

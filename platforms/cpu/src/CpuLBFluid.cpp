@@ -204,12 +204,35 @@ inline __attribute__((always_inline)) void collideNode(T f[lattice::Q], const Co
         s0 = -(k.p0*(Real(3)*uF));
         f[0] = f[0] + s0;
     }
+    // Single precision: the odd part of the equilibrium, 3 w c.m, as B = c.(m/3) (axes) and
+    // c.(m/3)/8 (diagonals), so that sum_q c g_eq = 2 sum_p c_p B_p = m with nothing but rounding.
+    // 3 w_q c.m with the rounded weights w1 = fl(1/9), w7 = fl(1/72) gives (1 + 9.5e-9) m, and
+    // fl(1/3) m is biased too: either adds up, step after step, to a drift of the total momentum.
+    const bool exactOdd = (sizeof(Real) != sizeof(double));
+    T third[3];
+    if (exactOdd) {
+        third[0] = mx/Real(3);
+        third[1] = my/Real(3);
+        third[2] = mz/Real(3);
+    }
 #pragma GCC unroll 7
     for (int p = 0; p < 7; p++) {
         const int plus = 2*p+1, minus = 2*p+2;
         const Real w = weight[p];
         T eqPlus, eqMinus, cu;
-        if (Quadratic) {
+        if (exactOdd) {
+            const T odd = (p < 3 ? cdot(third[0], third[1], third[2], p) : cdot(third[0], third[1], third[2], p)*Real(0.125));
+            T even;
+            if (Quadratic) {
+                cu = cdot(ux, uy, uz, p);
+                even = w*(drho + rho*((Real(4.5)*cu)*cu - Real(1.5)*uu));
+            }
+            else
+                even = w*drho;
+            eqPlus = even + odd;
+            eqMinus = even - odd;
+        }
+        else if (Quadratic) {
             cu = cdot(ux, uy, uz, p);
             const T three = Real(3)*cu, square = (Real(4.5)*cu)*cu, uu15 = Real(1.5)*uu;
             eqPlus = w*(drho + rho*((three + square) - uu15));
