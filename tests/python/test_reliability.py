@@ -302,8 +302,8 @@ def test_a_sphere_pushed_through_a_wall_stops_the_step(platform):
 
 
 def test_single_precision_keeps_the_momentum_of_fluid_and_a_moving_sphere(platform):
-    # The CPU platform's single-precision collision once drifted 9.4e-6 per 1000 steps here: its equilibrium's
-    # odd part 3 w c.m with rounded weights gave the nodes (1 + 9.5e-9) of their momentum every step.
+    # The CPU platform's float collision once drifted 9.4e-6 per 1000 steps here: 3 w_q c.m with the rounded
+    # weights gives a node (1 + 9.5e-9) of its momentum every step, and the bulk holds the net momentum.
     n, a = 16, 3.0
     fluid = openmmlb.LBFluidForce(n, n, n, 1.0)
     fluid.setViscosity(1 / 6)
@@ -326,6 +326,36 @@ def test_single_precision_keeps_the_momentum_of_fluid_and_a_moving_sphere(platfo
     integrator.step(1000)
     # the bound, 1e-6 of it per 1e4 steps, for 1000 steps
     assert np.linalg.norm(total() - p0) <= 1e-7 * np.linalg.norm(p0)
+
+
+@pytest.mark.parametrize("equilibrium, acceleration, walls, threads", [
+    ("Quadratic", (0, 0, 0), False, 1), ("Linear", (2e-5, -1e-5, 0), False, 2), ("Quadratic", (1e-5, 0, 0), True, 2)])
+def test_cpu_single_precision_with_spheres_is_reference_bit_for_bit(equilibrium, acceleration, walls, threads):
+    # with spheres the CPU collides single-precision populations in double and rounds once, as Reference does
+    n = (12, 14, 19)  # 19 along z: vectors with lanes left over and rows that wrap
+    fields, positions = [], []
+    for name, properties in (("Reference", {}), ("CPU", {"Threads": str(threads)})):
+        fluid = openmmlb.LBFluidForce(*n, 1.0)
+        fluid.setViscosity(0.1)
+        fluid.setPrecision(openmmlb.LBFluidForce.Single)
+        fluid.setEquilibrium(getattr(openmmlb.LBFluidForce, equilibrium))
+        fluid.setBodyAcceleration(mm.Vec3(*acceleration))
+        if walls:
+            fluid.setWalls(1, mm.Vec3(0, 0, 0), mm.Vec3(0.01, 0, 0))
+        system = mm.System()
+        system.setDefaultPeriodicBoxVectors(mm.Vec3(n[0], 0, 0), mm.Vec3(0, n[1], 0), mm.Vec3(0, 0, n[2]))
+        system.addForce(fluid)
+        for a in (2.5, 2.0):
+            fluid.addSphere(system.addParticle(4 / 3 * np.pi * a**3), a)
+        integrator = openmmlb.FibreIntegrator(1.0)
+        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(name), properties)
+        context.setPositions([mm.Vec3(3.3, 4.7, 5.1), mm.Vec3(8.6, 9.2, 13.4)])
+        context.setVelocities([mm.Vec3(0.03, -0.02, 0.01), mm.Vec3(-0.01, 0.02, 0.03)])
+        integrator.step(201)
+        fields.append(np.asarray(fluid.getVelocityField(context)))
+        positions.append(context.getState(getPositions=True).getPositions(asNumpy=True)._value)
+        assert "collisions in double" in fluid.getKernelVariant(context) or name == "Reference"
+    assert np.array_equal(fields[0], fields[1]) and np.array_equal(positions[0], positions[1])
 
 
 # ---- messages, reporters, packaging -------------------------------------------------------------

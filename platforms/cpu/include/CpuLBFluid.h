@@ -21,7 +21,7 @@ public:
     void sweep();
     std::string describe() const;
 private:
-    template <bool Quadratic, bool Force>
+    template <bool Quadratic, bool Force, bool Wider>
     void sweepRows(long long begin, long long end, std::vector<Real>& scratch, long long& badNode, double& badRho,
                    double& badSpeed);
 };

@@ -113,6 +113,26 @@ inline void storeMasked(Real* p, const typename Vector<Real>::type& v, unsigned 
 }
 #endif
 
+/** The double-precision counterpart of a float or a vector of floats (of double and its vectors: themselves). */
+template <class T>
+struct Wide {
+    typedef T type;
+    static type of(const T& x) { return x; }
+    static T back(const type& x) { return x; }
+};
+template <>
+struct Wide<float> {
+    typedef double type;
+    static type of(float x) { return x; }
+    static float back(type x) { return (float) x; }
+};
+template <>
+struct Wide<Vector<float>::type> {
+    typedef double type __attribute__((vector_size(2*sizeof(Vector<float>::type))));
+    static type of(const Vector<float>::type& x) { return __builtin_convertvector(x, type); }
+    static Vector<float>::type back(const type& x) { return __builtin_convertvector(x, Vector<float>::type); }
+};
+
 /** The per-sweep constants of the collision, in the arithmetic type (computed as LBFluidT::sweep does). */
 template <class Real>
 struct Collision {
@@ -204,35 +224,12 @@ inline __attribute__((always_inline)) void collideNode(T f[lattice::Q], const Co
         s0 = -(k.p0*(Real(3)*uF));
         f[0] = f[0] + s0;
     }
-    // Single precision: the odd part of the equilibrium, 3 w c.m, as B = c.(m/3) (axes) and
-    // c.(m/3)/8 (diagonals), so that sum_q c g_eq = 2 sum_p c_p B_p = m with nothing but rounding.
-    // 3 w_q c.m with the rounded weights w1 = fl(1/9), w7 = fl(1/72) gives (1 + 9.5e-9) m, and
-    // fl(1/3) m is biased too: either adds up, step after step, to a drift of the total momentum.
-    const bool exactOdd = (sizeof(Real) != sizeof(double));
-    T third[3];
-    if (exactOdd) {
-        third[0] = mx/Real(3);
-        third[1] = my/Real(3);
-        third[2] = mz/Real(3);
-    }
 #pragma GCC unroll 7
     for (int p = 0; p < 7; p++) {
         const int plus = 2*p+1, minus = 2*p+2;
         const Real w = weight[p];
         T eqPlus, eqMinus, cu;
-        if (exactOdd) {
-            const T odd = (p < 3 ? cdot(third[0], third[1], third[2], p) : cdot(third[0], third[1], third[2], p)*Real(0.125));
-            T even;
-            if (Quadratic) {
-                cu = cdot(ux, uy, uz, p);
-                even = w*(drho + rho*((Real(4.5)*cu)*cu - Real(1.5)*uu));
-            }
-            else
-                even = w*drho;
-            eqPlus = even + odd;
-            eqMinus = even - odd;
-        }
-        else if (Quadratic) {
+        if (Quadratic) {
             cu = cdot(ux, uy, uz, p);
             const T three = Real(3)*cu, square = (Real(4.5)*cu)*cu, uu15 = Real(1.5)*uu;
             eqPlus = w*(drho + rho*((three + square) - uu15));
@@ -275,7 +272,7 @@ inline bool unstable(Real rho, Real mm) {
  * streams, in[q][z] holding f_q of node z and out[q][z] receiving f*_q, before the shift along z by
  * -c_z (input) and +c_z (output) of an odd sweep, which wraps around the row's ends.
  */
-template <class Real, bool Quadratic, bool Force, int Parity>
+template <class Real, bool Quadratic, bool Force, int Parity, bool Wider>
 struct Row {
     typedef typename Vector<Real>::type V;
     static constexpr int W = Vector<Real>::width;
@@ -287,6 +284,7 @@ struct Row {
     Real* rhoRow;
     Real* mmRow;
     const Collision<Real>* k;
+    const Collision<double>* kDouble; // for Wider
     typedef typename Lanes<Real>::mask Mask;
     Mask bad;           // lanes that met an unstable node (all bits set)
     bool aligned;       // whether the rows start on 64-byte boundaries
@@ -347,7 +345,7 @@ struct Row {
                 f[q] = loadMasked(p, fluid);
         }
         V rho, mm;
-        collideNode<Real, V, Quadratic, Force>(f, *k, rho, mm);
+        collide(f, rho, mm);
         // !(rho > 0) or !(mm < cs2 rho^2), NaN included (inactive lanes hold the fluid at rest)
         bad |= ~((rho > Real(0)) & (mm < (Real(lattice::cs2)*rho)*rho));
         if (Full && Edge == 0) {
@@ -374,6 +372,27 @@ struct Row {
             else
                 storeMasked(p, f[q], lanes);
         }
+    }
+    /**
+     * The collision of one node or vector. Wider (single precision with spheres): in double from the
+     * stored floats, rounded once, as LBFluidT::sweep does; so the fluid's momentum changes only by the
+     * unbiased rounding of its stored populations, bit for bit as on the Reference platform.
+     */
+    template <class T>
+    inline __attribute__((always_inline)) void collide(T f[lattice::Q], T& rho, T& mm) {
+        if (!Wider) {
+            collideNode<Real, T, Quadratic, Force>(f, *k, rho, mm);
+            return;
+        }
+        typedef Wide<T> W;
+        typename W::type wide[lattice::Q], rhoWide, mmWide;
+        for (int q = 0; q < lattice::Q; q++)
+            wide[q] = W::of(f[q]);
+        collideNode<double, typename W::type, Quadratic, Force>(wide, *kDouble, rhoWide, mmWide);
+        for (int q = 0; q < lattice::Q; q++)
+            f[q] = W::back(wide[q]);
+        rho = W::back(rhoWide);
+        mm = W::back(mmWide);
     }
     /** The vector at p - s (s = +-1) from the aligned vectors at p - W, p and p + W. */
     static inline V shifted(const Real* p, int s) {
@@ -416,7 +435,7 @@ struct Row {
         for (int q = 0; q < lattice::Q; q++)
             f[q] = fluid ? in[q][((z - shift(q)) % nz + nz) % nz] : Real(0);
         Real rho, mm;
-        collideNode<Real, Real, Quadratic, Force>(f, *k, rho, mm);
+        collide(f, rho, mm);
         rhoRow[z] = rho;
         mmRow[z] = mm;
         if (unstable(rho, mm))
@@ -468,12 +487,14 @@ string CpuLBFluid<Real>::describe() const {
 #else
     s << " (portable build)";
 #endif
+    if (sizeof(Real) == sizeof(float) && !this->owner.empty())
+        s << ", collisions in double (spheres present)";
     s << " on " << this->numThreads() << (this->numThreads() == 1 ? " thread" : " threads");
     return s.str();
 }
 
 template <class Real>
-template <bool Quadratic, bool Force>
+template <bool Quadratic, bool Force, bool Wider>
 void CpuLBFluid<Real>::sweepRows(long long begin, long long end, vector<Real>& scratch, long long& badNode, double& badRho,
                                  double& badSpeed) {
     const LBGrid& grid = this->grid;
@@ -484,19 +505,28 @@ void CpuLBFluid<Real>::sweepRows(long long begin, long long end, vector<Real>& s
     const int* owner = this->owner.empty() ? NULL : this->owner.data();
     // The constants as LBFluidT::sweep computes them, in double, then in the arithmetic type.
     Collision<Real> k;
+    Collision<double> kDouble;
     const double forcing = 1.0 - 0.5/this->params.tau;
-    k.omega = Real(1.0/this->params.tau);
-    k.p0 = Real(forcing*lattice::w[0]);
-    k.p1 = Real(forcing*lattice::w[1]);
-    k.p7 = Real(forcing*lattice::w[7]);
+    kDouble.omega = 1.0/this->params.tau;
+    kDouble.p0 = forcing*lattice::w[0];
+    kDouble.p1 = forcing*lattice::w[1];
+    kDouble.p7 = forcing*lattice::w[7];
     for (int d = 0; d < 3; d++) {
-        k.a[d] = Real(this->params.acceleration[d]);
-        k.halfA[d] = Real(0.5*this->params.acceleration[d]);
+        kDouble.a[d] = this->params.acceleration[d];
+        kDouble.halfA[d] = 0.5*this->params.acceleration[d];
+    }
+    k.omega = Real(kDouble.omega);
+    k.p0 = Real(kDouble.p0);
+    k.p1 = Real(kDouble.p1);
+    k.p7 = Real(kDouble.p7);
+    for (int d = 0; d < 3; d++) {
+        k.a[d] = Real(kDouble.a[d]);
+        k.halfA[d] = Real(kDouble.halfA[d]);
     }
     const int parity = this->parity();
     scratch.resize(2*nz);
-    Row<Real, Quadratic, Force, 0> even;
-    Row<Real, Quadratic, Force, 1> odd;
+    Row<Real, Quadratic, Force, 0, Wider> even;
+    Row<Real, Quadratic, Force, 1, Wider> odd;
     for (long long row = begin; row < end; row++) {
         const int i = (int) (row/ny), j = (int) (row%ny);
         const long long base = row*nz;
@@ -512,6 +542,7 @@ void CpuLBFluid<Real>::sweepRows(long long begin, long long end, vector<Real>& s
             even.rhoRow = scratch.data();
             even.mmRow = scratch.data() + nz;
             even.k = &k;
+            even.kDouble = &kDouble;
             even.aligned = false;
             unstableRow = even.run();
         }
@@ -531,6 +562,7 @@ void CpuLBFluid<Real>::sweepRows(long long begin, long long end, vector<Real>& s
             odd.rhoRow = scratch.data();
             odd.mmRow = scratch.data() + nz;
             odd.k = &k;
+            odd.kDouble = &kDouble;
             odd.aligned = (nz % Vector<Real>::width == 0);
             unstableRow = odd.run();
         }
@@ -554,17 +586,30 @@ void CpuLBFluid<Real>::sweep() {
     vector<long long> badNode(T, -1);
     vector<double> badRho(T), badSpeed(T);
     const bool quadratic = this->params.quadratic, force = this->params.hasForce();
+    // Single precision with spheres collides in double (see Row::collide): the float collision's
+    // momentum error, 9.5e-9 of a node's momentum per step from the rounded weights 3 w_q, adds up
+    // when fluid and spheres hold a net momentum (a drift of 1e-4 of it per 1e4 steps). A fluid
+    // without spheres keeps the float collision and its speed.
+    const bool wider = (sizeof(Real) == sizeof(float) && !this->owner.empty());
     auto run = [&](int t, int threads) {
         vector<Real> scratch;
         const long long begin = rows*t/threads, end = rows*(t+1)/threads;
-        if (quadratic && force)
-            sweepRows<true, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+        if (wider && quadratic && force)
+            sweepRows<true, true, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+        else if (wider && quadratic)
+            sweepRows<true, false, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+        else if (wider && force)
+            sweepRows<false, true, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+        else if (wider)
+            sweepRows<false, false, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+        else if (quadratic && force)
+            sweepRows<true, true, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
         else if (quadratic)
-            sweepRows<true, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+            sweepRows<true, false, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
         else if (force)
-            sweepRows<false, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+            sweepRows<false, true, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
         else
-            sweepRows<false, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+            sweepRows<false, false, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
     };
     if (this->threadedSweep()) {
         this->threads->run([&](int t) { run(t, T); });
