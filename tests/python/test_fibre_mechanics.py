@@ -122,7 +122,7 @@ def bent_chain_energy_spread(platform, h, T=40.0):
 def test_torsion_on_a_bent_chain_conserves_energy_and_twists_about_each_bond(platform):
     # The torque of eq. 6 on sphere j+1, -k_t phi_j e_j (and the opposite on j), does work
     # -k_t phi_j (Omega_j+1 - Omega_j).e_j = -d/dt (k_t/2) phi_j^2 when each twist grows with the relative
-    # spin about its own bond (physics.md 1.3); the constraints do none. So kinetic (translation +
+    # spin about its own bond (docs/method.md, Fibres); the constraints do none. So kinetic (translation +
     # (1/2) I Omega^2, I = (2/5) m a^2) + bending + (k_t/2) sum phi^2 is conserved up to leap-frog's
     # O(h^2) error. A bent arc (0.6 rad per joint, held by bending at its rest shape) tells each bond's
     # axis apart: the first bond's axis is off by 60% of the increment here.
