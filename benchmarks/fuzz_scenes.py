@@ -41,7 +41,7 @@ UNSTABLE = ("went unstable", "more than the lattice spacing", "singular")
 
 
 def inside_limits(tau, quadratic, wall_speed, fibre_moduli, diameters):
-    """Whether a scene lies where the README's stability map says every run is stable: the linear
+    """Whether a scene lies where the stability map (docs/stability_map.md) says every run is stable: the linear
     equilibrium from tau = 0.51, the quadratic one from tau = 0.6, wall speeds up to 0.2 dx/dt, free
     bodies of D = 4 dx or more (the map's smallest) at densities 0.01-10 of the fluid's (all the fuzz
     draws), fibres up to E = 1e4 with automatic substeps."""

@@ -1,4 +1,4 @@
-"""The README's "The paper reproduced" table, from the summaries the case runs wrote.
+"""The table of docs/paper.md, from the summaries the case runs wrote.
 
     python -m openmmlb.cases d3 --out out/paper/d3     (and the others; see each row's command)
     python benchmarks/paper_table.py [--runs out/paper]

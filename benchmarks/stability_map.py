@@ -23,7 +23,7 @@ NaN silently. Families (lattice units dx = dt = rho_f = 1):
 
     python benchmarks/stability_map.py [--families ...] [--quick] [--platform CPU]
 
-writes benchmarks/results/stability_map.csv, .png and .md (the README's table).
+writes benchmarks/results/stability_map.csv, .png and .md (the table of docs/stability_map.md).
 """
 
 import argparse

@@ -95,7 +95,7 @@ def _checked_context_init(self, *args, **kwargs):
 
 def _warn_outside_stable_region(fluid, integrator):
     """A warning (not an error) for a scene in the stability map's "wrong" region: the quadratic
-    equilibrium at a grid Reynolds number U dx/nu above 3 (README, stability map)."""
+    equilibrium at a grid Reynolds number U dx/nu above 3 (docs/stability_map.md)."""
     if fluid.getEquilibrium() != LBFluidForce.Quadratic:
         return
     speed = 0.0

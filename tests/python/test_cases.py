@@ -1,5 +1,5 @@
 """The paper's cases (openmmlb.cases) at small sizes, against independent numbers, and the command
-line end to end. The full-size runs and their results are in the README."""
+line end to end. The full-size runs and their results are in docs/paper.md."""
 
 import dataclasses
 import json
@@ -30,7 +30,7 @@ def test_every_case_has_paper_defaults_and_a_runner():
     f1 = cases.parameters("f1", diameter=8.0)
     assert f1.moduli == pytest.approx((3.75, 1.25, 0.25, 0.1, 0.025)) and f1.shear == pytest.approx(1e-3)
     assert cases.parameters("f1").moduli == pytest.approx((7.5, 2.5, 0.5, 0.2, 0.05))
-    # f1 starts bowed (docs/cases.md), f2 straight like its README runs; both with G = E/2.6
+    # f1 starts bowed (docs/cases.md), f2 straight like its runs in docs/paper.md; both with G = E/2.6
     assert cases.parameters("f1").bow == 0.5 and cases.parameters("f2").bow == 0.0
     assert cases.parameters("f1").shear_ratio == pytest.approx(1 / 2.6)
 

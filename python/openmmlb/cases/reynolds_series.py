@@ -25,7 +25,7 @@ class Params:
     reynolds: tuple = (0.0, 10.0, 20.0, 30.0, 40.0, 57.6)  # 0: the linear equilibrium at the R = 10 parameters
     periods: float = 3.5
     angle: float = 45.0
-    bow: float = 0.0  # degrees per joint of a C-shaped start (f1's seed); 0: straight, as in the README's f2 runs
+    bow: float = 0.0  # degrees per joint of a C-shaped start (f1's seed); 0: straight, as in the f2 runs of docs/paper.md
 
 
 def defaults(name):
