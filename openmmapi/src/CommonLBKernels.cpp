@@ -8,6 +8,7 @@
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include "ReferencePlatform.h"
+#include "internal/CheckpointIO.h"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -34,11 +35,9 @@ static void writeString(ostream& stream, const string& text) {
     stream.write(text.data(), length);
 }
 
-/** Read exactly `bytes` into data, or throw naming what was being read (a truncated or corrupt checkpoint). */
+/** Read exactly `bytes` or throw: the integrator's part of a checkpoint (CheckpointIO.h). */
 static void readChecked(istream& stream, void* data, size_t bytes, const string& what) {
-    stream.read((char*) data, bytes);
-    if (!stream || (size_t) stream.gcount() != bytes)
-        throw OpenMMException("FibreIntegrator: the checkpoint ends inside " + what + "; it is truncated or corrupt");
+    readExactly(stream, data, bytes, "FibreIntegrator", what);
 }
 
 static string readString(istream& stream) {

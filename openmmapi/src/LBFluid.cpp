@@ -1,6 +1,7 @@
 #include "internal/LBFluid.h"
 #include "openmm/OpenMMException.h"
 #include "internal/WorkerPool.h"
+#include "internal/CheckpointIO.h"
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -467,11 +468,9 @@ static void writeVector(ostream& stream, const vector<T>& v) {
     stream.write((const char*) v.data(), sizeof(T)*v.size());
 }
 
-/** Read exactly `bytes`, or throw naming what (the framing checks the whole section first; this is the second line). */
+/** Read exactly `bytes` or throw (the framing checks the whole section first; this is the second line). */
 static void readChecked(istream& stream, void* data, size_t bytes, const char* what) {
-    stream.read((char*) data, bytes);
-    if (!stream || (size_t) stream.gcount() != bytes)
-        throw OpenMM::OpenMMException(string("LBFluidForce: the checkpoint ends inside ") + what + "; it is truncated or corrupt");
+    readExactly(stream, data, bytes, "LBFluidForce", what);
 }
 
 /** A vector of 0 to `most` elements. */
@@ -688,7 +687,7 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
                 // Single precision: the fluid got the rounded value, the sphere the exact one; the
                 // difference goes to the sphere with the next step's impulses, so the sum is kept.
                 const double rounding = (double) stored - bounced;
-                if (rounding != 0.0) {
+                if (sizeof(Real) < sizeof(double) && rounding != 0.0) {
                     const double dR[3] = {rounding*lattice::c[link.q][0], rounding*lattice::c[link.q][1], rounding*lattice::c[link.q][2]};
                     cross(link.r, dR, torque);
                     for (int d = 0; d < 3; d++) {

@@ -5,6 +5,7 @@ Reference and CPU platforms can run :class:`LBFluidForce` with :class:`FibreInte
 """
 
 import os as _os
+import warnings as _warnings
 
 import openmm as _openmm  # registers OpenMM's platforms first
 import openmm.app  # noqa: F401 (Simulation, patched below)
@@ -105,9 +106,8 @@ def _warn_outside_stable_region(fluid, integrator):
             speed = max(speed, max(abs(v) for v in tuple(low) + tuple(high)))
     reynolds = speed * fluid.getSpacing() / fluid.getViscosity()
     if reynolds > 3:
-        import warnings
         tau = fluid.getRelaxationTime(integrator.getStepSize()) if integrator is not None else float("nan")
-        warnings.warn("LBFluidForce: the walls move at a grid Reynolds number U dx/nu = %.3g (tau = %.3g) with the quadratic "
+        _warnings.warn("LBFluidForce: the walls move at a grid Reynolds number U dx/nu = %.3g (tau = %.3g) with the quadratic "
                       "equilibrium; the stability map found spurious steady flows above about 3: raise tau (the viscosity) "
                       "or refine the lattice" % (reynolds, tau), RuntimeWarning, stacklevel=3)
 

@@ -591,25 +591,18 @@ void CpuLBFluid<Real>::sweep() {
     // when fluid and spheres hold a net momentum (a drift of 1e-4 of it per 1e4 steps). A fluid
     // without spheres keeps the float collision and its speed.
     const bool wider = (sizeof(Real) == sizeof(float) && !this->owner.empty());
+    // the variant of the scene: [wider][quadratic][force]
+    typedef void (CpuLBFluid<Real>::*Rows)(long long, long long, vector<Real>&, long long&, double&, double&);
+    static const Rows variants[2][2][2] = {
+        {{&CpuLBFluid::sweepRows<false, false, false>, &CpuLBFluid::sweepRows<false, true, false>},
+         {&CpuLBFluid::sweepRows<true, false, false>, &CpuLBFluid::sweepRows<true, true, false>}},
+        {{&CpuLBFluid::sweepRows<false, false, true>, &CpuLBFluid::sweepRows<false, true, true>},
+         {&CpuLBFluid::sweepRows<true, false, true>, &CpuLBFluid::sweepRows<true, true, true>}}};
+    const Rows sweepRowsOf = variants[wider][quadratic][force];
     auto run = [&](int t, int threads) {
         vector<Real> scratch;
         const long long begin = rows*t/threads, end = rows*(t+1)/threads;
-        if (wider && quadratic && force)
-            sweepRows<true, true, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
-        else if (wider && quadratic)
-            sweepRows<true, false, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
-        else if (wider && force)
-            sweepRows<false, true, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
-        else if (wider)
-            sweepRows<false, false, true>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
-        else if (quadratic && force)
-            sweepRows<true, true, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
-        else if (quadratic)
-            sweepRows<true, false, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
-        else if (force)
-            sweepRows<false, true, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
-        else
-            sweepRows<false, false, false>(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
+        (this->*sweepRowsOf)(begin, end, scratch, badNode[t], badRho[t], badSpeed[t]);
     };
     if (this->threadedSweep()) {
         this->threads->run([&](int t) { run(t, T); });
