@@ -307,6 +307,8 @@ public:
     double getFibreModeFrequency(int fibre) const;
     void setSubstepForceGroups(int groups);
     int getSubstepForceGroups() const;
+    void setRecoveryInterval(int steps);
+    int getRecoveryInterval() const;
     void getAngularVelocities(std::vector<Vec3>& angularVelocities) const;
     void setAngularVelocities(const std::vector<Vec3>& angularVelocities);
     %extend {

@@ -6,9 +6,12 @@
 #include "openmm/State.h"
 #include "openmm/Vec3.h"
 #include <iosfwd>
+#include <memory>
 #include <vector>
 
 namespace OpenMMLB {
+
+class MemoryBuffer;
 
 /**
  * The integrator of openmm-lb. Each step advances every LBFluidForce in the System by exactly one
@@ -36,6 +39,11 @@ namespace OpenMMLB {
  * The fluid's state is part of the Context: createCheckpoint()/loadCheckpoint() continue a run
  * bit-identically. Changing the step size of a Context's integrator is an error, because the fluid's
  * relaxation time was derived from it; call Context::reinitialize(true) after changing it.
+ *
+ * A step that fails (a body reaching a wall, a fibre's motion running away, the fluid going unstable)
+ * throws an OpenMMException and leaves the Context as it was before that step: the integrator keeps
+ * a checkpoint of the Context in memory, taken every setRecoveryInterval() steps, and on a failure
+ * loads it and repeats the steps up to the failed one (a run repeats to the bit).
  */
 class FibreIntegrator : public OpenMM::Integrator {
 public:
@@ -120,6 +128,17 @@ public:
     /** Get the force groups evaluated at every substep (a bit mask). */
     int getSubstepForceGroups() const;
     /**
+     * Set how often (in steps) the integrator refreshes the checkpoint it keeps in memory to undo a
+     * failed step. The copy costs about as much as one LB step and the memory of the Context's
+     * checkpoint (the fluid's populations once more); undoing a failure repeats at most this many
+     * steps. 0 keeps no copy: a failed step then leaves the Context as the step left it. Default 100.
+     *
+     * @param steps  0 (no recovery) or the interval, 1 or more
+     */
+    void setRecoveryInterval(int steps);
+    /** Get the interval of the recovery checkpoint, in steps (0: none). */
+    int getRecoveryInterval() const;
+    /**
      * Get the angular velocity of every particle, measured in 1/ps (zero for particles that are not
      * spheres). Like velocities, they lag positions by half a step. Needs a Context.
      */
@@ -149,6 +168,13 @@ private:
     void checkFibre(const char* method, int fibre) const;
     void requireNoContext(const char* method) const;
     void requireContext(const char* method) const;
+    /** Keep a checkpoint of the Context in memory, to undo a failed step. */
+    void takeSnapshot();
+    /**
+     * After a failed step: load the snapshot and repeat the steps since it, checking that they lead to
+     * the particles' state before the failed step. Returns what to add to the step's error message.
+     */
+    std::string recover();
     struct Fibre {
         std::vector<int> particles;
         std::vector<double> radii;
@@ -159,6 +185,14 @@ private:
     int substepGroups = -1;
     std::vector<Fibre> fibres;
     OpenMM::Kernel kernel;
+    // recovery: the snapshot, whether it holds the Context's past, the steps since, and the changes
+    // made from outside (positions, velocities, parameters, the fluid) it was taken after
+    int recoveryInterval = 100;
+    std::shared_ptr<MemoryBuffer> snapshot;
+    bool snapshotValid = false, inSnapshot = false; // inSnapshot: the Context's checkpoint calls are for the snapshot
+    int stepsSinceSnapshot = 0;
+    long long outsideChanges = 0, snapshotChanges = 0;
+    std::vector<OpenMM::Vec3> beforePositions, beforeVelocities, beforeSpins;
 };
 
 } // namespace OpenMMLB

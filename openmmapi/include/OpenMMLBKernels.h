@@ -79,6 +79,17 @@ public:
     virtual void stateChanged(OpenMM::ContextImpl& context) = 0;
     virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) = 0;
     virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
+    /**
+     * The same state as a checkpoint's, without the frame and checksum: the recovery copy that never
+     * leaves memory, written and read at the speed of a copy.
+     */
+    virtual void createSnapshot(OpenMM::ContextImpl& context, std::ostream& stream) = 0;
+    virtual void loadSnapshot(OpenMM::ContextImpl& context, std::istream& stream) = 0;
+    /**
+     * A count of the changes made to the fluid from outside a step (setVelocityField, new parameters,
+     * a loaded checkpoint): the integrator's recovery snapshot is valid only while it stays the same.
+     */
+    virtual long long getFluidChanges(OpenMM::ContextImpl& context) = 0;
 };
 
 } // namespace OpenMMLB

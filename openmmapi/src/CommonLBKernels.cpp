@@ -463,6 +463,7 @@ void CommonCalcLBFluidForceKernel::setVelocityField(ContextImpl& context, const 
         for (int d = 0; d < 3; d++)
             u[3*node+d] = velocities[node][d]/units.velocity();
     fluid->setVelocities(u);
+    outsideChanges++;
 }
 
 void CommonCalcLBFluidForceKernel::getTotals(ContextImpl& context, double& mass, Vec3& momentum) {
@@ -482,6 +483,7 @@ string CommonCalcLBFluidForceKernel::getKernelVariant(ContextImpl& context) {
 
 void CommonCalcLBFluidForceKernel::copyParametersToContext(ContextImpl& context, const LBFluidForce& force, double tau) {
     lock_guard<recursive_mutex> guard(lock);
+    outsideChanges++;
     int n[3];
     force.getGridSize(n[0], n[1], n[2]);
     if (n[0] != grid.n[0] || n[1] != grid.n[1] || n[2] != grid.n[2] || force.getSpacing() != units.spacing() ||
@@ -524,6 +526,7 @@ void CommonCalcLBFluidForceKernel::createCheckpoint(ContextImpl& context, ostrea
 
 void CommonCalcLBFluidForceKernel::loadCheckpoint(ContextImpl& context, istream& stream) {
     lock_guard<recursive_mutex> guard(lock);
+    outsideChanges++;
     readSectionHeader(stream, "LBFluidForce", 3, getPlatform());
     long long spheres = 0;
     readChecked(stream, &spheres, sizeof(spheres), "the fluid's number of spheres");
@@ -1128,8 +1131,13 @@ void CommonIntegrateFibreStepKernel::getFibreTwists(ContextImpl& context, int fi
 }
 
 void CommonIntegrateFibreStepKernel::createCheckpoint(ContextImpl& context, ostream& out) {
-    lock_guard<recursive_mutex> guard(lock);
     stringstream stream;
+    createSnapshot(context, stream);
+    writeFramed(out, stream.str());
+}
+
+void CommonIntegrateFibreStepKernel::createSnapshot(ContextImpl& context, ostream& stream) {
+    lock_guard<recursive_mutex> guard(lock);
     writeSectionHeader(stream, "FibreIntegrator", 3, getPlatform());
     // the layout it needs: particles, fibres and their sizes, whether there is a fluid
     const int layout[3] = {(int) angularVelocities.size(), (int) fibres.size(), fluid != NULL};
@@ -1146,12 +1154,15 @@ void CommonIntegrateFibreStepKernel::createCheckpoint(ContextImpl& context, ostr
     }
     if (fluid != NULL)
         fluid->createCheckpoint(context, stream);
-    writeFramed(out, stream.str());
 }
 
 void CommonIntegrateFibreStepKernel::loadCheckpoint(ContextImpl& context, istream& in) {
-    lock_guard<recursive_mutex> guard(lock);
     istringstream stream(readFramed(in));
+    loadSnapshot(context, stream);
+}
+
+void CommonIntegrateFibreStepKernel::loadSnapshot(ContextImpl& context, istream& stream) {
+    lock_guard<recursive_mutex> guard(lock);
     readSectionHeader(stream, "FibreIntegrator", 3, getPlatform());
     int layout[3];
     readChecked(stream, layout, sizeof(layout), "the integrator's layout");

@@ -1,6 +1,7 @@
 #include "FibreIntegrator.h"
 #include "LBFluidForce.h"
 #include "OpenMMLBKernels.h"
+#include "internal/MemoryStream.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include <cmath>
@@ -39,6 +40,7 @@ void FibreIntegrator::initialize(ContextImpl& contextRef) {
     owner = &contextRef.getOwner();
     kernel = context->getPlatform().createKernel(IntegrateFibreStepKernel::Name(), contextRef);
     kernel.getAs<IntegrateFibreStepKernel>().initialize(contextRef, system, *this, fluid);
+    snapshotValid = false;
 }
 
 void FibreIntegrator::cleanup() {
@@ -63,8 +65,104 @@ void FibreIntegrator::step(int steps) {
         throw OpenMMException(msg.str());
     }
     // The kernel computes the forces itself (the hydrodynamic ones are implicit in the new velocity).
-    for (int i = 0; i < steps; ++i)
-        kernel.getAs<IntegrateFibreStepKernel>().execute(*context, *this);
+    IntegrateFibreStepKernel& stepper = kernel.getAs<IntegrateFibreStepKernel>();
+    for (int i = 0; i < steps; ++i) {
+        if (recoveryInterval > 0) {
+            if (!snapshotValid || stepsSinceSnapshot >= recoveryInterval ||
+                    outsideChanges + stepper.getFluidChanges(*context) != snapshotChanges)
+                takeSnapshot();
+            context->getPositions(beforePositions);
+            context->getVelocities(beforeVelocities);
+            stepper.getAngularVelocities(*context, beforeSpins);
+        }
+        try {
+            stepper.execute(*context, *this);
+        }
+        catch (const OpenMMException& failure) {
+            throw OpenMMException(failure.what() + recover());
+        }
+        stepsSinceSnapshot++;
+    }
+}
+
+void FibreIntegrator::takeSnapshot() {
+    if (!snapshot)
+        snapshot = make_shared<MemoryBuffer>();
+    snapshotValid = false;
+    try {
+        snapshot->clear();
+        ostream out(snapshot.get());
+        inSnapshot = true;
+        context->createCheckpoint(out);
+        inSnapshot = false;
+        if (!out)
+            throw OpenMMException("FibreIntegrator: writing the recovery checkpoint failed");
+    }
+    catch (const bad_alloc&) {
+        inSnapshot = false;
+        snapshot->release();
+        stringstream msg;
+        msg << "FibreIntegrator: there is not enough memory for the checkpoint that undoes a failed step (it holds the fluid's "
+            << "populations once more); call setRecoveryInterval(0) to run without it";
+        throw OpenMMException(msg.str());
+    }
+    catch (...) {
+        inSnapshot = false;
+        throw;
+    }
+    snapshotValid = true;
+    stepsSinceSnapshot = 0;
+    snapshotChanges = outsideChanges + kernel.getAs<IntegrateFibreStepKernel>().getFluidChanges(*context);
+}
+
+string FibreIntegrator::recover() {
+    if (recoveryInterval == 0)
+        return ". The Context holds what the failed step left (recovery is off, setRecoveryInterval(0)); load a checkpoint to go on";
+    if (!snapshotValid)
+        return ". The Context holds what the failed step left; load a checkpoint to go on";
+    IntegrateFibreStepKernel& stepper = kernel.getAs<IntegrateFibreStepKernel>();
+    snapshotValid = false;
+    try {
+        snapshot->rewind();
+        istream in(snapshot.get());
+        inSnapshot = true;
+        context->loadCheckpoint(in);
+        inSnapshot = false;
+        for (int k = 0; k < stepsSinceSnapshot; k++)
+            stepper.execute(*context, *this);
+        vector<Vec3> positions, velocities, spins;
+        context->getPositions(positions);
+        context->getVelocities(velocities);
+        stepper.getAngularVelocities(*context, spins);
+        if (positions != beforePositions || velocities != beforeVelocities || spins != beforeSpins)
+            return ". The Context could not be restored to the state before this step (repeating the steps since the "
+                   "integrator's recovery checkpoint led elsewhere: a Force's parameters were changed since); load a checkpoint to go on";
+    }
+    catch (const exception& e) {
+        inSnapshot = false;
+        return string(". The Context could not be restored to the state before this step (") + e.what() + "); load a checkpoint to go on";
+    }
+    snapshotValid = true;
+    snapshotChanges = outsideChanges + stepper.getFluidChanges(*context);
+    stringstream msg;
+    msg << ". The Context is as it was before this step (step " << context->getStepCount() << ")";
+    return msg.str();
+}
+
+void FibreIntegrator::setRecoveryInterval(int steps) {
+    if (steps < 0) {
+        stringstream msg;
+        msg << "FibreIntegrator::setRecoveryInterval: steps = " << steps << " is not allowed: use 0 (no recovery) or 1 or more";
+        throw OpenMMException(msg.str());
+    }
+    recoveryInterval = steps;
+    snapshotValid = false;
+    if (steps == 0 && snapshot)
+        snapshot->release();
+}
+
+int FibreIntegrator::getRecoveryInterval() const {
+    return recoveryInterval;
 }
 
 void FibreIntegrator::checkFibre(const char* method, int fibre) const {
@@ -221,6 +319,7 @@ void FibreIntegrator::setAngularVelocities(const vector<Vec3>& angularVelocities
     }
     kernel.getAs<IntegrateFibreStepKernel>().setAngularVelocities(*context, angularVelocities);
     kernel.getAs<IntegrateFibreStepKernel>().stateChanged(*context);
+    outsideChanges++;
 }
 
 void FibreIntegrator::getFibreTwists(int fibre, vector<double>& twists) const {
@@ -230,14 +329,23 @@ void FibreIntegrator::getFibreTwists(int fibre, vector<double>& twists) const {
 }
 
 void FibreIntegrator::stateChanged(State::DataType changed) {
+    outsideChanges++;
     if (context != NULL && (changed == State::Positions || changed == State::Velocities))
         kernel.getAs<IntegrateFibreStepKernel>().stateChanged(*context);
 }
 
 void FibreIntegrator::createCheckpoint(ostream& stream) const {
-    const_cast<Kernel&>(kernel).getAs<IntegrateFibreStepKernel>().createCheckpoint(*context, stream);
+    IntegrateFibreStepKernel& stepper = const_cast<Kernel&>(kernel).getAs<IntegrateFibreStepKernel>();
+    if (inSnapshot)
+        stepper.createSnapshot(*context, stream);
+    else
+        stepper.createCheckpoint(*context, stream);
 }
 
 void FibreIntegrator::loadCheckpoint(istream& stream) {
-    kernel.getAs<IntegrateFibreStepKernel>().loadCheckpoint(*context, stream);
+    outsideChanges++;
+    if (inSnapshot)
+        kernel.getAs<IntegrateFibreStepKernel>().loadSnapshot(*context, stream);
+    else
+        kernel.getAs<IntegrateFibreStepKernel>().loadCheckpoint(*context, stream);
 }

@@ -92,14 +92,15 @@ void* LBFluidForceProxy::deserialize(const SerializationNode& node) const {
 FibreIntegratorProxy::FibreIntegratorProxy() : SerializationProxy("FibreIntegrator") {
 }
 
-// Version 2 adds the substeps of each fibre and the substep force groups.
+// Version 2 adds the substeps of each fibre and the substep force groups, version 3 the recovery interval.
 void FibreIntegratorProxy::serialize(const void* object, SerializationNode& node) const {
-    node.setIntProperty("version", 2);
+    node.setIntProperty("version", 3);
     const FibreIntegrator& integrator = *reinterpret_cast<const FibreIntegrator*>(object);
     node.setDoubleProperty("stepSize", integrator.getStepSize());
     node.setDoubleProperty("constraintTolerance", integrator.getConstraintTolerance());
     node.setIntProperty("integrationForceGroups", integrator.getIntegrationForceGroups());
     node.setIntProperty("substepForceGroups", integrator.getSubstepForceGroups());
+    node.setIntProperty("recoveryInterval", integrator.getRecoveryInterval());
     SerializationNode& fibres = node.createChildNode("Fibres");
     for (int f = 0; f < integrator.getNumFibres(); f++) {
         SerializationNode& fibre = fibres.createChildNode("Fibre");
@@ -117,12 +118,13 @@ void FibreIntegratorProxy::serialize(const void* object, SerializationNode& node
 }
 
 void* FibreIntegratorProxy::deserialize(const SerializationNode& node) const {
-    checkVersion("FibreIntegrator", node, 2);
+    checkVersion("FibreIntegrator", node, 3);
     FibreIntegrator* integrator = new FibreIntegrator(node.getDoubleProperty("stepSize"));
     integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
     try {
         integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
         integrator->setSubstepForceGroups(node.getIntProperty("substepForceGroups", -1));
+        integrator->setRecoveryInterval(node.getIntProperty("recoveryInterval", 100));
         for (const SerializationNode& fibre : node.getChildNode("Fibres").getChildren()) {
             vector<int> particles;
             vector<double> radii;

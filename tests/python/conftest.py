@@ -64,3 +64,29 @@ def sphere_box(platform, centres, radii, masses=None, walls=True, n=20, properti
     context.setPositions([mm.Vec3(*c) for c in centres])
     context._keep = system
     return fluid, integrator, context
+
+
+def full_state(fluid, integrator, context):
+    """Everything a step changes: positions, velocities, spins, the fluid's fields, time and step count."""
+    state = context.getState(getPositions=True, getVelocities=True)
+    return (state.getPositions(asNumpy=True)._value.copy(), state.getVelocities(asNumpy=True)._value.copy(),
+            np.array([list(w) for w in integrator.getAngularVelocities()]), fluid.getVelocityField(context).copy(),
+            fluid.getDensityField(context).copy(), state.getTime()._value, context.getStepCount())
+
+
+def assert_failed_step_is_undone(make, steps):
+    """make() builds a scene (fluid, integrator, context) whose run of `steps` steps fails: after the
+    error the Context equals, to the bit, the same scene stepped to just before the failed step.
+    Returns the error message."""
+    fluid, integrator, context = make()
+    start = context.getStepCount()
+    with pytest.raises(mm.OpenMMException, match=r"The Context is as it was before this step \(step (\d+)\)") as failure:
+        integrator.step(steps)
+    failed = context.getStepCount()
+    assert start <= failed < start + steps and f"(step {failed})" in str(failure.value)
+    twin = make()
+    twin[1].setRecoveryInterval(0)
+    twin[1].step(failed - start)
+    for here, there in zip(full_state(fluid, integrator, context), full_state(*twin)):
+        assert np.array_equal(here, there)
+    return str(failure.value)

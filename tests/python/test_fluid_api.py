@@ -8,6 +8,7 @@ import pytest
 from openmm import unit
 
 import openmmlb
+import conftest
 from conftest import fluid_context, fluid_system, node_coordinates, tau_to_viscosity
 
 
@@ -241,3 +242,12 @@ def test_unstable_fluid_stops_with_a_message(platform):
     context, integrator = fluid_context(fluid, platform)
     with pytest.raises(mm.OpenMMException, match=r"unstable.*Mach"):
         integrator.step(100)
+
+    # and leaves the Context as it was before the step that blew up
+    def scene():
+        fluid = openmmlb.LBFluidForce(8, 1, 1, 1.0)
+        fluid.setViscosity(tau_to_viscosity(0.52))
+        fluid.setBodyAcceleration(mm.Vec3(0.02, 0, 0))
+        context, integrator = fluid_context(fluid, platform)
+        return fluid, integrator, context
+    assert "the fluid went unstable" in conftest.assert_failed_step_is_undone(scene, 100)

@@ -30,9 +30,10 @@ def test_fibre_integrator_xml_carries_every_setting():
     integrator.setFibreTorsionalStiffness(second, 12.5)
     integrator.setFibreSubsteps(second, 5)
     integrator.setFibreSubsteps(first, 3)
+    integrator.setRecoveryInterval(7)
     # every setter of the class is set above but setAngularVelocities (state of a Context, not of the integrator)
     covered = {"addFibre", "setFibreRigid", "setFibreTorsionalStiffness", "setFibreSubsteps", "setSubstepForceGroups",
-               "setAngularVelocities"}
+               "setRecoveryInterval", "setAngularVelocities"}
     assert _setters(openmmlb.FibreIntegrator, mm.Integrator) - covered == set()
     copy = openmmlb.FibreIntegrator.cast(mm.XmlSerializer.deserialize(mm.XmlSerializer.serialize(integrator)))
     assert copy.getStepSize() == 0.5 * unit.picosecond and copy.getConstraintTolerance() == 1e-7
@@ -43,6 +44,7 @@ def test_fibre_integrator_xml_carries_every_setting():
     assert copy.getFibreRigid(0) and not copy.getFibreRigid(1)
     assert copy.getFibreTorsionalStiffness(0) == 0 and copy.getFibreTorsionalStiffness(1) == 12.5
     assert copy.getFibreSubsteps(0) == 3 and copy.getFibreSubsteps(1) == 5
+    assert copy.getRecoveryInterval() == 7
 
 
 def test_fluid_xml_carries_every_setting():
@@ -286,6 +288,72 @@ def test_a_sphere_pushed_through_a_wall_stops_the_step(platform):
             integrator.step(1)
             x = context.getState(getPositions=True).getPositions(asNumpy=True)._value[0, 0]
             assert x >= 2.0  # until the step that takes it there
+
+
+def _pushed_sphere(platform, push=200.0, interval=None):
+    """A sphere 0.3 nm from a no-slip wall, pushed into it by a global parameter's force (kJ/mol/nm)."""
+    fluid = openmmlb.LBFluidForce(16, 16, 16, 1.0)
+    fluid.setViscosity(1 / 6)
+    fluid.setWalls(0, mm.Vec3(0, 0.02, 0), mm.Vec3(0, 0, 0))
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(16, 0, 0), mm.Vec3(0, 16, 0), mm.Vec3(0, 0, 16))
+    system.addForce(fluid)
+    fluid.addSphere(system.addParticle(50.0), 2.0)
+    force = mm.CustomExternalForce("push*x")
+    force.addGlobalParameter("push", push)
+    force.addParticle(0, [])
+    system.addForce(force)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    if interval is not None:
+        integrator.setRecoveryInterval(interval)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions([mm.Vec3(2.3, 8, 8)])
+    context._keep = system
+    return fluid, integrator, context
+
+
+@pytest.mark.parametrize("interval", [1, 3, 100])
+def test_a_failed_step_leaves_the_context_as_it_was_before_it(platform, interval):
+    message = conftest.assert_failed_step_is_undone(lambda: _pushed_sphere(platform, interval=interval), 100)
+    assert "reached the no-slip wall at x = 0 nm" in message
+    # and the Context goes on once the push is gone
+    fluid, integrator, context = _pushed_sphere(platform, interval=interval)
+    with pytest.raises(mm.OpenMMException):
+        integrator.step(100)
+    failed = context.getStepCount()
+    context.setParameter("push", 0.0)
+    integrator.step(5)
+    assert context.getStepCount() == failed + 5
+    assert np.isfinite(fluid.getVelocityField(context)).all()
+
+
+def test_a_failed_step_without_recovery_says_the_context_holds_the_failed_step(platform):
+    fluid, integrator, context = _pushed_sphere(platform, interval=0)
+    with pytest.raises(mm.OpenMMException, match=r"The Context holds what the failed step left \(recovery is off, "
+                                                 r"setRecoveryInterval\(0\)\); load a checkpoint to go on"):
+        integrator.step(100)
+    with pytest.raises(mm.OpenMMException, match=r"FibreIntegrator::setRecoveryInterval: steps = -1 is not allowed"):
+        integrator.setRecoveryInterval(-1)
+
+
+def _pushed_by_a_particle_parameter(platform, steps):
+    fluid, integrator, context = _pushed_sphere(platform, push=0.0, interval=100)
+    force = mm.CustomExternalForce("k*x")
+    force.addPerParticleParameter("k")
+    force.addParticle(0, [10.0])
+    context._keep.addForce(force)
+    context.reinitialize(preserveState=True)
+    integrator.step(steps)
+    force.setParticleParameters(0, 0, [200.0])
+    force.updateParametersInContext(context)
+    return fluid, integrator, context
+
+
+def test_a_failed_step_after_a_force_changed_its_parameters_is_undone_too(platform):
+    # the change comes after the recovery checkpoint; the failed step must be undone with the new
+    # parameters, not by repeating the steps since the checkpoint with the old ones
+    message = conftest.assert_failed_step_is_undone(lambda: _pushed_by_a_particle_parameter(platform, 3), 100)
+    assert "reached the no-slip wall" in message
 
 
 def test_single_precision_keeps_the_momentum_of_fluid_and_a_moving_sphere(platform):

@@ -10,6 +10,7 @@ import openmm as mm
 import pytest
 
 import openmmlb
+import conftest
 
 
 def couette_fibre(platform, young, shear, wall_speed=0.05, tau=1.0, substeps=None, diameter=4.0):
@@ -85,6 +86,8 @@ def test_too_few_substeps_blame_the_fibre(platform):
     assert "torsional stiffness k_t = %.6g kJ/mol/rad" % (1e3 / 2.6 * math.pi * 8 / 4) in message
     assert "omega h = 13.4" in message and "setFibreSubsteps(0, 0)" in message and "make the fibre rigid" in message
     assert "fluid went unstable" not in message
+    # the Context is left as it was before the step that ran away
+    conftest.assert_failed_step_is_undone(lambda: couette_fibre(platform, 1e3, 1e3 / 2.6, substeps=1), 200)
 
 
 def test_an_unstable_fluid_is_blamed_on_the_fluid(platform):

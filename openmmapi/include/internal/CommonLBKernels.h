@@ -84,6 +84,10 @@ public:
                               const std::vector<OpenMM::Vec3>& spins);
     /** The spins of the spheres, indexed by particle (the integrator owns them; queries show them). */
     void setSpins(const std::vector<OpenMM::Vec3>& spins);
+    /** How often the fluid was changed from outside a step (setVelocityField, parameters, checkpoints). */
+    long long getOutsideChanges() const {
+        return outsideChanges;
+    }
     /** Held by every query and by the integrator's whole step: a query from another thread waits for the step. */
     std::recursive_mutex& getLock() {
         return lock;
@@ -125,6 +129,7 @@ private:
     void checkBox(OpenMM::ContextImpl& context) const;
     /** Where the last step moved the spheres to, with their velocities; the next step's collide() moves the map there. */
     std::vector<LBFluid::Sphere> target;
+    long long outsideChanges = 0;
     std::recursive_mutex lock;
 };
 
@@ -147,7 +152,12 @@ public:
     }
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream);
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream);
+    void createSnapshot(OpenMM::ContextImpl& context, std::ostream& stream);
+    void loadSnapshot(OpenMM::ContextImpl& context, std::istream& stream);
     void stateChanged(OpenMM::ContextImpl& context);
+    long long getFluidChanges(OpenMM::ContextImpl& context) {
+        return fluid == NULL ? 0 : fluid->getOutsideChanges();
+    }
 protected:
     /** Run task(f) for every fibre f: serially here; a platform with threads runs them in parallel. */
     virtual void forEachFibre(int count, const std::function<void(int)>& task);
