@@ -9,6 +9,7 @@
 #include "openmm/internal/ContextImpl.h"
 #include "ReferencePlatform.h"
 #include "internal/CheckpointIO.h"
+#include "internal/MemoryStream.h"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -160,18 +161,6 @@ void CommonCalcLBFluidForceKernel::initialize(const System& system, const LBFlui
         msg << "LBFluidForce: out of memory while allocating the " << grid.n[0] << " x " << grid.n[1] << " x " << grid.n[2] << " grid";
         throw OpenMMException(msg.str());
     }
-}
-
-/** The memory this machine has available for a new allocation (MemAvailable), in bytes; 0 if unknown. */
-static double availableMemory() {
-    ifstream meminfo("/proc/meminfo");
-    string name;
-    double kilobytes;
-    string unit;
-    while (meminfo >> name >> kilobytes >> unit)
-        if (name == "MemAvailable:")
-            return kilobytes*1024;
-    return 0;
 }
 
 void CommonCalcLBFluidForceKernel::checkMemory(bool single, bool solids) const {
