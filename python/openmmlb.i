@@ -295,6 +295,15 @@ public:
             }
         }
     }
+    %extend {
+        /* beginQuery waits with the GIL released: the stepping thread needs it at the end of its chunk. */
+        void beginQuery() const {
+            Py_BEGIN_ALLOW_THREADS
+            self->beginQuery();
+            Py_END_ALLOW_THREADS
+        }
+    }
+    void endQuery() const;
     int addFibre(const std::vector<int>& particles, const std::vector<double>& radii = std::vector<double>());
     int getNumFibres() const;
     void setFibreRigid(int fibre, bool rigid);

@@ -7,6 +7,7 @@
 #include "openmm/Vec3.h"
 #include <iosfwd>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 namespace OpenMMLB {
@@ -150,6 +151,16 @@ public:
      * spheres about the bond. Needs a Context.
      */
     void getFibreTwists(int fibre, std::vector<double>& twists) const;
+    /**
+     * Wait for a step that another thread is taking in this integrator's Context, and hold off the
+     * next until endQuery(): call them around Context::getState (or setPositions) in a thread that is
+     * not stepping, since OpenMM's force evaluation for getState shares the Context's force array with
+     * the step. In Python, Context.getState does this itself. Every beginQuery() needs its endQuery(),
+     * in the same thread; they nest.
+     */
+    void beginQuery() const;
+    /** End what beginQuery() began. */
+    void endQuery() const;
 protected:
     void initialize(OpenMM::ContextImpl& context);
     void cleanup();
@@ -193,6 +204,8 @@ private:
     int stepsSinceSnapshot = 0;
     long long outsideChanges = 0, snapshotChanges = 0;
     std::vector<OpenMM::Vec3> beforePositions, beforeVelocities, beforeSpins;
+    /** Held by every LB step and between beginQuery() and endQuery(). */
+    std::shared_ptr<std::recursive_mutex> stepLock = std::make_shared<std::recursive_mutex>();
 };
 
 } // namespace OpenMMLB

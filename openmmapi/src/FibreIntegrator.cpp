@@ -67,6 +67,7 @@ void FibreIntegrator::step(int steps) {
     // The kernel computes the forces itself (the hydrodynamic ones are implicit in the new velocity).
     IntegrateFibreStepKernel& stepper = kernel.getAs<IntegrateFibreStepKernel>();
     for (int i = 0; i < steps; ++i) {
+        lock_guard<recursive_mutex> guard(*stepLock);
         if (recoveryInterval > 0) {
             if (!snapshotValid || stepsSinceSnapshot >= recoveryInterval ||
                     outsideChanges + stepper.getFluidChanges(*context) != snapshotChanges)
@@ -163,6 +164,14 @@ void FibreIntegrator::setRecoveryInterval(int steps) {
 
 int FibreIntegrator::getRecoveryInterval() const {
     return recoveryInterval;
+}
+
+void FibreIntegrator::beginQuery() const {
+    stepLock->lock();
+}
+
+void FibreIntegrator::endQuery() const {
+    stepLock->unlock();
 }
 
 void FibreIntegrator::checkFibre(const char* method, int fibre) const {

@@ -90,6 +90,8 @@ def _checked_context_init(self, *args, **kwargs):
                          "massless particle (system.addParticle(0)), which neither moves nor couples to the fluid")
     _context_init(self, *args, **kwargs)
     integrator = next((a for a in values if isinstance(a, FibreIntegrator)), None)
+    if integrator is not None:
+        self._openmmlb_integrator = integrator
     for fluid in fluids:
         _warn_outside_stable_region(fluid, integrator)
 
@@ -113,6 +115,25 @@ def _warn_outside_stable_region(fluid, integrator):
 
 
 _openmm.Context.__init__ = _checked_context_init
+
+# OpenMM's getState evaluates the forces into the Context's force array, which a step running in another
+# thread (step() releases the GIL) is using: it waits for that LB step and holds off the next.
+_context_get_state = _openmm.Context.getState
+
+
+def _get_state_between_steps(self, *args, **kwargs):
+    integrator = getattr(self, "_openmmlb_integrator", None)
+    if integrator is None:
+        return _context_get_state(self, *args, **kwargs)
+    integrator.beginQuery()
+    try:
+        return _context_get_state(self, *args, **kwargs)
+    finally:
+        integrator.endQuery()
+
+
+_get_state_between_steps.__doc__ = _context_get_state.__doc__
+_openmm.Context.getState = _get_state_between_steps
 
 
 # OpenMM's XML State (Simulation.saveState/loadState) holds positions, velocities and parameters, not

@@ -158,6 +158,27 @@ def test_field_queries_during_a_step_in_another_thread_are_safe(platform):
     assert context.getStepCount() == 151
 
 
+def test_get_state_during_a_step_in_another_thread_leaves_the_run_alone(platform):
+    # getState(getForces/getEnergy) evaluates the bending forces into the force array the step is using;
+    # measured before it waited for the step: positions off by 9e-11 (Reference) and 6e-7 nm (CPU) after 100 steps
+    from test_stiff_fibres import couette_fibre
+    final = []
+    for watched in (False, True):
+        fluid, integrator, context = couette_fibre(platform, 37.5, 37.5 / 2.6)
+        stepper = threading.Thread(target=integrator.step, args=(100,))
+        stepper.start()
+        reads = 0
+        while watched and stepper.is_alive():
+            state = context.getState(getPositions=True, getVelocities=True, getForces=True, getEnergy=True)
+            assert np.isfinite(state.getForces(asNumpy=True)._value).all()
+            reads += 1
+        stepper.join()
+        assert reads > 0 or not watched
+        final.append(context.getState(getPositions=True, getVelocities=True))
+    assert np.array_equal(final[0].getPositions(asNumpy=True)._value, final[1].getPositions(asNumpy=True)._value)
+    assert np.array_equal(final[0].getVelocities(asNumpy=True)._value, final[1].getVelocities(asNumpy=True)._value)
+
+
 def test_ctrl_c_ends_a_long_step_and_leaves_the_context_usable(platform):
     fluid, integrator, context = sphere_box(platform, [(8, 8, 8)], [3.0], [5.0])
     fluid.setWalls(0, mm.Vec3(0, -0.05, 0), mm.Vec3(0, 0.05, 0))
