@@ -33,19 +33,26 @@ find_library(OPENMM_LIBRARY OpenMM PATHS "${OPENMM_LIBS_DIR}/lib" NO_DEFAULT_PAT
 message(STATUS "openmm ${OPENMM_FOUND_VERSION}: ${OPENMM_LIBS_DIR}")
 
 set(API_INCLUDE_DIRS "${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include"
-                     "${CMAKE_CURRENT_SOURCE_DIR}/serialization/include")
+                     "${CMAKE_CURRENT_SOURCE_DIR}/serialization/include"
+                     "${CMAKE_CURRENT_SOURCE_DIR}/core/include")
 
-# The API library: forces, integrator, kernel interfaces, serialization proxies, and the
-# platform-independent core (fluid, links, coupling, fibre dynamics, the kernels' shared part).
+# The core: every formula and the kernels' logic, no platform type (core/include/openmmlb/PlatformSeam.h
+# declares what a platform provides). Built into the API library, which the platforms' plugins share.
+file(GLOB CORE_SOURCES core/src/*.cpp)
+add_library(OpenMMLBCore OBJECT ${CORE_SOURCES})
+target_include_directories(OpenMMLBCore PUBLIC ${API_INCLUDE_DIRS} "${OPENMM_INCLUDE_DIR}")
+set_target_properties(OpenMMLBCore PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# No fused multiply-adds anywhere: the CPU sweep repeats the Reference sweep's operations in the same
+# order, and the two platforms agree to the last bit in double precision.
+target_compile_options(OpenMMLBCore PRIVATE -ffp-contract=off)
+
+# The API library: forces, integrator, kernel interfaces, serialization proxies, and the core.
 file(GLOB API_SOURCES openmmapi/src/*.cpp serialization/src/*.cpp)
-add_library(OpenMMLB SHARED ${API_SOURCES})
+add_library(OpenMMLB SHARED ${API_SOURCES} $<TARGET_OBJECTS:OpenMMLBCore>)
 target_include_directories(OpenMMLB PUBLIC ${API_INCLUDE_DIRS} "${OPENMM_INCLUDE_DIR}")
-target_include_directories(OpenMMLB PRIVATE "${OPENMM_INCLUDE_DIR}/openmm/reference")
 target_link_libraries(OpenMMLB PUBLIC "${OPENMM_LIBRARY}")
 find_package(Threads REQUIRED)
 target_link_libraries(OpenMMLB PUBLIC Threads::Threads)
-# No fused multiply-adds anywhere: the CPU sweep repeats the Reference sweep's operations in the same
-# order, and the two platforms agree to the last bit in double precision.
 target_compile_options(OpenMMLB PRIVATE -ffp-contract=off)
 set_target_properties(OpenMMLB PROPERTIES INSTALL_RPATH "$ORIGIN;$ORIGIN/../OpenMM.libs/lib")
 
@@ -59,11 +66,12 @@ set_target_properties(OpenMMLBReference PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
   INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
 
-# The CPU kernels: vectorised, threaded sweeps on the CPU platform's thread pool.
+# The CPU kernels: the Reference platform's seam with its hot parts replaced (vectorised, threaded
+# sweeps on the CPU platform's thread pool, fibres in parallel).
 find_library(OPENMM_CPU_LIBRARY OpenMMCPU PATHS "${OPENMM_LIBS_DIR}/lib/plugins" NO_DEFAULT_PATH REQUIRED)
 file(GLOB CPU_SOURCES platforms/cpu/src/*.cpp)
-add_library(OpenMMLBCPU SHARED ${CPU_SOURCES})
-target_include_directories(OpenMMLBCPU PRIVATE platforms/cpu/include
+add_library(OpenMMLBCPU SHARED ${CPU_SOURCES} platforms/reference/src/ReferenceLBPlatform.cpp)
+target_include_directories(OpenMMLBCPU PRIVATE platforms/cpu/include platforms/reference/include
                            "${OPENMM_INCLUDE_DIR}/openmm/cpu" "${OPENMM_INCLUDE_DIR}/openmm/reference")
 target_link_libraries(OpenMMLBCPU PRIVATE OpenMMLB "${OPENMM_CPU_LIBRARY}")
 target_compile_options(OpenMMLBCPU PRIVATE -O3 -fopenmp-simd -ffp-contract=off)

@@ -7,7 +7,7 @@
  */
 
 #include "TestHarness.h"
-#include "internal/D3Q15.h"
+#include "openmmlb/D3Q15.h"
 #include "openmm/serialization/XmlSerializer.h"
 #include <cmath>
 #include <sstream>

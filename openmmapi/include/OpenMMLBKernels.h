@@ -13,6 +13,8 @@
 
 namespace OpenMMLB {
 
+class FluidCoupling;
+
 /**
  * The fluid of an LBFluidForce. It owns the populations. execute() reports the hydrodynamic forces
  * of the last step and never advances the fluid: only the FibreIntegrator's kernel does.
@@ -45,6 +47,8 @@ public:
     virtual void copyParametersToContext(OpenMM::ContextImpl& context, const LBFluidForce& force, double tau) = 0;
     virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) = 0;
     virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
+    /** The fluid as the FibreIntegrator's kernel drives it through an LB step (PlatformSeam.h in the core). */
+    virtual FluidCoupling* getCoupling() = 0;
 };
 
 /**

@@ -1,7 +1,7 @@
 #include "FibreIntegrator.h"
 #include "LBFluidForce.h"
 #include "OpenMMLBKernels.h"
-#include "internal/MemoryStream.h"
+#include "openmmlb/MemoryStream.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include <cmath>

@@ -1,7 +1,7 @@
 #include "internal/LBFluidForceImpl.h"
 #include "FibreIntegrator.h"
 #include "OpenMMLBKernels.h"
-#include "internal/D3Q15.h"
+#include "openmmlb/D3Q15.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include <cmath>

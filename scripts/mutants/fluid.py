@@ -20,7 +20,7 @@ MUTANTS = {
                   F3D + "test_taylor_green_vortex_decays"]},
     "Guo velocity-dependent terms dropped (both platforms)": {
         "why": "Guo's source without its u-dependent part 3(-u.F) + 9(c.u)(c.F), on the Reference and CPU platforms at once",
-        "edits": [("openmmapi/include/internal/D3Q15.h",
+        "edits": [("openmmapi/include/openmmlb/D3Q15.h",
                    "return prefactor*(3.0*(cF - uF) + 9.0*cdot(q, u)*cF);",
                    "return prefactor*(3.0*cF) + 0.0*uF;"),
                   ("platforms/cpu/src/CpuLBFluid.cpp",

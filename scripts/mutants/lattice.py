@@ -4,7 +4,7 @@ GUO_REFERENCE = ("openmmapi/src/LBFluid.cpp", "forcing = 1.0 - 0.5/params.tau;",
                  "forcing = 1.1*(1.0 - 0.5/params.tau);")
 GUO_CPU = ("platforms/cpu/src/CpuLBFluid.cpp", "const double forcing = 1.0 - 0.5/this->params.tau;",
            "const double forcing = 1.1*(1.0 - 0.5/this->params.tau);")
-QUADRATIC_REFERENCE = ("openmmapi/include/internal/D3Q15.h",
+QUADRATIC_REFERENCE = ("openmmapi/include/openmmlb/D3Q15.h",
                        "return w[q]*(drho + rho*(3.0*cu + 4.5*cu*cu - 1.5*uu));",
                        "return w[q]*(drho + rho*(3.0*cu + 1.02*(4.5*cu*cu - 1.5*uu)));")
 QUADRATIC_CPU = [("platforms/cpu/src/CpuLBFluid.cpp",  # the moving populations, then the rest population
@@ -25,7 +25,7 @@ MUTANTS = {
         "first": ["test_fluid_3d.py::test_duct_with_all_walls_sliding_moves_as_one"]},
     "sphere moving-wall term x0.9": {
         "why": "eq. 13 at spheres: the moving-wall term scaled by 0.9",
-        "edits": [("openmmapi/include/internal/D3Q15.h", "return gPost - 6.0*w[q]*cU;",
+        "edits": [("openmmapi/include/openmmlb/D3Q15.h", "return gPost - 6.0*w[q]*cU;",
                    "return gPost - 0.9*6.0*w[q]*cU;")],
         "first": ["test_coupling_scales.py::test_free_sphere_in_shear_is_the_same_in_physical_units"]},
     "Guo prefactor x1.1 (Reference)": {

@@ -1,7 +1,7 @@
 #ifndef OPENMMLB_CPULBFLUID_H_
 #define OPENMMLB_CPULBFLUID_H_
 
-#include "internal/LBFluid.h"
+#include "openmmlb/LBFluid.h"
 #include <string>
 #include <vector>
 

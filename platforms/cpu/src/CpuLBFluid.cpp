@@ -1,5 +1,5 @@
 #include "CpuLBFluid.h"
-#include "internal/WorkerPool.h"
+#include "openmmlb/WorkerPool.h"
 #include <cmath>
 #include <cstring>
 #if defined(__AVX512F__)

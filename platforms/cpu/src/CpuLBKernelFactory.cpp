@@ -1,9 +1,10 @@
 #include "CpuLBKernelFactory.h"
-#include "CpuLBKernels.h"
+#include "CpuLBPlatform.h"
+#include "openmmlb/CoreKernels.h"
 #include "CpuPlatform.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/Platform.h"
-#include "internal/WorkerPool.h"
+#include "openmmlb/WorkerPool.h"
 #include <map>
 #include <memory>
 #include <mutex>
@@ -58,9 +59,10 @@ KernelImpl* CpuLBKernelFactory::createKernelImpl(std::string name, const Platfor
             pools[&context] = threads;
         }
     }
+    const shared_ptr<const LBPlatform> seam = make_shared<CpuLBPlatform>(threads);
     if (name == CalcLBFluidForceKernel::Name())
-        return new CpuCalcLBFluidForceKernel(name, platform, threads);
+        return new CoreCalcLBFluidForceKernel(name, platform, seam);
     if (name == IntegrateFibreStepKernel::Name())
-        return new CpuIntegrateFibreStepKernel(name, platform, threads);
+        return new CoreIntegrateFibreStepKernel(name, platform, seam);
     throw OpenMMException((std::string("openmm-lb: tried to create kernel with illegal kernel name '")+name+"'").c_str());
 }

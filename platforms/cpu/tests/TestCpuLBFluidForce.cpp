@@ -5,7 +5,7 @@
  */
 #include "TestLBFluidForce.h"
 #include "PlatformComparison.h"
-#include "internal/WorkerPool.h"
+#include "openmmlb/WorkerPool.h"
 #include <chrono>
 #include <thread>
 

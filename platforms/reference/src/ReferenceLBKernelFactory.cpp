@@ -1,5 +1,7 @@
 #include "ReferenceLBKernelFactory.h"
-#include "ReferenceLBKernels.h"
+#include "ReferenceLBPlatform.h"
+#include "openmmlb/CoreKernels.h"
+#include <memory>
 #include "openmm/OpenMMException.h"
 #include "openmm/Platform.h"
 
@@ -25,9 +27,10 @@ extern "C" OPENMM_EXPORT void registerKernelFactories() {
 }
 
 KernelImpl* ReferenceLBKernelFactory::createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const {
+    const std::shared_ptr<const LBPlatform> seam = std::make_shared<ReferenceLBPlatform>();
     if (name == CalcLBFluidForceKernel::Name())
-        return new ReferenceCalcLBFluidForceKernel(name, platform);
+        return new CoreCalcLBFluidForceKernel(name, platform, seam);
     if (name == IntegrateFibreStepKernel::Name())
-        return new ReferenceIntegrateFibreStepKernel(name, platform);
+        return new CoreIntegrateFibreStepKernel(name, platform, seam);
     throw OpenMMException((std::string("openmm-lb: tried to create kernel with illegal kernel name '")+name+"'").c_str());
 }

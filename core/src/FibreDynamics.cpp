@@ -1,4 +1,4 @@
-#include "internal/FibreDynamics.h"
+#include "openmmlb/FibreDynamics.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
 #include <cmath>

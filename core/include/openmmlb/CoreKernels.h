@@ -1,17 +1,17 @@
-#ifndef OPENMMLB_COMMONLBKERNELS_H_
-#define OPENMMLB_COMMONLBKERNELS_H_
+#ifndef OPENMMLB_COREKERNELS_H_
+#define OPENMMLB_COREKERNELS_H_
 
 /*
- * The kernels of openmm-lb as far as they do not depend on the platform: unit conversion, the
- * bookkeeping of spheres between force and integrator, field queries, checkpoint framing and the
- * integrator's step. A platform derives from them and supplies its fluid (createFluid) and, where it
- * has threads, runs the fibres in parallel (forEachFibre).
+ * The kernels of openmm-lb, written once for every platform on the seam of PlatformSeam.h: unit
+ * conversion, the bookkeeping of spheres between force and integrator, field queries, checkpoints
+ * and the integrator's step. A platform's kernel factory makes them with its LBPlatform.
  */
 
 #include "OpenMMLBKernels.h"
-#include "internal/FibreDynamics.h"
-#include "internal/LBFluid.h"
-#include "internal/LatticeUnits.h"
+#include "openmmlb/FibreDynamics.h"
+#include "openmmlb/LBFluid.h"
+#include "openmmlb/LatticeUnits.h"
+#include "openmmlb/PlatformSeam.h"
 #include "openmm/Kernel.h"
 #include <functional>
 #include <map>
@@ -21,23 +21,10 @@
 
 namespace OpenMMLB {
 
-/**
- * The hydrodynamic wrench on one sphere during an LB step, as a linear function of the sphere's
- * velocity (eq. 14 is linear in the boundary velocity): W = wrench - drag * (U, Omega).
- * Units: force kJ/mol/nm, torque kJ/mol, U nm/ps, Omega 1/ps.
- */
-struct SphereCoupling {
-    int particle;
-    /** force (0-2) and torque about the centre (3-5) that do not depend on the new velocity,
-     *  including the covering/uncovering impulses (eq. 15) of the previous step */
-    double wrench[6];
-    /** symmetric, positive semi-definite: sum over links of 6 w rho0 J^T J, J = (c, r x c) */
-    double drag[6][6];
-};
-
-class CommonCalcLBFluidForceKernel : public CalcLBFluidForceKernel {
+class CoreCalcLBFluidForceKernel : public CalcLBFluidForceKernel, public FluidCoupling {
 public:
-    CommonCalcLBFluidForceKernel(std::string name, const OpenMM::Platform& platform) : CalcLBFluidForceKernel(name, platform) {
+    CoreCalcLBFluidForceKernel(std::string name, const OpenMM::Platform& platform, std::shared_ptr<const LBPlatform> seam) :
+            CalcLBFluidForceKernel(name, platform), seam(seam) {
     }
     void initialize(const OpenMM::System& system, const LBFluidForce& force, double stepSize, double tau);
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy);
@@ -51,53 +38,32 @@ public:
     void copyParametersToContext(OpenMM::ContextImpl& context, const LBFluidForce& force, double tau);
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream);
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream);
+    FluidCoupling* getCoupling() {
+        return this;
+    }
 
-    // ---- for the integrator's kernel ----
-    /** Whether execute() adds the hydrodynamic forces of the last step (off while integrating). */
+    // ---- FluidCoupling: for the integrator's kernel ----
     void setForcesReported(bool reported) {
         forcesReported = reported;
     }
-    /** The step size (ps) the relaxation time was derived from. */
     double getStepSize() const {
         return units.step();
     }
-    /** The lattice spacing, nm. */
     double getSpacing() const {
         return units.spacing();
     }
-    /** The grid and which axes have walls. */
     const LBGrid& getGrid() const {
         return grid;
     }
-    /** The particle of each sphere, in the order of the LBFluidForce. */
-    const std::vector<int>& getSphereParticles() const {
-        return sphereParticles;
-    }
-    /** First half of an LB step: the move of the last step's spheres (eq. 15), the sweep, and the coupling of every sphere. */
     void collide(OpenMM::ContextImpl& context, std::vector<SphereCoupling>& couplings);
-    /**
-     * Second half: bounce-back at walls and at spheres moving with the given velocities and spins
-     * (indexed by particle; eq. 13); the spheres' new positions in the Context are noted, and the
-     * next collide() covers and uncovers nodes for them (eq. 15).
-     */
-    void streamAndMoveSpheres(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& velocities,
-                              const std::vector<OpenMM::Vec3>& spins);
-    /** The spins of the spheres, indexed by particle (the integrator owns them; queries show them). */
+    void bounceBack(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& spins);
     void setSpins(const std::vector<OpenMM::Vec3>& spins);
-    /** How often the fluid was changed from outside a step (setVelocityField, parameters, checkpoints). */
     long long getOutsideChanges() const {
         return outsideChanges;
     }
-    /** Held by every query and by the integrator's whole step: a query from another thread waits for the step. */
     std::recursive_mutex& getLock() {
         return lock;
     }
-protected:
-    /**
-     * The platform's fluid: the sweep is the only part of the fluid that differs between platforms.
-     * @param single  whether the populations are stored in single precision
-     */
-    virtual LBFluid* createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) = 0;
 private:
     /** The fluid parameters of a force, converted to lattice units. */
     LBFluid::Parameters latticeParameters(const LBFluidForce& force, double tau) const;
@@ -110,6 +76,7 @@ private:
      * spheres were at the start of the last step.
      */
     void synchronizeSpheres(OpenMM::ContextImpl& context, bool allowMove);
+    std::shared_ptr<const LBPlatform> seam;
     LatticeUnits units;
     LBGrid grid;
     bool forcesReported = true;
@@ -133,9 +100,10 @@ private:
     std::recursive_mutex lock;
 };
 
-class CommonIntegrateFibreStepKernel : public IntegrateFibreStepKernel {
+class CoreIntegrateFibreStepKernel : public IntegrateFibreStepKernel {
 public:
-    CommonIntegrateFibreStepKernel(std::string name, const OpenMM::Platform& platform) : IntegrateFibreStepKernel(name, platform) {
+    CoreIntegrateFibreStepKernel(std::string name, const OpenMM::Platform& platform, std::shared_ptr<const LBPlatform> seam) :
+            IntegrateFibreStepKernel(name, platform), seam(seam) {
     }
     void initialize(OpenMM::ContextImpl& context, const OpenMM::System& system, const FibreIntegrator& integrator,
                     const LBFluidForce* fluid);
@@ -158,9 +126,6 @@ public:
     long long getFluidChanges(OpenMM::ContextImpl& context) {
         return fluid == NULL ? 0 : fluid->getOutsideChanges();
     }
-protected:
-    /** Run task(f) for every fibre f: serially here; a platform with threads runs them in parallel. */
-    virtual void forEachFibre(int count, const std::function<void(int)>& task);
 private:
     struct Fibre {
         std::vector<int> particles;
@@ -223,8 +188,9 @@ private:
     std::vector<int> particleFibre;      // -1: not in a fibre
     std::vector<Fibre> fibres;
     std::vector<OpenMM::Vec3> angularVelocities;
+    std::shared_ptr<const LBPlatform> seam;
     OpenMM::Kernel fluidKernel;          // the LBFluidForce's kernel (the handle keeps it alive)
-    CommonCalcLBFluidForceKernel* fluid = NULL; // NULL without an LBFluidForce
+    FluidCoupling* fluid = NULL;         // NULL without an LBFluidForce
     double tolerance;
     const LBFluidForce* fluidForce = NULL;
     int substeps = 1;                    // per LB step, the largest of the flexible fibres'

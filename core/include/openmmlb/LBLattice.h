@@ -18,7 +18,7 @@
  * writes one and the same set of locations, so a sweep needs no second lattice and no ordering.
  */
 
-#include "internal/D3Q15.h"
+#include "openmmlb/D3Q15.h"
 
 namespace OpenMMLB {
 

@@ -20,8 +20,8 @@
  * Every population is read and written through PopulationLayout (LBLattice.h).
  */
 
-#include "internal/LBLattice.h"
-#include "internal/SmallMatrix.h"
+#include "openmmlb/LBLattice.h"
+#include "openmmlb/SmallMatrix.h"
 #include <cmath>
 #include <functional>
 #include <iosfwd>

@@ -9,7 +9,7 @@
  * where W is the explicit wrench and Gamma the drag matrix of the sphere (zero without fluid).
  */
 
-#include "internal/SmallMatrix.h"
+#include "openmmlb/SmallMatrix.h"
 #include "openmm/Vec3.h"
 #include <vector>
 

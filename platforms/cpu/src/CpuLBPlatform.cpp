@@ -1,22 +1,20 @@
-#include "CpuLBKernels.h"
+#include "CpuLBPlatform.h"
 #include "CpuLBFluid.h"
-#include "internal/WorkerPool.h"
 #include <exception>
 
 using namespace OpenMMLB;
 using namespace std;
 
-LBFluid* CpuCalcLBFluidForceKernel::createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) {
+LBFluid* CpuLBPlatform::createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) const {
     if (single)
         return new CpuLBFluid<float>(grid, parameters, *threads);
     return new CpuLBFluid<double>(grid, parameters, *threads);
 }
 
-void CpuIntegrateFibreStepKernel::forEachFibre(int count, const function<void(int)>& task) {
-    // Fibres in turn, one thread each; an error (an unstable fibre) is rethrown after all have finished.
+void CpuLBPlatform::forEachFibre(int count, const function<void(int)>& task) const {
     const int T = threads->getNumThreads();
     if (T == 1 || count < 2) {
-        CommonIntegrateFibreStepKernel::forEachFibre(count, task);
+        LBPlatform::forEachFibre(count, task);
         return;
     }
     vector<exception_ptr> errors(count);

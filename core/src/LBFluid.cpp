@@ -1,7 +1,7 @@
-#include "internal/LBFluid.h"
+#include "openmmlb/LBFluid.h"
 #include "openmm/OpenMMException.h"
-#include "internal/WorkerPool.h"
-#include "internal/CheckpointIO.h"
+#include "openmmlb/WorkerPool.h"
+#include "openmmlb/CheckpointIO.h"
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>

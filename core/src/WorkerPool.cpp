@@ -1,4 +1,4 @@
-#include "internal/WorkerPool.h"
+#include "openmmlb/WorkerPool.h"
 #include <chrono>
 #if defined(__x86_64__) || defined(_M_X64)
 #include <immintrin.h>
