@@ -196,7 +196,7 @@ void CoreIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreInte
     vector<BodyTerms> bodies(numParticles);
     for (int i = 0; i < numParticles; i++) {
         bodies[i].mass = masses[i];
-        bodies[i].inertia = 0.4*masses[i]*radii[i]*radii[i];
+        bodies[i].inertia = sphereInertia(masses[i], radii[i]);
     }
     if (fluid != NULL) {
         vector<SphereCoupling> couplings;
@@ -323,7 +323,7 @@ double CoreIntegrateFibreStepKernel::computeKineticEnergy(ContextImpl& context, 
     for (size_t i = 0; i < velocities.size(); i++)
         if (masses[i] != 0.0) {
             const Vec3 v = velocities[i] + forces[i]*(0.5*dt/masses[i]);
-            energy += 0.5*masses[i]*v.dot(v) + 0.5*0.4*masses[i]*radii[i]*radii[i]*angularVelocities[i].dot(angularVelocities[i]);
+            energy += 0.5*masses[i]*v.dot(v) + 0.5*sphereInertia(masses[i], radii[i])*angularVelocities[i].dot(angularVelocities[i]);
         }
     return energy;
 }

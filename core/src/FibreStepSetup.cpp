@@ -129,11 +129,11 @@ void CoreIntegrateFibreStepKernel::initialize(ContextImpl& context, const System
         fibre.substeps = 1;
         if (fibre.rigid)
             continue;
-        double mass = masses[fibre.particles[0]], inertia = 0.4*mass*fibre.radii[0]*fibre.radii[0], bond = 1e300;
+        double mass = masses[fibre.particles[0]], inertia = sphereInertia(mass, fibre.radii[0]), bond = 1e300;
         for (size_t i = 0; i < fibre.particles.size(); i++) {
             const double m = masses[fibre.particles[i]];
             mass = min(mass, m);
-            inertia = min(inertia, 0.4*m*fibre.radii[i]*fibre.radii[i]);
+            inertia = min(inertia, sphereInertia(m, fibre.radii[i]));
             if (i > 0)
                 bond = min(bond, fibre.radii[i-1] + fibre.radii[i]);
         }

@@ -1,8 +1,9 @@
 """Mutants of the sphere coupling: the unit conversions of the wrench and the implicit drag, the
 covering impulse's torque (eq. 15), the link torques (eqs. 16-17)."""
 
-KERNELS = "openmmapi/src/CommonLBKernels.cpp"
-FLUID = "openmmapi/src/LBFluid.cpp"
+KERNELS = "core/src/FluidKernel.cpp"
+SOLID = "core/src/SolidMap.cpp"
+FLUID = "core/src/LBFluidT.cpp"
 DRAG = "const double dragScale[2][2] = {{uf*dt/dx, uf*dt}, {uf*dt, uf*dx*dt}};"
 TESTS = "test_coupling_scales.py::"
 
@@ -24,11 +25,11 @@ MUTANTS = {
                   TESTS + "test_spinning_sphere_decays_at_the_stokes_rotlet_rate"]},
     "covered node torque sign": {
         "why": "eq. 15: the torque (x - R) x j of a node the sphere covers given with the wrong sign",
-        "edits": [(FLUID, "impulse[after].w[3+d] += torque[d];", "impulse[after].w[3+d] -= torque[d];")],
+        "edits": [(SOLID, "impulse[after].w[3+d] += torque[d];", "impulse[after].w[3+d] -= torque[d];")],
         "first": [TESTS + "test_angular_momentum_of_fluid_and_a_moving_spinning_sphere_is_conserved"]},
     "uncovered node torque sign": {
         "why": "eq. 15: the torque (x - R) x rho_new U_b paid for a node the sphere uncovers given with the wrong sign",
-        "edits": [(FLUID, "impulse[before].w[3+d] -= torque[d];", "impulse[before].w[3+d] += torque[d];")],
+        "edits": [(SOLID, "impulse[before].w[3+d] -= torque[d];", "impulse[before].w[3+d] += torque[d];")],
         "first": [TESTS + "test_angular_momentum_of_fluid_and_a_moving_spinning_sphere_is_conserved"]},
     "link torque x0.9": {
         "why": "eqs. 16-17: the torque r x dP of the links' explicit momentum exchange scaled by 0.9",

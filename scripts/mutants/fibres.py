@@ -5,13 +5,13 @@ FILE = "test_fibre_mechanics.py::"  # relative to tests/python
 MUTANTS = {
     "torsion twist about the first bond": {
         "why": "eq. 6: every joint's twist grows with the relative spin about the first bond, not its own",
-        "edits": [("openmmapi/src/CommonLBKernels.cpp",
+        "edits": [("core/src/FibreStepKernel.cpp",
                    "fibre.twist[j] += h*(next[j+1].Omega - next[j].Omega).dot(midBonds[j]);",
                    "fibre.twist[j] += h*(next[j+1].Omega - next[j].Omega).dot(midBonds[0]);")],
         "first": [FILE + "test_torsion_on_a_bent_chain_conserves_energy_and_twists_about_each_bond"]},
     "held forces in the first substep only": {
         "why": "substeps: the forces held over the LB step (outside the substep groups) act in the first substep only",
-        "edits": [("openmmapi/src/CommonLBKernels.cpp",
+        "edits": [("core/src/FibreStepKernel.cpp",
                    "                for (int i = 0; i < numParticles; i++)\n"
                    "                    forces[i] += heldForces[i];",
                    "                for (int i = 0; i < numParticles; i++)\n"

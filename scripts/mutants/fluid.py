@@ -20,7 +20,7 @@ MUTANTS = {
                   F3D + "test_taylor_green_vortex_decays"]},
     "Guo velocity-dependent terms dropped (both platforms)": {
         "why": "Guo's source without its u-dependent part 3(-u.F) + 9(c.u)(c.F), on the Reference and CPU platforms at once",
-        "edits": [("openmmapi/include/openmmlb/D3Q15.h",
+        "edits": [("core/include/openmmlb/D3Q15.h",
                    "return prefactor*(3.0*(cF - uF) + 9.0*cdot(q, u)*cF);",
                    "return prefactor*(3.0*cF) + 0.0*uF;"),
                   ("platforms/cpu/src/CpuLBFluid.cpp",
@@ -35,6 +35,6 @@ MUTANTS = {
         "first": [F3D + "test_guo_forcing_advects_a_shear_wave_with_the_accelerating_stream"]},
     "wall edge velocity summed, not averaged": {
         "why": "links through an edge or corner of the walls see the sum of the walls' velocities, not their mean",
-        "edits": [("openmmapi/src/LBFluid.cpp", "U[t] /= count[t];", "U[t] /= 1;")],
+        "edits": [("core/src/LBFluid.cpp", "U[t] /= count[t];", "U[t] /= 1;")],
         "first": [F3D + "test_duct_with_all_walls_sliding_moves_as_one"]},
 }

@@ -1,10 +1,10 @@
 """Mutants of the fluid: the moving-wall term, Guo's forcing, the equilibrium."""
 
-GUO_REFERENCE = ("openmmapi/src/LBFluid.cpp", "forcing = 1.0 - 0.5/params.tau;",
+GUO_REFERENCE = ("core/src/LBFluidT.cpp", "forcing = 1.0 - 0.5/params.tau;",
                  "forcing = 1.1*(1.0 - 0.5/params.tau);")
 GUO_CPU = ("platforms/cpu/src/CpuLBFluid.cpp", "const double forcing = 1.0 - 0.5/this->params.tau;",
            "const double forcing = 1.1*(1.0 - 0.5/this->params.tau);")
-QUADRATIC_REFERENCE = ("openmmapi/include/openmmlb/D3Q15.h",
+QUADRATIC_REFERENCE = ("core/include/openmmlb/D3Q15.h",
                        "return w[q]*(drho + rho*(3.0*cu + 4.5*cu*cu - 1.5*uu));",
                        "return w[q]*(drho + rho*(3.0*cu + 1.02*(4.5*cu*cu - 1.5*uu)));")
 QUADRATIC_CPU = [("platforms/cpu/src/CpuLBFluid.cpp",  # the moving populations, then the rest population
@@ -20,12 +20,12 @@ ADVECTS = "test_fluid_flows.py::test_quadratic_equilibrium_advects"
 MUTANTS = {
     "wall moving-wall term x0.9": {
         "why": "eq. 13 at walls: the moving-wall term 6 w c.U scaled by 0.9",
-        "edits": [("openmmapi/src/LBFluid.cpp", "link.shift = 6.0*lattice::w[q]*lattice::cdot(q, U);",
-                   "link.shift = 0.9*6.0*lattice::w[q]*lattice::cdot(q, U);")],
+        "edits": [("core/src/LBFluid.cpp", "link.shift = lattice::movingWallShift(q, lattice::cdot(q, U));",
+                   "link.shift = 0.9*lattice::movingWallShift(q, lattice::cdot(q, U));")],
         "first": ["test_fluid_3d.py::test_duct_with_all_walls_sliding_moves_as_one"]},
     "sphere moving-wall term x0.9": {
         "why": "eq. 13 at spheres: the moving-wall term scaled by 0.9",
-        "edits": [("openmmapi/include/openmmlb/D3Q15.h", "return gPost - 6.0*w[q]*cU;",
+        "edits": [("core/include/openmmlb/D3Q15.h", "return gPost - 6.0*w[q]*cU;",
                    "return gPost - 0.9*6.0*w[q]*cU;")],
         "first": ["test_coupling_scales.py::test_free_sphere_in_shear_is_the_same_in_physical_units"]},
     "Guo prefactor x1.1 (Reference)": {

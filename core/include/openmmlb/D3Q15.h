@@ -116,8 +116,11 @@ inline double bgkCollision(double g, double geq, double omega, double source) {
  *   g_opp(q) = g*_q - 2 w_q rho0 (c_q.U)/c_s^2 = g*_q - 6 w_q c_q.U,
  * with the reference density rho0 = 1 (as Ladd; the local density differs from it by O(Ma^2)).
  */
+inline double movingWallShift(int q, double cU) {
+    return 6.0*w[q]*cU;
+}
 inline double movingWallBounceBack(int q, double gPost, double cU) {
-    return gPost - 6.0*w[q]*cU;
+    return gPost - movingWallShift(q, cU);
 }
 
 /**

@@ -34,6 +34,11 @@ struct BodyTerms {
 /** A free sphere: solve (M + dt Gamma) xi = M xi_old + dt W. */
 Twist updateFreeSphere(const BodyTerms& body, const Twist& old, double dt);
 
+/** The moment of inertia of a solid sphere of mass m and radius a, (2/5) m a^2 (eq. 20). */
+inline double sphereInertia(double mass, double radius) {
+    return 0.4*mass*radius*radius;
+}
+
 /** Result of the fibre constraint solve. */
 struct FibreSolveResult {
     int iterations = 0;

@@ -1,0 +1,256 @@
+/* The populations of one precision and the plain sweep, couple and bounce-back: the readable specification. */
+
+#include "openmmlb/LBFluid.h"
+#include "openmm/OpenMMException.h"
+#include "openmmlb/WorkerPool.h"
+#include "openmmlb/CheckpointIO.h"
+#include "RigidMotion.h"
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <istream>
+#include <ostream>
+#include <sstream>
+
+using namespace OpenMMLB;
+using namespace std;
+namespace lattice = OpenMMLB::D3Q15;
+
+// ---- the populations ---------------------------------------------------------------------------
+
+template <class Real>
+LBFluidT<Real>::LBFluidT(const LBGrid& grid, const Parameters& parameters, WorkerPool* threads) :
+        LBFluid(grid, parameters, threads, sizeof(Real)) {
+    const long long N = grid.numNodes();
+    size_t bytes = sizeof(Real)*lattice::Q*stride;
+    bytes = (bytes + 63)/64*64;
+    g = static_cast<Real*>(aligned_alloc(64, bytes));
+    if (g == NULL) {
+        stringstream msg;
+        msg << "LBFluidForce: could not allocate " << bytes/1e9 << " GB for the populations of the " << grid.n[0] << " x "
+            << grid.n[1] << " x " << grid.n[2] << " grid";
+        throw OpenMM::OpenMMException(msg.str());
+    }
+    // The fluid at rest; each thread first touches the nodes its sweeps will work on.
+    double u[3] = {-0.5*params.acceleration[0], -0.5*params.acceleration[1], -0.5*params.acceleration[2]};
+    Real rest[lattice::Q];
+    for (int q = 0; q < lattice::Q; q++)
+        rest[q] = (Real) lattice::equilibrium(q, 1.0, u, params.quadratic);
+    forRanges(N, [&](long long begin, long long end) {
+        for (int q = 0; q < lattice::Q; q++)
+            for (long long x = begin; x < end; x++)
+                g[q*stride + x] = rest[q];
+    });
+}
+
+template <class Real>
+LBFluidT<Real>::~LBFluidT() {
+    free(g);
+}
+
+template <class Real>
+void LBFluidT<Real>::sweep() {
+    // The readable sweep: one node at a time, every population where PopulationLayout says it is.
+    const PopulationLayout layout = this->layout(parity());
+    const double omega = 1.0/params.tau, forcing = 1.0 - 0.5/params.tau;
+    const double* a = params.acceleration;
+    const double halfA[3] = {0.5*a[0], 0.5*a[1], 0.5*a[2]};
+    const bool force = params.hasForce();
+    for (int i = 0; i < grid.n[0]; i++)
+        for (int j = 0; j < grid.n[1]; j++)
+            for (int k = 0; k < grid.n[2]; k++) {
+                const long long x = grid.index(i, j, k);
+                if (getOwner(x) >= 0)
+                    continue; // no fluid inside spheres
+                double f[lattice::Q], drho, J[3];
+                for (int q = 0; q < lattice::Q; q++)
+                    f[q] = g[layout.pre(q, x, i, j, k)];
+                lattice::moments(f, drho, J);
+                const double rho = 1.0 + drho;
+                // Guo's half-force velocity: m = rho u = j + rho a/2, u = j/rho + a/2
+                const double m[3] = {J[0] + rho*halfA[0], J[1] + rho*halfA[1], J[2] + rho*halfA[2]};
+                const double mm = m[0]*m[0] + m[1]*m[1] + m[2]*m[2];
+                if (!(rho > 0.0) || !(mm < lattice::cs2*rho*rho))
+                    stopUnstable(x, rho, sqrt(mm)/fabs(rho));
+                const double u[3] = {J[0]/rho + halfA[0], J[1]/rho + halfA[1], J[2]/rho + halfA[2]};
+                const double F[3] = {rho*a[0], rho*a[1], rho*a[2]};
+                for (int q = 0; q < lattice::Q; q++) {
+                    const double geq = lattice::equilibrium(q, drho, rho, m, u, params.quadratic);
+                    const double source = (force ? lattice::guoForcing(q, u, F, forcing, params.quadratic) : 0.0);
+                    f[q] = lattice::bgkCollision(f[q], geq, omega, source);
+                }
+                for (int q = 0; q < lattice::Q; q++)
+                    g[layout.post(q, x, i, j, k)] = (Real) f[q];
+            }
+}
+
+void LBFluid::linkDrag(const LinkMoments& m, const double centre[3], double drag[6][6]) {
+    // sum k J J^T with J = (c, r x c), r = b - R = r0 - delta, delta = R - anchor, X = [delta]x,
+    // so r x c = a - X c:  tt = M0,  tr = A1 + M0 X,  rt = tr^T,  rr = A2 + A1^T X - X A1 - X M0 X.
+    const Mat3 X = Mat3::cross(OpenMM::Vec3(centre[0], centre[1], centre[2]) - m.anchor);
+    const Mat3 tr = m.A1 + m.M0*X, rr = m.A2 + m.A1.transpose()*X - X*m.A1 - X*(m.M0*X);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            drag[i][j] = m.M0.m[i][j];
+            drag[i][3+j] = drag[3+j][i] = tr.m[i][j];
+            // exactly symmetric, as the sum it replaces
+            drag[3+i][3+j] = (i == j ? rr.m[i][j] : 0.5*(rr.m[i][j] + rr.m[j][i]));
+        }
+}
+
+template <class Real>
+void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
+    // Eq. 14 per link, with U_b = U + Omega x r = J (U, Omega), J = (c, r x c):
+    //   dP = 2 c (g* - 3 w c.U_b) = 2 g* c - 6 w c (J . (U, Omega)),
+    // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega).
+    const int P = parity();
+    couplings.resize(spheres.size());
+    const long long grain = (numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
+    forRanges(spheres.size(), [&](long long begin, long long end) {
+        for (long long s = begin; s < end; s++) {
+            Coupling& coupling = couplings[s];
+            for (int a = 0; a < 6; a++)
+                coupling.wrench[a] = pending[s].w[a]; // covering/uncovering impulses of the last move (eq. 15)
+            for (SphereLink& link : sphereLinks[s]) {
+                const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
+                double rxc[3];
+                cross(link.r, c, rxc);
+                const double J[6] = {c[0], c[1], c[2], rxc[0], rxc[1], rxc[2]};
+                link.post = g[link.slot[P]]; // for bounceBack(), which comes before any change to it
+                const double exchanged = lattice::exchangedMomentum(link.q, link.post, 0.0);
+                for (int a = 0; a < 6; a++)
+                    coupling.wrench[a] += exchanged*J[a];
+            }
+            linkDrag(linkMoments[s], spheres[s].centre, coupling.drag);
+        }
+    }, grain);
+    applied = pending;
+    pending.assign(spheres.size(), Wrench());
+}
+
+template <class Real>
+void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
+    const int P = parity();
+    // Walls: a link and its partner through the periodic storage swap places, so read all, then write.
+    forRanges(wallLinks.size(), [&](long long begin, long long end) {
+        for (long long l = begin; l < end; l++)
+            wallBuffer[l] = g[wallLinks[l].slot[P]] - wallLinks[l].shift;
+    });
+    forRanges(wallLinks.size(), [&](long long begin, long long end) {
+        for (long long l = begin; l < end; l++)
+            if (getOwner(wallLinks[l].node) < 0)
+                g[wallLinks[l].slot[1-P]] = (Real) wallBuffer[l];
+    });
+    // Spheres: bounce back from the moving surface (eq. 13); the momentum given to the sphere
+    // (eq. 14) and its torque r x dP (eqs. 16-17).
+    setSphereVelocities(movingSpheres);
+    const long long grain = (numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
+    forRanges(spheres.size(), [&](long long begin, long long end) {
+        for (long long s = begin; s < end; s++) {
+            Wrench& w = applied[s];
+            for (const SphereLink& link : sphereLinks[s]) {
+                double ub[3];
+                rigidVelocity(spheres[s], link.r, ub);
+                const double cu = lattice::cdot(link.q, ub);
+                const double gPost = link.post, bounced = lattice::movingWallBounceBack(link.q, gPost, cu);
+                const Real stored = (Real) bounced;
+                g[link.slot[1-P]] = stored;
+                const double exchanged = lattice::exchangedMomentum(link.q, gPost, cu);
+                const double dP[3] = {exchanged*lattice::c[link.q][0], exchanged*lattice::c[link.q][1], exchanged*lattice::c[link.q][2]};
+                double torque[3];
+                cross(link.r, dP, torque);
+                for (int d = 0; d < 3; d++) {
+                    w.w[d] += dP[d];
+                    w.w[3+d] += torque[d];
+                }
+                // Single precision: the fluid got the rounded value, the sphere the exact one; the
+                // difference goes to the sphere with the next step's impulses, so the sum is kept.
+                const double rounding = (double) stored - bounced;
+                if (sizeof(Real) < sizeof(double) && rounding != 0.0) {
+                    const double dR[3] = {rounding*lattice::c[link.q][0], rounding*lattice::c[link.q][1], rounding*lattice::c[link.q][2]};
+                    cross(link.r, dR, torque);
+                    for (int d = 0; d < 3; d++) {
+                        pending[s].w[d] += dR[d];
+                        pending[s].w[3+d] += torque[d];
+                    }
+                }
+            }
+        }
+    }, grain);
+    stepCount++;
+}
+
+template <class Real>
+void LBFluidT<Real>::nodeMoments(long long node, double& rho, double u[3]) const {
+    const PopulationLayout layout = this->layout(parity());
+    int x[3];
+    grid.coordinates(node, x);
+    double f[lattice::Q];
+    for (int q = 0; q < lattice::Q; q++)
+        f[q] = g[layout.pre(q, node, x[0], x[1], x[2])];
+    lattice::moments(f, params.acceleration, rho, u);
+}
+
+template <class Real>
+void LBFluidT<Real>::setNodeEquilibrium(long long node, double rho, const double u[3]) {
+    const PopulationLayout layout = this->layout(parity());
+    int x[3];
+    grid.coordinates(node, x);
+    for (int q = 0; q < lattice::Q; q++)
+        g[layout.pre(q, node, x[0], x[1], x[2])] = (Real) lattice::equilibrium(q, rho, u, params.quadratic);
+}
+
+template <class Real>
+void LBFluidT<Real>::setVelocities(const vector<double>& u) {
+    // The populations get the moments rho = 1 and j = u - F/2, so that nodeMoments() returns u.
+    forRanges(grid.numNodes(), [&](long long begin, long long end) {
+        for (long long node = begin; node < end; node++) {
+            double ueq[3];
+            for (int d = 0; d < 3; d++)
+                ueq[d] = u[3*node+d] - 0.5*params.acceleration[d];
+            setNodeEquilibrium(node, 1.0, ueq);
+        }
+    });
+}
+
+template <class Real>
+void LBFluidT<Real>::totals(double& mass, double momentum[3]) const {
+    // Sums per row, then over the rows in order: the same for any number of threads.
+    const int rows = grid.n[0]*grid.n[1];
+    vector<double> partial(4*rows, 0.0);
+    forRanges(rows, [&](long long begin, long long end) {
+        for (long long row = begin; row < end; row++)
+            for (int k = 0; k < grid.n[2]; k++) {
+                const long long node = row*grid.n[2] + k;
+                if (getOwner(node) >= 0)
+                    continue;
+                double rho, u[3];
+                nodeMoments(node, rho, u);
+                partial[4*row] += rho;
+                for (int d = 0; d < 3; d++)
+                    partial[4*row+1+d] += rho*u[d];
+            }
+    });
+    mass = 0;
+    momentum[0] = momentum[1] = momentum[2] = 0;
+    for (int row = 0; row < rows; row++) {
+        mass += partial[4*row];
+        for (int d = 0; d < 3; d++)
+            momentum[d] += partial[4*row+1+d];
+    }
+}
+
+template <class Real>
+void LBFluidT<Real>::writePopulations(ostream& stream) const {
+    stream.write((const char*) g, sizeof(Real)*lattice::Q*stride);
+}
+
+template <class Real>
+void LBFluidT<Real>::readPopulations(istream& stream) {
+    readExactly(stream, g, sizeof(Real)*lattice::Q*stride, "LBFluidForce", "the populations");
+}
+
+template class OpenMMLB::LBFluidT<double>;
+template class OpenMMLB::LBFluidT<float>;
+
