@@ -95,7 +95,7 @@ def couette_run(H, tau, U, platform, properties, precision):
     system.addParticle(0.0)
     context = mm.Context(system, integrator, platform, properties)
     context.setPositions([mm.Vec3(0, 0, 0)])
-    nu = (tau - 0.5) / 3
+    nu = openmmlb.units.viscosityFromTau(tau)
     steps = int(round(0.05 * H * H / nu))
     integrator.step(steps)
     u = fluid.getVelocityField(context)[:, 0, 0, 1]

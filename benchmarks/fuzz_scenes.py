@@ -69,7 +69,7 @@ def build(seed):
     quadratic = bool(rng.random() < 0.5)
     single = bool(rng.random() < 0.3)
     fluid = openmmlb.LBFluidForce(*n, 1.0)
-    fluid.setViscosity((tau - 0.5) / 3)
+    fluid.setViscosity(openmmlb.units.viscosityFromTau(tau))
     fluid.setDensity(1.0)
     fluid.setEquilibrium(openmmlb.LBFluidForce.Quadratic if quadratic else openmmlb.LBFluidForce.Linear)
     if single:

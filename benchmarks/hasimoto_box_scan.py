@@ -20,6 +20,7 @@ import openmm as mm
 
 from openmmlb.analysis import hydrodynamic_radius
 from openmmlb.cases.sphere_array import steady_drag
+from openmmlb.units import viscosityFromTau
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -33,7 +34,7 @@ def main():
     args = parser.parse_args()
     platform = mm.Platform.getPlatformByName("CPU")
     properties = {"Threads": str(args.threads)}
-    a, nu = args.radius, (1.0 - 0.5) / 3
+    a, nu = args.radius, viscosityFromTau(1.0)
     rows = []
     print("| L | phi | a_h (Hasimoto's F and U) | a_h (drag, superficial U) | a_h (drag, fluid-node mean) | wall s |")
     print("|---|---|---|---|---|---|")

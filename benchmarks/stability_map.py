@@ -111,7 +111,7 @@ def couette(platform, tau, U, quadratic, H=32, seed=5):
         context.setPositions([mm.Vec3(0, 0, 0)])
         rng = np.random.default_rng(seed)
         fluid.setVelocityField(context, rng.normal(0, 0.01 * U, (H, 4, 4, 3)))
-        nu = (tau - 0.5) / 3
+        nu = openmmlb.units.viscosityFromTau(tau)
         integrator.step(int(4 * H * H / (math.pi ** 2 * nu)))
     except mm.OpenMMException as error:
         return stopped(error)

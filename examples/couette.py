@@ -25,7 +25,7 @@ def main():
 
     H, U = 60, 0.05  # nodes across the gap, wall speed (nm/ps)
     tau = 1.0
-    nu = (tau - 0.5) / 3.0
+    nu = openmmlb.units.viscosityFromTau(tau)
     fluid = openmmlb.LBFluidForce(H, 4, 4, 1.0)
     fluid.setViscosity(nu)
     fluid.setDensity(1.0)

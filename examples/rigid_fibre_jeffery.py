@@ -42,7 +42,7 @@ def main():
     Uw = 0.05
     shear = 2 * Uw / H
     tau = 1.0
-    nu = (tau - 0.5) / 3
+    nu = openmmlb.units.viscosityFromTau(tau)
     system, fluid, integrator = openmmlb.fluid_box((H, W, W), tau=tau, equilibrium=openmmlb.LBFluidForce.Linear,
                                                    wall_speed=Uw)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)

@@ -10,6 +10,7 @@ import numpy as np
 import openmm as mm
 
 from .core import FibreIntegrator, LBFluidForce
+from .units import viscosityFromTau
 
 
 def fluid_box(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.0,
@@ -31,7 +32,7 @@ def fluid_box(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.
         raise ValueError("fluid_box: give exactly one of tau and viscosity (tau = %r, viscosity = %r)" % (tau, viscosity))
     nx, ny, nz = (int(n) for n in shape)
     if viscosity is None:
-        viscosity = (tau - 0.5) / 3.0 * spacing * spacing / step
+        viscosity = viscosityFromTau(tau, spacing, step)
     fluid = LBFluidForce(nx, ny, nz, spacing)
     fluid.setViscosity(viscosity)
     fluid.setDensity(density)
@@ -106,7 +107,7 @@ def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.0
         if previous is not None and turned >= target > turned_before:
             crossings.append(step - 10 * (turned - target) / (turned - turned_before))
         previous, turned_before = angle, turned
-    nu = (tau - 0.5) / 3
+    nu = viscosityFromTau(tau)
     periods = [2 * (b - a) * shear for a, b in zip(crossings[:-1], crossings[1:])]
     if return_steps:
         return periods, shear * length * length / nu, step

@@ -53,3 +53,15 @@ def _dimension(expected):
              VELOCITY: "velocity", ACCELERATION: "acceleration", FORCE: "force", PRESSURE: "pressure (modulus)",
              TORSIONAL_STIFFNESS: "torsional stiffness", ANGLE: "angle"}
     return names.get(expected, "the expected dimension")
+
+
+def viscosityFromTau(tau, spacing=1.0, step=1.0):
+    """The kinematic viscosity (nm^2/ps) of the BGK relaxation time tau on a lattice of spacing dx
+    (nm) stepped by dt (ps): nu = (tau - 1/2)/3 dx^2/dt; 1 and 1 give lattice units."""
+    return (tau - 0.5) / 3.0 * spacing * spacing / step
+
+
+def relaxationTime(viscosity, spacing=1.0, step=1.0):
+    """The relaxation time tau of the kinematic viscosity nu (the inverse of :func:`viscosityFromTau`,
+    as LBFluidForce.getRelaxationTime): tau = 1/2 + 3 nu dt/dx^2."""
+    return 0.5 + 3.0 * viscosity * step / (spacing * spacing)

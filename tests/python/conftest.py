@@ -43,7 +43,7 @@ def node_coordinates(n, dx=1.0):
 
 def tau_to_viscosity(tau, dx=1.0, dt=1.0):
     """nu = (tau - 1/2)/3 in lattice units (eq. 12), converted to nm^2/ps."""
-    return (tau - 0.5) / 3.0 * dx * dx / dt
+    return openmmlb.units.viscosityFromTau(tau, dx, dt)
 
 
 def sphere_box(platform, centres, radii, masses=None, walls=True, n=20, properties=None):

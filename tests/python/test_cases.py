@@ -42,7 +42,7 @@ def test_e1_scene_has_the_papers_reynolds_number():
         L = 5 * p.diameter
         assert (scene.H, scene.W) == (round(1.5 * L), round(2.1 * L))
         shear = 2 * scene.wall_speed / scene.H
-        assert shear * L * L / ((p.tau - 0.5) / 3) == pytest.approx(p.reynolds)
+        assert shear * L * L / openmmlb.units.viscosityFromTau(p.tau) == pytest.approx(p.reynolds)
     assert cases.five_sphere.scene(cases.parameters("e1"), True).wall_speed == pytest.approx(0.05)
 
 

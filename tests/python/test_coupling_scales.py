@@ -69,7 +69,7 @@ def array_drag(platform, spacing, step, density, box=16, a=4.0, g=1e-5, steps=15
     """Case c1's scene (a fixed sphere in a periodic cube, driven by a body acceleration g in dx/dt^2)
     for a fixed number of steps from rest: (drag / (6 pi mu a U_s), U_s/(g dt)), U_s the superficial
     velocity (the whole cell's mean, the sphere's nodes counting zero)."""
-    nu = (tau - 0.5) / 3 * spacing ** 2 / step
+    nu = openmmlb.units.viscosityFromTau(tau, spacing, step)
     system, fluid, integrator = openmmlb.fluid_box((box,) * 3, spacing=spacing, step=step, density=density,
                                                    viscosity=nu, equilibrium=openmmlb.LBFluidForce.Linear)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
@@ -179,7 +179,7 @@ def test_spinning_sphere_decays_at_the_stokes_rotlet_rate(platform):
     context = mm.Context(system, integrator, platform)
     context.setPositions(builder.get_positions())
     integrator.setAngularVelocities([mm.Vec3(0, 0, 1e-3 / dt)])
-    mu = rho * (tau - 0.5) / 3 * dx * dx / dt
+    mu = rho * openmmlb.units.viscosityFromTau(tau, dx, dt)
     a = D / 2 * dx  # the nominal radius
     # Periodic cubic array of rotating spheres: the images' rotlets leave a mean counter-vorticity
     # -T/(3 mu L^3) at the sphere (the cell's mean vorticity vanishes), so T = 8 pi mu a^3 Omega/(1 - phi),

@@ -27,7 +27,7 @@ def lattice_shear_rate(k, tau):
     equilibrium = W[:, None] * (1 + 3 * C @ C.T)
     step = np.exp(-1j * (C @ k))[:, None] * ((1 - 1 / tau) * np.eye(15) + equilibrium / tau)
     eigenvalues = np.linalg.eigvals(step)
-    nu = (tau - 0.5) / 3
+    nu = tau_to_viscosity(tau)
     return -np.log(np.abs(eigenvalues[np.argmin(np.abs(eigenvalues - np.exp(-nu * k @ k)))]))
 
 

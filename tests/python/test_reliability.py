@@ -492,6 +492,17 @@ def test_relaxation_time_is_eq_12():
         fluid.getRelaxationTime(-1.0)
 
 
+def test_the_python_nu_tau_conversion_is_the_forces():
+    # units.relaxationTime and viscosityFromTau against LBFluidForce.getRelaxationTime (C++)
+    for spacing, step, nu in ((1.0, 1.0, 1 / 6), (2.0, 0.5, 0.3), (0.25, 0.01, 0.7)):
+        fluid = openmmlb.LBFluidForce(8, 8, 8, spacing)
+        fluid.setViscosity(nu)
+        tau = fluid.getRelaxationTime(step)
+        assert openmmlb.units.relaxationTime(nu, spacing, step) == pytest.approx(tau, rel=1e-14)
+        assert openmmlb.units.viscosityFromTau(tau, spacing, step) == pytest.approx(nu, rel=1e-14)
+    assert openmmlb.units.viscosityFromTau(1.0) == pytest.approx(1 / 6, rel=1e-15)
+
+
 def test_a_scene_in_the_stability_maps_wrong_region_warns(platform, recwarn):
     # Quadratic equilibrium, walls at 0.1 dx/dt, tau = 0.52: U dx/nu = 0.1/(0.02/3) = 15 > 3 (the map's
     # spurious steady flows); at tau = 1 and 0.05 it is 0.3: no warning.

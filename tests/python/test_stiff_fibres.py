@@ -17,7 +17,7 @@ def couette_fibre(platform, young, shear, wall_speed=0.05, tau=1.0, substeps=Non
     """A 5-sphere fibre (rho_s = rho_f = 1) at 80 degrees to the flow in a Couette cell 24 x 32 x 32."""
     H, W = 24, 32
     fluid = openmmlb.LBFluidForce(H, W, W, 1.0)
-    fluid.setViscosity((tau - 0.5) / 3)
+    fluid.setViscosity(openmmlb.units.viscosityFromTau(tau))
     fluid.setDensity(1.0)
     fluid.setWalls(0, mm.Vec3(0, -wall_speed, 0), mm.Vec3(0, wall_speed, 0))
     system = mm.System()

@@ -17,6 +17,7 @@ from ..core import LBFluidForce
 from ..fibres import FibreBuilder, _rest_shape
 from ..reporters import write_pdb, write_vti
 from ..scenes import couette_profile, fluid_box
+from ..units import viscosityFromTau
 
 
 class Progress:
@@ -199,7 +200,7 @@ def run_tumbling(scene, periods, expected_period, out, platform, properties, lab
     dcd_file.close()
     write_vti(os.path.join(out, "flow.vti"), fluid, context)
     times, frames = np.array(times, dtype=float), np.array(frames)
-    result = dict(steps=total, wall_s=progress.elapsed(), R=shear * (scene.spheres * scene.diameter) ** 2 / ((scene.tau - 0.5) / 3),
+    result = dict(steps=total, wall_s=progress.elapsed(), R=shear * (scene.spheres * scene.diameter) ** 2 / viscosityFromTau(scene.tau),
                   substeps=integrator.getSubsteps())
     try:
         period, count = analysis.period_from_displacement(times, frames, discard=discard_periods / periods)

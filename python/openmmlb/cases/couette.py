@@ -12,6 +12,7 @@ import openmm as mm
 from . import _common
 from ..core import LBFluidForce
 from ..scenes import fluid_box
+from ..units import viscosityFromTau
 
 NAMES = ("couette",)
 
@@ -38,7 +39,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
     system.addParticle(0.0)
     context = mm.Context(system, integrator, platform, properties)
     context.setPositions([mm.Vec3(0, 0, 0)])
-    nu = (p.tau - 0.5) / 3
+    nu = viscosityFromTau(p.tau)
     steps = int(math.ceil(12 * math.log(10) * p.H ** 2 / (math.pi ** 2 * nu)))  # exp(-pi^2 nu t/H^2) = 1e-12
     progress = _common.Progress(steps, name, quiet=quiet)
     done = 0

@@ -14,6 +14,7 @@ centre sphere, over the full periods after the first half period.
 import dataclasses
 
 from . import _common
+from ..units import viscosityFromTau
 
 NAMES = ("e1", "e2", "e3")
 
@@ -39,7 +40,7 @@ PAPER = {"e1": {"period_flexible": 35.16, "period_rigid": 33.5}, "e2": {}, "e3":
 def scene(p, rigid):
     L = 5 * p.diameter
     H, W = _common.couette_cell(5, p.diameter)
-    nu = (p.tau - 0.5) / 3
+    nu = viscosityFromTau(p.tau)
     shear = p.reynolds * nu / L ** 2
     return _common.TumblingScene(spheres=5, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=shear * H / 2,
                                  quadratic=True, young_modulus=p.young_modulus, shear_modulus=0.0, rigid=rigid,

@@ -13,6 +13,7 @@ import math
 import os
 
 from . import _common
+from ..units import relaxationTime
 
 NAMES = ("f2",)
 
@@ -49,7 +50,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
         effective = R if R > 0 else 10.0
         shear = math.sqrt(effective * p.eta_lambda) / L
         nu = p.eta_lambda / shear
-        tau = 0.5 + 3 * nu
+        tau = relaxationTime(nu)
         scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=tau, wall_speed=shear * H / 2,
                                       quadratic=R > 0, young_modulus=p.young_modulus, shear_modulus=p.young_modulus / 2.6,
                                       rigid=False, angle=p.angle, bow=p.bow)

@@ -10,6 +10,7 @@ import openmm as mm
 from . import _common
 from ..core import LBFluidForce
 from ..scenes import fluid_box
+from ..units import viscosityFromTau
 
 NAMES = ("shear_wave",)
 
@@ -41,7 +42,7 @@ def measure(p, platform, properties, precision=None, history=None):
     u = np.zeros((p.n, 4, 4, 3))
     u[:, :, :, 1] = p.amplitude * np.sin(2 * math.pi * x / p.n)[:, None, None]
     fluid.setVelocityField(context, u)
-    nu = (p.tau - 0.5) / 3
+    nu = viscosityFromTau(p.tau)
     k = 2 * math.pi / p.n
     steps = int(round(0.5 / (nu * k * k)))  # about half an e-folding, after a tenth of one to settle
     amplitude = lambda: float(np.sum(fluid.getVelocityField(context)[:, 0, 0, 1] * np.sin(2 * math.pi * x / p.n)) * 2 / p.n)

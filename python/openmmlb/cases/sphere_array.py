@@ -18,6 +18,7 @@ from ..analysis import hasimoto_factor, hydrodynamic_radius
 from ..fibres import FibreBuilder
 from ..scenes import fluid_box
 from ..core import LBFluidForce
+from ..units import viscosityFromTau
 
 NAMES = ("sphere_array",)
 
@@ -39,7 +40,7 @@ PAPER = {"sphere_array": {}}
 
 def steady_drag(platform, box, a=4.0, g=1e-6, tau=1.0, properties=None, precision=None):
     """(a_h, force, blocks, context, fluid, integrator) for one box."""
-    nu = (tau - 0.5) / 3
+    nu = viscosityFromTau(tau)
     system, fluid, integrator = fluid_box((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear, precision=precision)
     builder = FibreBuilder(system, integrator, fluid)
     builder.add_sphere((box / 2,) * 3, 2 * a, 1.0, fixed=True)
