@@ -7,8 +7,8 @@ in a Couette cell 1.5 L x 2.1 L x 2.1 L, as a rigid body and as a flexible fibre
 
 The paper's case is D = 8, tau = 1, U_w = 0.05 (lambda = 1/600, R = lambda L^2/nu = 16), quadratic
 equilibrium: T lambda = 33.5 (rigid-particle method) and 35.16 (flexible). The period is twice the
-steps between the end-to-end vector passing 110 and 290 degrees from the gradient axis (the
-orientation repeats every half period). --half-periods 6 runs to t lambda = 110 (66,000 steps at D = 8).
+steps between successive zero crossings of the end sphere's displacement from the centre sphere
+along the gradient axis (analysis.period_from_displacement's definition; every half period).
 """
 
 import argparse

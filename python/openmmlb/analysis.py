@@ -91,6 +91,17 @@ def curvature_signs(frame):
     return np.where(np.abs(turn) > 1e-3 * scale, np.sign(turn), 0).astype(int)
 
 
+def displacement_crossings(times, positions):
+    """The times (linear interpolation) at which the displacement of the last sphere relative to the
+    centre sphere along the gradient axis x passes zero: each time the fibre lies along the flow,
+    every half period (the paper's definition of the period)."""
+    x = np.asarray(positions)
+    t = np.asarray(times, dtype=float)
+    d = x[:, -1, 0] - x[:, x.shape[1] // 2, 0]
+    cross = np.nonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)[0]
+    return t[cross] - d[cross] * (t[cross + 1] - t[cross]) / (d[cross + 1] - d[cross])
+
+
 def period_from_displacement(times, positions, discard=0.5):
     """The full tumbling period by the paper's definition: from the displacement of an end sphere
     relative to the centre sphere along the gradient axis x. It passes zero, alternately up and
@@ -101,12 +112,8 @@ def period_from_displacement(times, positions, discard=0.5):
     Returns (period, number of full periods measured). Raises ValueError if fewer than two."""
     x = np.asarray(positions)
     t = np.asarray(times, dtype=float)
-    middle = x.shape[1] // 2
-    d = x[:, -1, 0] - x[:, middle, 0]
     keep = t >= t[0] + discard * (t[-1] - t[0])
-    t, d = t[keep], d[keep]
-    cross = np.nonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)[0]
-    crossings = t[cross] - d[cross] * (t[cross + 1] - t[cross]) / (d[cross + 1] - d[cross])
+    crossings = displacement_crossings(t[keep], x[keep])
     if len(crossings) < 5:
         raise ValueError("period_from_displacement: %d zero crossings after discarding the first %g of the run; "
                          "two full periods need 5 (run longer)" % (len(crossings), discard))

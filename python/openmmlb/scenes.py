@@ -65,8 +65,9 @@ def tumbling_period(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibriu
     1.5 L x 2.1 L x 2.1 L (L = n D) tumbles in Jeffery orbits; returns (T lambda, R = lambda L^2/nu).
 
     The fibre starts in the flow-gradient plane 95 degrees from the gradient axis x; the period is
-    twice the steps between its end-to-end vector passing 110 and 290 degrees (the orientation of
-    a symmetric fibre repeats every half period). Lattice units: dx = 1 nm, dt = 1 ps, rho = 1.
+    twice the time between two successive zero crossings of the end sphere's displacement from the
+    centre sphere along x (analysis.displacement_crossings, the definition of
+    analysis.period_from_displacement). Lattice units: dx = 1 nm, dt = 1 ps, rho = 1.
     """
     periods, R = tumbling_half_periods(platform, 1, diameter, tau, wall_speed, equilibrium, rigid, young_modulus,
                                        n_spheres, max_periods)
@@ -75,9 +76,10 @@ def tumbling_period(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibriu
 
 def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
                           rigid=False, young_modulus=37.5, n_spheres=5, max_periods=1.2, threads=None, return_steps=False):
-    """As :func:`tumbling_period`, for ``count`` successive half periods (between the end-to-end
-    vector passing 110 + 180 k degrees, k = 0..count); returns ([T lambda of each], R), and the
-    number of steps run if return_steps. threads: the CPU platform's thread count (default: all)."""
+    """As :func:`tumbling_period`, for ``count`` successive half periods (between count + 1 successive
+    displacement crossings); returns ([T lambda of each], R), and the number of steps run if
+    return_steps. threads: the CPU platform's thread count (default: all)."""
+    from .analysis import displacement_crossings
     from .fibres import FibreBuilder
 
     length = n_spheres * diameter
@@ -93,22 +95,18 @@ def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.0
     context.setPositions(builder.get_positions())
     fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
     shear = 2 * wall_speed / H
-    first, last = fibre.particles[0], fibre.particles[-1]
-    crossings, turned, turned_before, previous, step = [], None, None, None, 0
+    chain = [fibre.particles[0], fibre.particles[n_spheres // 2], fibre.particles[-1]]
+    times, frames, crossings, step = [], [], [], 0
     while len(crossings) <= count:
-        if step > (max_periods + 0.5 * (count - 1)) * 40 / shear:
+        if step > (max_periods + 0.5 * count) * 40 / shear:
             raise RuntimeError("tumbling_period: %d half periods not reached within %d steps" % (count, step))
         integrator.step(10)
         step += 10
-        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        angle = math.degrees(math.atan2(x[last, 1] - x[first, 1], x[last, 0] - x[first, 0]))
-        turned = angle if previous is None else turned + (angle - previous + 180) % 360 - 180  # unwrapped
-        target = 110 + 180 * len(crossings)
-        if previous is not None and turned >= target > turned_before:
-            crossings.append(step - 10 * (turned - target) / (turned - turned_before))
-        previous, turned_before = angle, turned
+        times.append(step)
+        frames.append(context.getState(getPositions=True).getPositions(asNumpy=True)._value[chain])
+        crossings = displacement_crossings(times, frames)
     nu = viscosityFromTau(tau)
-    periods = [2 * (b - a) * shear for a, b in zip(crossings[:-1], crossings[1:])]
+    periods = [2 * (b - a) * shear for a, b in zip(crossings[:count], crossings[1:count + 1])]
     if return_steps:
         return periods, shear * length * length / nu, step
     return periods, shear * length * length / nu
