@@ -38,13 +38,11 @@ def main():
 
     D, n = args.diameter, 5
     L = n * D
-    H, W = int(1.5 * L), int(2.1 * L)
     Uw = 0.05
-    shear = 2 * Uw / H
     tau = 1.0
     nu = openmmlb.units.viscosityFromTau(tau)
-    system, fluid, integrator = openmmlb.fluid_box((H, W, W), tau=tau, equilibrium=openmmlb.LBFluidForce.Linear,
-                                                   wall_speed=Uw)
+    system, fluid, integrator, shear = openmmlb.scenes.couette_cell(n, D, Uw, tau=tau, equilibrium=openmmlb.LBFluidForce.Linear)
+    H, W = openmmlb.scenes.couette_cell_size(n, D)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     start = math.radians(95)  # just past the flow direction y, measured from the gradient axis x
     axis = np.array([math.cos(start), math.sin(start), 0.0])

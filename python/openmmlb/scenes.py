@@ -59,6 +59,24 @@ def couette_profile(fluid, wall_speed):
     return u
 
 
+def couette_cell_size(spheres, diameter):
+    """The paper's Couette cell for a fibre of `spheres` spheres of diameter D (L = N D, in nodes):
+    H = 1.5 L nodes across the gap (x), W = 2.1 L along the flow (y) and the vorticity (z), each
+    rounded to the nearest node. Returns (H, W)."""
+    length = spheres * diameter
+    return int(round(1.5 * length)), int(round(2.1 * length))
+
+
+def couette_cell(spheres, diameter, wall_speed, tau=1.0, equilibrium=LBFluidForce.Quadratic, precision=None):
+    """:func:`fluid_box` of the paper's Couette cell (:func:`couette_cell_size`, lattice units) with
+    walls on x moving at -/+wall_speed along y. Returns (system, fluid, integrator, shear rate
+    lambda = 2 U/H)."""
+    H, W = couette_cell_size(spheres, diameter)
+    system, fluid, integrator = fluid_box((H, W, W), tau=tau, equilibrium=equilibrium, wall_speed=wall_speed,
+                                          precision=precision)
+    return system, fluid, integrator, 2 * wall_speed / H
+
+
 def tumbling_period(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
                     rigid=False, young_modulus=37.5, n_spheres=5, max_periods=1.2):
     """Case e1 of Qi (2007), section 3.2: a fibre of touching spheres in a Couette cell
@@ -83,8 +101,8 @@ def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.0
     from .fibres import FibreBuilder
 
     length = n_spheres * diameter
-    H, W = int(round(1.5 * length)), int(round(2.1 * length))
-    system, fluid, integrator = fluid_box((H, W, W), tau=tau, equilibrium=equilibrium, wall_speed=wall_speed)
+    system, fluid, integrator, shear = couette_cell(n_spheres, diameter, wall_speed, tau, equilibrium)
+    H, W = couette_cell_size(n_spheres, diameter)
     builder = FibreBuilder(system, integrator, fluid)
     axis = np.array([math.cos(math.radians(95)), math.sin(math.radians(95)), 0.0])
     centre = np.array([H / 2, W / 2, W / 2])
@@ -94,7 +112,6 @@ def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.0
     context = mm.Context(system, integrator, platform, properties)
     context.setPositions(builder.get_positions())
     fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
-    shear = 2 * wall_speed / H
     chain = [fibre.particles[0], fibre.particles[n_spheres // 2], fibre.particles[-1]]
     times, frames, crossings, step = [], [], [], 0
     while len(crossings) <= count:

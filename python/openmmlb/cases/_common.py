@@ -71,13 +71,6 @@ def _fmt(value):
     return str(value)
 
 
-def couette_cell(spheres, diameter):
-    """The paper's Couette cell for a fibre of `spheres` spheres of diameter D (L = N D): H = 1.5 L
-    nodes across the gap, W = 2.1 L along the flow and the vorticity. Returns (H, W)."""
-    L = spheres * diameter
-    return int(round(1.5 * L)), int(round(2.1 * L))
-
-
 def pyplot():
     """matplotlib.pyplot on the file-only Agg backend."""
     import matplotlib
