@@ -21,10 +21,13 @@ implicitly; with a plain explicit update the sphere in shear went unstable below
 """
 
 import argparse
+import os
+import sys
 
 import openmm as mm
 
-from openmmlb import scenes
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "python"))
+import fixtures  # noqa: E402 (the scenes the tests share)
 
 OFF_LATTICE = (0.23, -0.31, 0.17)
 
@@ -33,17 +36,17 @@ def run(case, platform, diameter, ratio):
     """(verdict, value) for one cell of the scan."""
     try:
         if case == "shear":
-            spin, drift = scenes.sphere_in_shear(platform, diameter, ratio)
-            off, _ = scenes.sphere_in_shear(platform, diameter, ratio, offset=OFF_LATTICE)
+            spin, drift = fixtures.sphere_in_shear(platform, diameter, ratio)
+            off, _ = fixtures.sphere_in_shear(platform, diameter, ratio, offset=OFF_LATTICE)
             ok = abs(spin / 0.5 - 1) <= 0.01 and drift < 1e-6 and abs(off / 0.5 - 1) <= 0.05
             return ok, f"Omega/lambda {spin:.4f} (symmetric), {off:.4f} (off-lattice)"
         if case == "release":
             # heavier spheres take longer to come to rest: 2000 steps per unit of the density ratio
-            slip, spin, momentum = scenes.released_sphere(platform, diameter, ratio, offset=OFF_LATTICE,
+            slip, spin, momentum = fixtures.released_sphere(platform, diameter, ratio, offset=OFF_LATTICE,
                                                           steps=int(2000 * max(1.0, ratio)))
             ok = slip < 1e-4 and spin < 1e-4 and momentum < 1e-13
             return ok, f"|U-U_c|/U0 {slip:.1e}, |Omega|/Omega0 {spin:.1e}, momentum {momentum:.1e}"
-        result = scenes.fibre_in_shear(platform, diameter, ratio)
+        result = fixtures.fibre_in_shear(platform, diameter, ratio)
         ratio_turned = result["turned"] / result["jeffery"]
         ok = result["bond_error"] < 1e-10 and abs(ratio_turned - 1) <= 0.05
         return ok, f"bond error {result['bond_error']:.1e}, turned/Jeffery {ratio_turned:.4f}"

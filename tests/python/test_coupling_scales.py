@@ -7,7 +7,7 @@ import openmm as mm
 import pytest
 
 import openmmlb
-from openmmlb import scenes
+import fixtures
 
 # A unit system far from lattice units: dx = 2.5 nm, dt = 0.3 ps, rho = 602.2 amu/nm^3 (1 g/cm^3).
 PHYSICAL = dict(spacing=2.5, step=0.3, density=602.2)
@@ -27,8 +27,8 @@ def test_free_sphere_in_shear_is_the_same_in_physical_units(platform):
     # D = 4, rho_s/rho_f = 0.1 (m = 3.4 rho dx^3: the drag stops it within a few steps, drag dt/m >> 1),
     # off the lattice's symmetry so that it also drifts: Omega/lambda and max |U|/(lambda D) over 200 steps.
     # Measured: Omega/lambda = 0.49742 in both (differing by 6e-16), drift 0.0544 (by 4e-14).
-    lattice = scenes.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **LATTICE)
-    physical = scenes.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **PHYSICAL)
+    lattice = fixtures.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **LATTICE)
+    physical = fixtures.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **PHYSICAL)
     assert physical[0] == pytest.approx(lattice[0], rel=SAME)
     assert physical[1] == pytest.approx(lattice[1], rel=SAME)
     # The physics it repeats: a torque-free sphere spins at lambda/2 (Jeffery 1922); measured 0.4974
@@ -41,8 +41,8 @@ def test_released_sphere_is_the_same_in_physical_units(platform):
     # Released at U0 = 0.01 dx/dt, Omega0 = 1e-3/dt, D = 4, rho_s/rho_f = 0.1, 10 steps: (|U - U_c|/U0,
     # |Omega|/Omega0) while the light sphere is still being slowed (measured 0.0082 and 0.0037: the drag
     # has taken 99% of its motion). Measured: equal to 7e-16.
-    lattice = scenes.released_sphere(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=10, **LATTICE)
-    physical = scenes.released_sphere(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=10, **PHYSICAL)
+    lattice = fixtures.released_sphere(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=10, **LATTICE)
+    physical = fixtures.released_sphere(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=10, **PHYSICAL)
     assert physical[0] == pytest.approx(lattice[0], rel=SAME)
     assert physical[1] == pytest.approx(lattice[1], rel=SAME)
     # Both still move and spin (so the drag is at work), and the momentum of fluid plus sphere is
@@ -56,8 +56,8 @@ def test_fibre_in_shear_is_the_same_in_physical_units(platform):
     # repulsion, constraints all converted), 150 steps in a Couette cell 24 nodes wide: the angle turned.
     # Measured: 0.036133 rad in both, differing by 3.7e-14 relative; bond errors 8e-16.
     kwargs = dict(steps=150, shear_modulus=37.5 / 2.6)
-    lattice = scenes.fibre_in_shear(platform, 3.0, 0.1, **kwargs, **LATTICE)
-    physical = scenes.fibre_in_shear(platform, 3.0, 0.1, **kwargs, **PHYSICAL)
+    lattice = fixtures.fibre_in_shear(platform, 3.0, 0.1, **kwargs, **LATTICE)
+    physical = fixtures.fibre_in_shear(platform, 3.0, 0.1, **kwargs, **PHYSICAL)
     assert physical["turned"] == pytest.approx(lattice["turned"], rel=SAME)
     assert lattice["bond_error"] < 1e-12 and physical["bond_error"] < 1e-12
     # and it turns as Jeffery's orbit with Cox's aspect ratio says: measured 0.0361 against 0.0373

@@ -12,6 +12,7 @@ import pytest
 from openmm import app, unit
 
 import openmmlb
+import fixtures
 
 
 def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt=1.0, box=400.0, rest_angle=0.0):
@@ -114,7 +115,7 @@ def test_light_fibre_turns_with_the_flow(platform, ratio):
     # A flexible 5-sphere fibre (D = 4, E = 37.5) in a Couette cell 8 D wide, from 69 degrees: its bonds
     # stay exact and it turns by Jeffery's angle with Cox's r_e, at rho_s/rho_f = 1 and 0.01 alike
     # (measured: bond error 2e-13, turned/Jeffery = 0.9961 and 0.9959).
-    result = openmmlb.scenes.fibre_in_shear(platform, 4.0, ratio)
+    result = fixtures.fibre_in_shear(platform, 4.0, ratio)
     assert result["bond_error"] < 1e-10
     assert result["turned"] / result["jeffery"] == pytest.approx(1.0, abs=0.02)
 

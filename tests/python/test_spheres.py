@@ -9,6 +9,7 @@ import pytest
 
 import openmmlb
 from conftest import node_coordinates, tau_to_viscosity
+import fixtures
 
 
 def sphere_scene(box, platform, diameter, density, position, walls=None, tau=1.0, fixed=False):
@@ -202,7 +203,7 @@ def test_sphere_moving_with_the_fluid_feels_no_mean_force(platform):
 def test_light_spheres_spin_at_half_the_shear_rate(platform, diameter, ratio):
     # Symmetric placement in a Couette cell 5 D wide: measured Omega/lambda = 0.4982 (D = 4) and
     # 0.4979 (D = 6) at every density ratio; the walls and the staircase surface account for the 0.4%.
-    spin, drift = openmmlb.scenes.sphere_in_shear(platform, diameter, ratio)
+    spin, drift = fixtures.sphere_in_shear(platform, diameter, ratio)
     assert spin == pytest.approx(0.5, rel=0.01)
     assert drift < 1e-6  # the symmetric sphere stays put
 
@@ -214,7 +215,7 @@ def test_light_released_spheres_come_to_rest_with_the_fluid(platform, diameter, 
     # 1000 steps (about 60 box diffusion times at D = 4, 30 at D = 6) the sphere moves with the fluid
     # (the common velocity P/M of the conserved total momentum) and has stopped turning.
     # Measured: |U - U_c|/U0 <= 3.6e-6, |Omega|/Omega0 <= 2.3e-5, momentum drift <= 6e-15 (of M U0).
-    slip, spin, momentum = openmmlb.scenes.released_sphere(platform, diameter, ratio, offset=(0.23, -0.31, 0.17))
+    slip, spin, momentum = fixtures.released_sphere(platform, diameter, ratio, offset=(0.23, -0.31, 0.17))
     assert slip < 1e-4
     assert spin < 1e-4
     assert momentum < 1e-13
