@@ -30,7 +30,6 @@ import json
 import math
 import os
 import tempfile
-import sys
 import time
 
 import numpy as np
@@ -40,10 +39,7 @@ import openmmlb
 from openmmlb import analysis
 from openmmlb.cases import _common, five_sphere, shear_wave, sphere_array
 from openmmlb.core import LBFluidForce
-from openmmlb.scenes import fluid_box
-
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "python"))
-from fixtures import sphere_in_shear  # noqa: E402 (the scene the tests share)
+from openmmlb.scenes import fluid_box, sphere_in_shear
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)

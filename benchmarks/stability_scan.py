@@ -26,6 +26,8 @@ import sys
 
 import openmm as mm
 
+import openmmlb
+
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "python"))
 import fixtures  # noqa: E402 (the scenes the tests share)
 
@@ -36,8 +38,8 @@ def run(case, platform, diameter, ratio):
     """(verdict, value) for one cell of the scan."""
     try:
         if case == "shear":
-            spin, drift = fixtures.sphere_in_shear(platform, diameter, ratio)
-            off, _ = fixtures.sphere_in_shear(platform, diameter, ratio, offset=OFF_LATTICE)
+            spin, drift = openmmlb.scenes.sphere_in_shear(platform, diameter, ratio)
+            off, _ = openmmlb.scenes.sphere_in_shear(platform, diameter, ratio, offset=OFF_LATTICE)
             ok = abs(spin / 0.5 - 1) <= 0.01 and drift < 1e-6 and abs(off / 0.5 - 1) <= 0.05
             return ok, f"Omega/lambda {spin:.4f} (symmetric), {off:.4f} (off-lattice)"
         if case == "release":

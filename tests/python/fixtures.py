@@ -1,5 +1,5 @@
-"""Small validation scenes shared by the tests and validation/stability_scan.py (not part of the
-installed package): a free sphere in shear, a released sphere, a fibre in shear."""
+"""Small validation scenes shared by the tests and benchmarks/stability_scan.py (not part of the
+installed package): a released sphere, a fibre in shear."""
 
 import math
 
@@ -9,54 +9,7 @@ import openmm as mm
 from openmmlb.analysis import cox_aspect_ratio, jeffery_angle
 from openmmlb.core import LBFluidForce
 from openmmlb.fibres import FibreBuilder
-from openmmlb.scenes import couette_profile, fluid_box
-
-
-def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties=None, precision=None,
-                 spacing=1.0, step=1.0, density=1.0):
-    """A cube 5 D wide (Stokes) with one free sphere at its centre plus offset; Couette walls on x when
-    wall_speed is given. diameter and offset in nodes, wall_speed in dx/dt; spacing dx (nm), step dt (ps)
-    and fluid density (amu/nm^3) give the units (1, 1, 1: lattice units). Returns (context, fluid,
-    integrator, box in nodes)."""
-    box = int(round(5 * diameter))
-    system, fluid, integrator = fluid_box((box, box, box), spacing=spacing, step=step, tau=tau, density=density,
-                                          equilibrium=LBFluidForce.Linear,
-                                          wall_speed=None if wall_speed is None else wall_speed * spacing / step,
-                                          precision=precision)
-    builder = FibreBuilder(system, integrator, fluid)
-    builder.add_sphere((np.full(3, box / 2) + np.asarray(offset, dtype=float)) * spacing, diameter * spacing,
-                       density_ratio * density)
-    context = mm.Context(system, integrator, platform, properties or {})
-    context.setPositions(builder.get_positions())
-    context._keep = (system, builder)
-    return context, fluid, integrator, box
-
-
-def sphere_in_shear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1200, tau=1.0, wall_speed=0.02, properties=None,
-                    precision=None, history=None, spacing=1.0, step=1.0, density=1.0):
-    """A free sphere of density density_ratio (fluid: 1) in a Couette cell 5 D wide, started on the
-    Couette profile: returns Omega_z/lambda averaged over the last half of the run (a torque-free
-    sphere in simple shear spins at 1/2) and the largest |U|/(lambda D) of its centre seen; (step,
-    Omega_z/lambda) pairs are appended to history if given. diameter and offset in nodes, wall_speed
-    in dx/dt; spacing (nm), step (ps) and density (amu/nm^3) set the units: the results do not depend
-    on them."""
-    context, fluid, integrator, box = _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties,
-                                                   precision, spacing, step, density)
-    fluid.setVelocityField(context, couette_profile(fluid, wall_speed * spacing / step))
-    shear = 2 * wall_speed / (box * step)
-    diameter = diameter * spacing
-    spins, drift = [], 0.0
-    samples = 20
-    for k in range(samples):
-        integrator.step(steps // samples)
-        spin = integrator.getAngularVelocities()[0].z / shear
-        if k >= samples // 2:
-            spins.append(spin)
-        if history is not None:
-            history.append(((k + 1) * (steps // samples), spin))
-        v = context.getState(getVelocities=True).getVelocities(asNumpy=True)._value[0]
-        drift = max(drift, float(np.abs(v).max()) / (shear * diameter))
-    return float(np.mean(spins)), drift
+from openmmlb.scenes import _sphere_cell, couette_profile, fluid_box
 
 
 def released_sphere(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1000, speed=0.01, spin=1e-3, tau=1.0,

@@ -27,8 +27,8 @@ def test_free_sphere_in_shear_is_the_same_in_physical_units(platform):
     # D = 4, rho_s/rho_f = 0.1 (m = 3.4 rho dx^3: the drag stops it within a few steps, drag dt/m >> 1),
     # off the lattice's symmetry so that it also drifts: Omega/lambda and max |U|/(lambda D) over 200 steps.
     # Measured: Omega/lambda = 0.49742 in both (differing by 6e-16), drift 0.0544 (by 4e-14).
-    lattice = fixtures.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **LATTICE)
-    physical = fixtures.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **PHYSICAL)
+    lattice = openmmlb.scenes.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **LATTICE)
+    physical = openmmlb.scenes.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **PHYSICAL)
     assert physical[0] == pytest.approx(lattice[0], rel=SAME)
     assert physical[1] == pytest.approx(lattice[1], rel=SAME)
     # The physics it repeats: a torque-free sphere spins at lambda/2 (Jeffery 1922); measured 0.4974

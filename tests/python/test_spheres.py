@@ -203,7 +203,7 @@ def test_sphere_moving_with_the_fluid_feels_no_mean_force(platform):
 def test_light_spheres_spin_at_half_the_shear_rate(platform, diameter, ratio):
     # Symmetric placement in a Couette cell 5 D wide: measured Omega/lambda = 0.4982 (D = 4) and
     # 0.4979 (D = 6) at every density ratio; the walls and the staircase surface account for the 0.4%.
-    spin, drift = fixtures.sphere_in_shear(platform, diameter, ratio)
+    spin, drift = openmmlb.scenes.sphere_in_shear(platform, diameter, ratio)
     assert spin == pytest.approx(0.5, rel=0.01)
     assert drift < 1e-6  # the symmetric sphere stays put
 
