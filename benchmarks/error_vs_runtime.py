@@ -39,7 +39,7 @@ import openmmlb
 from openmmlb import analysis
 from openmmlb.cases import _common, five_sphere, shear_wave, sphere_array
 from openmmlb.core import LBFluidForce
-from openmmlb.scenes import fluid_box, sphere_in_shear
+from openmmlb.scenes import fluidBox, sphereInShear
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -90,7 +90,7 @@ def couette_exact(x, t, H, U, nu, terms=4000):
 
 
 def couette_run(H, tau, U, platform, properties, precision):
-    system, fluid, integrator = fluid_box((H, 4, 4), tau=tau, wall_speed=U, equilibrium=LBFluidForce.Linear,
+    system, fluid, integrator = fluidBox((H, 4, 4), tau=tau, wall_speed=U, equilibrium=LBFluidForce.Linear,
                                           precision=precision)
     system.addParticle(0.0)
     context = mm.Context(system, integrator, platform, properties)
@@ -126,7 +126,7 @@ def sphere_spin_study(variants, threads, quick):
             steps = 75 * D * D  # half the viscous time (5 D)^2/nu of the cell
             placements = [(0.0, 0.0, 0.0)] + (offsets[D] if variant == "CPU double" else [])
             for k, offset in enumerate(placements):
-                (spin, drift), wall = timed(sphere_in_shear, platform, D, 1.0, offset=offset, steps=steps,
+                (spin, drift), wall = timed(sphereInShear, platform, D, 1.0, offset=offset, steps=steps,
                                             properties=properties, precision=precision)
                 rows.append(dict(line="sphere spin, %s" % ("on the lattice's symmetry" if k == 0 else "random offsets"),
                                  variant=variant, N=D, error=abs(spin / 0.5 - 1), signed=spin / 0.5 - 1, wall_s=wall,
@@ -193,11 +193,11 @@ def line_fit(rows):
     fit = dict(N=N.tolist(), error=error.tolist(), wall_s=wall.tolist(),
                scatter=[float(np.std([r["error"] for r in by_N[n]])) for n in N])
     if len(N) >= 2 and np.all(error > 0):
-        slope, C = analysis.power_law(N, error)
+        slope, C = analysis.powerLaw(N, error)
         fit.update(order=-slope, error_prefactor=C)
     big = N >= N.max() / 4  # the cost exponent from the larger sizes, where the per-step overhead is small
     if big.sum() >= 2:
-        q, Ct = analysis.power_law(N[big], wall[big])
+        q, Ct = analysis.powerLaw(N[big], wall[big])
         fit.update(cost_exponent=q, time_prefactor=Ct)
     return fit
 

@@ -76,7 +76,7 @@ def context_for(system, integrator, platform, threads):
 
 
 def periodic_box(n, equilibrium, precision):
-    system, fluid, integrator = openmmlb.fluid_box((n, n, n), tau=0.8, equilibrium=equilibrium)
+    system, fluid, integrator = openmmlb.fluidBox((n, n, n), tau=0.8, equilibrium=equilibrium)
     fluid.setPrecision(precision)
     system.addParticle(0.0)  # OpenMM needs a particle
     return system, fluid, integrator, [mm.Vec3(0, 0, 0)]
@@ -84,15 +84,15 @@ def periodic_box(n, equilibrium, precision):
 
 def couette_scene(shape, fibres):
     """A Couette cell (tau = 1, walls at -/+0.05, quadratic) with the given fibres: (n, D, centre, direction, rigid)."""
-    system, fluid, integrator = openmmlb.fluid_box(shape, tau=1.0, wall_speed=0.05)
+    system, fluid, integrator = openmmlb.fluidBox(shape, tau=1.0, wall_speed=0.05)
     if not fibres:
         system.addParticle(0.0)
         return system, fluid, integrator, [mm.Vec3(0, 0, 0)]
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     for n, D, centre, direction, rigid in fibres:
         direction = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
-        builder.add_fibre(n, D, np.asarray(centre) - 0.5 * (n - 1) * D * direction, direction, 1.0, 37.5, rigid=rigid)
-    return system, fluid, integrator, builder.get_positions()
+        builder.addFibre(n, D, np.asarray(centre) - 0.5 * (n - 1) * D * direction, direction, 1.0, 37.5, rigid=rigid)
+    return system, fluid, integrator, builder.getPositions()
 
 
 def make_scene(build, platform, threads, couette=None):
@@ -100,7 +100,7 @@ def make_scene(build, platform, threads, couette=None):
     context = context_for(system, integrator, platform, threads)
     context.setPositions(positions)
     if couette is not None:
-        fluid.setVelocityField(context, openmmlb.couette_profile(fluid, couette))
+        fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, couette))
     integrator.step(2)  # warm up
     return dict(context=context, integrator=integrator, fluid=fluid, keep=system, nodes=fluid.getNumNodes(),
                 variant=fluid.getKernelVariant(context))

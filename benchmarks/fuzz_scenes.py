@@ -35,7 +35,7 @@ import openmm as mm
 
 import openmmlb
 
-CLASSES = ("LBFluidForce", "FibreIntegrator", "FibreBuilder", "add_fibre", "add_sphere")
+CLASSES = ("LBFluidForce", "FibreIntegrator", "FibreBuilder", "addFibre", "addSphere")
 # Stops that mean an instability, not a refused input.
 UNSTABLE = ("went unstable", "more than the lattice spacing", "singular")
 
@@ -101,7 +101,7 @@ def build(seed):
         centre = rng.uniform(0, 1, size=3) * (np.array(n) - D) + D / 2 if inside else rng.uniform(0, 1, size=3) * n
         fixed = bool(rng.random() < 0.3)
         first = system.getNumParticles()
-        builder.add_sphere(centre, D, float(10 ** rng.uniform(-2, 1)), fixed=fixed)
+        builder.addSphere(centre, D, float(10 ** rng.uniform(-2, 1)), fixed=fixed)
         if not fixed:
             bodies.append(list(range(first, system.getNumParticles())))
             diameters.append(D)
@@ -120,12 +120,12 @@ def build(seed):
         E = float(10 ** rng.uniform(0, 4))
         G = float(E / 2.6) if rng.random() < 0.5 else None
         first = system.getNumParticles()
-        builder.add_fibre(count, D, start, direction, float(10 ** rng.uniform(-2, 1)), E, shear_modulus=G, rigid=rigid)
+        builder.addFibre(count, D, start, direction, float(10 ** rng.uniform(-2, 1)), E, shear_modulus=G, rigid=rigid)
         bodies.append(list(range(first, system.getNumParticles())))
         moduli.append(E)
         diameters.append(D)
         things.append("%s fibre %dx%.1f E %.3g%s" % ("rigid" if rigid else "flexible", count, D, E, "" if G is None else " G %.3g" % G))
-    positions = builder.get_positions()
+    positions = builder.getPositions()
     if system.getNumParticles() == 0:
         system.addParticle(0.0)  # OpenMM needs a particle; a massless one stays put
         positions = [mm.Vec3(0, 0, 0)]

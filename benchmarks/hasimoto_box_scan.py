@@ -18,7 +18,7 @@ import time
 
 import openmm as mm
 
-from openmmlb.analysis import hydrodynamic_radius
+from openmmlb.analysis import hydrodynamicRadius
 from openmmlb.cases.sphere_array import steady_drag
 from openmmlb.units import viscosityFromTau
 
@@ -44,8 +44,8 @@ def main():
         wall = time.perf_counter() - start
         fluid_nodes = fluid.getSolidField(context) < 0
         u = fluid.getVelocityField(context)[..., 0][fluid_nodes]
-        a_h_drag = hydrodynamic_radius(force, nu, u.sum() / box ** 3, box)
-        a_h_fluid = hydrodynamic_radius(force, nu, u.mean(), box)
+        a_h_drag = hydrodynamicRadius(force, nu, u.sum() / box ** 3, box)
+        a_h_fluid = hydrodynamicRadius(force, nu, u.mean(), box)
         phi = 4 * math.pi * a ** 3 / 3 / box ** 3
         rows.append(dict(L=box, phi=phi, a_h=a_h, a_h_drag_superficial=a_h_drag, a_h_drag_fluid_mean=a_h_fluid,
                          force=force, blocks=blocks, solid_fraction=1 - fluid_nodes.mean(), wall_s=wall))

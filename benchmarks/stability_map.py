@@ -54,7 +54,7 @@ def kinked_fibre(platform, diameter, modulus, torsion, substeps, steps=3000, n=9
     system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, box))
     integrator = openmmlb.FibreIntegrator(1.0)
     builder = openmmlb.FibreBuilder(system, integrator, repulsion_strength=1.0)
-    builder.add_fibre(n, diameter, (box / 2, box / 2, box / 2), (1, 0, 0), 1.0, modulus,
+    builder.addFibre(n, diameter, (box / 2, box / 2, box / 2), (1, 0, 0), 1.0, modulus,
                       shear_modulus=modulus / 2.6 if torsion else None)
     integrator.setFibreSubsteps(0, substeps)
     context = mm.Context(system, integrator, platform)
@@ -103,7 +103,7 @@ def density(platform, quick):
 
 
 def couette(platform, tau, U, quadratic, H=32, seed=5):
-    system, fluid, integrator = scenes.fluid_box((H, 4, 4), tau=tau, wall_speed=U,
+    system, fluid, integrator = scenes.fluidBox((H, 4, 4), tau=tau, wall_speed=U,
                                                  equilibrium=openmmlb.LBFluidForce.Quadratic if quadratic else openmmlb.LBFluidForce.Linear)
     system.addParticle(0.0)
     try:
@@ -134,26 +134,26 @@ def fluid_map(platform, quick):
 
 def pushed(platform, force, pair, D=4.0, steps=3000):
     n = 24
-    system, fluid, integrator = scenes.fluid_box((n, n, n), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear)
+    system, fluid, integrator = scenes.fluidBox((n, n, n), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear)
     if not pair:
         fluid.setWalls(0, mm.Vec3(0, 0, 0), mm.Vec3(0, 0, 0))
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     if pair:
-        a = builder.add_sphere((n / 2 - D / 2 - 1.0, n / 2, n / 2), D, 1.0)
-        b = builder.add_sphere((n / 2 + D / 2 + 1.0, n / 2, n / 2), D, 1.0)
+        a = builder.addSphere((n / 2 - D / 2 - 1.0, n / 2, n / 2), D, 1.0)
+        b = builder.addSphere((n / 2 + D / 2 + 1.0, n / 2, n / 2), D, 1.0)
         push = mm.CustomExternalForce("-F*x*s")
         push.addGlobalParameter("F", force)
         push.addPerParticleParameter("s")
         push.addParticle(a, [1.0])
         push.addParticle(b, [-1.0])
     else:
-        a = builder.add_sphere((D / 2 + 2.0, n / 2, n / 2), D, 1.0)
+        a = builder.addSphere((D / 2 + 2.0, n / 2, n / 2), D, 1.0)
         push = mm.CustomExternalForce("F*x")  # toward x = 0
         push.addGlobalParameter("F", force)
         push.addParticle(a, [])
     system.addForce(push)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     gap = 1e9
     try:
         for _ in range(steps // 100):
@@ -183,13 +183,13 @@ def flexible(platform, quick):
     D, n, U = 4.0, 9, 0.05
     H, W = 48, 48
     for ratio in ([1.0, 0.1] if not quick else [1.0]):
-        system, fluid, integrator = scenes.fluid_box((H, W, W), tau=1.0, wall_speed=U)
+        system, fluid, integrator = scenes.fluidBox((H, W, W), tau=1.0, wall_speed=U)
         builder = openmmlb.FibreBuilder(system, integrator, fluid)
         axis = np.array([math.cos(1.2), math.sin(1.2), 0])
-        fibre = builder.add_fibre(n, D, np.array([H / 2, W / 2, W / 2]) - axis * D * (n - 1) / 2, axis, ratio, 0.025)
+        fibre = builder.addFibre(n, D, np.array([H / 2, W / 2, W / 2]) - axis * D * (n - 1) / 2, axis, ratio, 0.025)
         context = mm.Context(system, integrator, platform)
-        context.setPositions(builder.get_positions())
-        fluid.setVelocityField(context, scenes.couette_profile(fluid, U))
+        context.setPositions(builder.getPositions())
+        fluid.setVelocityField(context, scenes.couetteProfile(fluid, U))
         worst = 0
         try:
             for _ in range(40 if not quick else 10):
@@ -208,9 +208,9 @@ def flexible(platform, quick):
 def long_fibres(platform, quick):
     D, n = 4.0, 50
     L = int(n * D * 0.8) + 24
-    system, fluid, integrator = scenes.fluid_box((L, 40, 24), tau=1.0)
+    system, fluid, integrator = scenes.fluidBox((L, 40, 24), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_fibre(n, D, (12, 20, 12), (1, 0, 0), 1.0, 37.5, shear_modulus=37.5 / 2.6,
+    builder.addFibre(n, D, (12, 20, 12), (1, 0, 0), 1.0, 37.5, shear_modulus=37.5 / 2.6,
                       rest_angle=0.0)
     context = mm.Context(system, integrator, platform)
     # a gentle arc: each joint turned by 0.02 rad in the x-y plane
@@ -238,12 +238,12 @@ def long_fibres(platform, quick):
         system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, box))
         integrator = openmmlb.FibreIntegrator(1.0)
         builder = openmmlb.FibreBuilder(system, integrator, repulsion_strength=1.0)
-        builder.add_fibre(N, D, (50, box / 2, box / 2), (1, 0, 0), 1.0, 37.5, shear_modulus=37.5 / 2.6)
+        builder.addFibre(N, D, (50, box / 2, box / 2), (1, 0, 0), 1.0, 37.5, shear_modulus=37.5 / 2.6)
         for i in reversed(range(system.getNumForces())):  # the fibre's own dynamics only, not OpenMM's pair search
             if system.getForce(i).getName() == "FibreRepulsion":
                 system.removeForce(i)
         context = mm.Context(system, integrator, platform)
-        context.setPositions(builder.get_positions())
+        context.setPositions(builder.getPositions())
         integrator.step(10)
         steps = max(20, 20000 // N)
         t0 = time.perf_counter()

@@ -38,8 +38,8 @@ def run(case, platform, diameter, ratio):
     """(verdict, value) for one cell of the scan."""
     try:
         if case == "shear":
-            spin, drift = openmmlb.scenes.sphere_in_shear(platform, diameter, ratio)
-            off, _ = openmmlb.scenes.sphere_in_shear(platform, diameter, ratio, offset=OFF_LATTICE)
+            spin, drift = openmmlb.scenes.sphereInShear(platform, diameter, ratio)
+            off, _ = openmmlb.scenes.sphereInShear(platform, diameter, ratio, offset=OFF_LATTICE)
             ok = abs(spin / 0.5 - 1) <= 0.01 and drift < 1e-6 and abs(off / 0.5 - 1) <= 0.05
             return ok, f"Omega/lambda {spin:.4f} (symmetric), {off:.4f} (off-lattice)"
         if case == "release":

@@ -20,22 +20,22 @@ import openmm as mm
 
 import openmmlb
 from openmmlb import FibreBuilder, LBFluidForce
-from openmmlb.scenes import couette_profile, fluid_box
+from openmmlb.scenes import couetteProfile, fluidBox
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def run(kind, E, steps, box, threads):
     H, W, Z = box
-    system, fluid, integrator = fluid_box((H, W, Z), tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic)
+    system, fluid, integrator = fluidBox((H, W, Z), tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic)
     builder = FibreBuilder(system, integrator, fluid)
     D = 4.0
     axis = np.array([math.cos(math.radians(80)), math.sin(math.radians(80)), 0.0])
     centre = np.array([H / 2, W / 2, Z / 2])
-    builder.add_fibre(5, D, centre - 2 * D * axis, axis, 1.0, E, shear_modulus=E / 2.6, rigid=(kind == "rigid"))
+    builder.addFibre(5, D, centre - 2 * D * axis, axis, 1.0, E, shear_modulus=E / 2.6, rigid=(kind == "rigid"))
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName("CPU"), {"Threads": str(threads)})
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, couette_profile(fluid, 0.05))
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, couetteProfile(fluid, 0.05))
     integrator.step(10)  # the first step builds the link lists
     start = time.perf_counter()
     integrator.step(steps)

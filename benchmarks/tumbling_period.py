@@ -8,7 +8,7 @@ in a Couette cell 1.5 L x 2.1 L x 2.1 L, as a rigid body and as a flexible fibre
 The paper's case is D = 8, tau = 1, U_w = 0.05 (lambda = 1/600, R = lambda L^2/nu = 16), quadratic
 equilibrium: T lambda = 33.5 (rigid-particle method) and 35.16 (flexible). The period is twice the
 steps between successive zero crossings of the end sphere's displacement from the centre sphere
-along the gradient axis (analysis.period_from_displacement's definition; every half period).
+along the gradient axis (analysis.periodFromDisplacement's definition; every half period).
 """
 
 import argparse
@@ -36,7 +36,7 @@ def main():
     results = {}
     for kind in args.kind:
         t0 = time.perf_counter()
-        periods, R, steps = openmmlb.tumbling_half_periods(mm.Platform.getPlatformByName(args.platform), args.half_periods,
+        periods, R, steps = openmmlb.tumblingHalfPeriods(mm.Platform.getPlatformByName(args.platform), args.half_periods,
                                                            args.diameter, args.tau, args.wall_speed, equilibrium,
                                                            rigid=(kind == "rigid"), young_modulus=args.young_modulus,
                                                            threads=args.threads, return_steps=True)

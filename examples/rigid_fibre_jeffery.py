@@ -41,28 +41,28 @@ def main():
     Uw = 0.05
     tau = 1.0
     nu = openmmlb.units.viscosityFromTau(tau)
-    system, fluid, integrator, shear = openmmlb.scenes.couette_cell(n, D, Uw, tau=tau, equilibrium=openmmlb.LBFluidForce.Linear)
-    H, W = openmmlb.scenes.couette_cell_size(n, D)
+    system, fluid, integrator, shear = openmmlb.scenes.couetteCell(n, D, Uw, tau=tau, equilibrium=openmmlb.LBFluidForce.Linear)
+    H, W = openmmlb.scenes.couetteCellSize(n, D)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     start = math.radians(95)  # just past the flow direction y, measured from the gradient axis x
     axis = np.array([math.cos(start), math.sin(start), 0.0])
     centre = np.array([H / 2, W / 2, W / 2])
-    builder.add_fibre(n, D, centre - (n - 1) / 2 * D * axis, axis, density=1.0, young_modulus=37.5, rigid=True)
+    builder.addFibre(n, D, centre - (n - 1) / 2 * D * axis, axis, density=1.0, young_modulus=37.5, rigid=True)
 
     simulation = app.Simulation(builder.topology, system, integrator, mm.Platform.getPlatformByName(args.platform))
-    simulation.context.setPositions(builder.get_positions())
-    fluid.setVelocityField(simulation.context, openmmlb.couette_profile(fluid, Uw))  # start on the Couette profile
+    simulation.context.setPositions(builder.getPositions())
+    fluid.setVelocityField(simulation.context, openmmlb.couetteProfile(fluid, Uw))  # start on the Couette profile
 
     os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
     pdb, dcd = args.output + ".pdb", args.output + ".dcd"
     with open(pdb, "w") as handle:
-        app.PDBFile.writeFile(builder.topology, builder.get_positions(), handle)
+        app.PDBFile.writeFile(builder.topology, builder.getPositions(), handle)
     simulation.reporters.append(app.DCDReporter(dcd, args.interval))
     print(f"rigid fibre N = {n}, D = {D} nm in a {H} x {W} x {W} Couette cell, shear rate {shear:.3e} 1/ps, "
           f"R = lambda L^2/nu = {shear * L * L / nu:.1f} nominal (linear equilibrium: R = 0)")
     # From 95 degrees the gradient direction (180) is a quarter period away and the next passage (360)
     # half a period later: run until the end-to-end vector has turned past 365 degrees.
-    jeffery = analysis.jeffery_period(analysis.cox_aspect_ratio(n))
+    jeffery = analysis.jefferyPeriod(analysis.coxAspectRatio(n))
     t0 = time.perf_counter()
     done, turned, previous = 0, 95.0, 95.0
     while turned < 365.0:
@@ -94,13 +94,13 @@ def main():
             break
         i = above[0]
         passages.append(steps[i - 1] + (target - angle[i - 1]) / (angle[i] - angle[i - 1]) * args.interval)
-    cox = analysis.cox_aspect_ratio(n)
+    cox = analysis.coxAspectRatio(n)
     print(f"Cox's equivalent aspect ratio r_e = 1.24 r/sqrt(ln r) = {cox:.3f}: Jeffery period T lambda = {jeffery:.2f}")
     if len(passages) < 2:
         raise RuntimeError("the trajectory holds fewer than two passages through the gradient direction")
     period = 2 * (passages[1] - passages[0])
     measured = period * shear
-    r_e = analysis.aspect_ratio_from_period(measured)
+    r_e = analysis.aspectRatioFromPeriod(measured)
     print(f"measured   period T lambda = {measured:.2f} (T = {period:.0f} steps), equivalent aspect ratio r_e = {r_e:.3f}")
     print(f"ratio measured/Jeffery-Cox = {measured / jeffery:.3f} (Cox's r_e estimates a slender cylinder in unbounded "
           f"flow; the paper's 5-sphere fibre gives 33.5 at R = 16, D = 8)")

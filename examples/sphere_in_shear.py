@@ -28,18 +28,18 @@ def main():
 
     box, D, U = 40, 8.0, 0.02
     shear = 2 * U / box
-    system, fluid, integrator = openmmlb.fluid_box((box, box, box), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
+    system, fluid, integrator = openmmlb.fluidBox((box, box, box), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
                                                    wall_speed=U)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_sphere((box / 2, box / 2, box / 2), D, density=1.0)
+    builder.addSphere((box / 2, box / 2, box / 2), D, density=1.0)
 
     simulation = app.Simulation(builder.topology, system, integrator, mm.Platform.getPlatformByName(args.platform))
-    simulation.context.setPositions(builder.get_positions())
-    fluid.setVelocityField(simulation.context, openmmlb.couette_profile(fluid, U))
+    simulation.context.setPositions(builder.getPositions())
+    fluid.setVelocityField(simulation.context, openmmlb.couetteProfile(fluid, U))
     os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
     pdb, dcd = args.output + ".pdb", args.output + ".dcd"
     with open(pdb, "w") as handle:
-        app.PDBFile.writeFile(builder.topology, builder.get_positions(), handle)
+        app.PDBFile.writeFile(builder.topology, builder.getPositions(), handle)
     simulation.reporters.append(app.DCDReporter(dcd, 100))
     print(f"sphere D = {D} nm in a {box}^3 Couette cell, lambda = {shear:g} 1/ps")
     print(f"{'step':>6} {'Omega_z/lambda':>15}")

@@ -10,20 +10,23 @@ import warnings as _warnings
 import openmm as _openmm  # registers OpenMM's platforms first
 import openmm.app  # noqa: F401 (Simulation, patched below)
 
-from . import analysis, scenes, units
+from . import _deprecated, analysis, scenes, units
 from . import core as _core
 from .core import FibreForces, FibreIntegrator, LBFluidForce
 from .fibres import Fibre, FibreBuilder
-from .reporters import FibreReporter, FlowFieldReporter, read_vti, write_pdb, write_vti
-from .scenes import couette_profile, fluid_box, tumbling_half_periods, tumbling_period
+from .reporters import FibreReporter, FlowFieldReporter, readVti, writePdb, writeVti
+from .reporters import read_vti, write_pdb, write_vti  # noqa: F401 (deprecated)
+from .scenes import couetteCell, couetteCellSize, couetteProfile, fluidBox, tumblingHalfPeriods, tumblingPeriod
+from .scenes import couette_profile, fluid_box, tumbling_half_periods, tumbling_period  # noqa: F401 (deprecated)
 
 __version__ = "0.1.0"
-__all__ = ["LBFluidForce", "FibreIntegrator", "FibreForces", "FibreBuilder", "Fibre", "fluid_box", "couette_profile", "tumbling_period",
-           "tumbling_half_periods", "plugin_directory", "analysis", "scenes", "units", "FibreReporter", "FlowFieldReporter",
-           "write_vti", "read_vti", "write_pdb"]
+__all__ = ["LBFluidForce", "FibreIntegrator", "FibreForces", "FibreBuilder", "Fibre", "fluidBox", "couetteProfile",
+           "couetteCell", "couetteCellSize", "tumblingPeriod", "tumblingHalfPeriods", "pluginDirectory", "maxThreads",
+           "checkThreadsProperty", "analysis", "scenes", "units", "FibreReporter", "FlowFieldReporter", "writeVti", "readVti",
+           "writePdb"]
 
 
-def plugin_directory():
+def pluginDirectory():
     """The folder holding openmm-lb's kernel libraries."""
     # Located from the compiled module, not from __file__ (an editable install puts __file__ in the source tree).
     return _os.path.join(_os.path.dirname(_os.path.abspath(_core._core.__file__)), "plugins")
@@ -32,7 +35,7 @@ def plugin_directory():
 def _load_kernels():
     # Each library registers kernels for its own platform only, so the order does not matter.
     for name in ("libOpenMMLBReference.so", "libOpenMMLBCPU.so"):
-        path = _os.path.join(plugin_directory(), name)
+        path = _os.path.join(pluginDirectory(), name)
         if _os.path.exists(path):
             _openmm.Platform.loadPluginLibrary(path)
         elif name == "libOpenMMLBReference.so":
@@ -42,24 +45,26 @@ def _load_kernels():
 _load_kernels()
 
 
-def max_threads():
+def maxThreads():
     """The largest CPU ``Threads`` property openmm-lb accepts: 8 times the hardware threads, at least 64."""
     return max(64, 8 * (_os.cpu_count() or 1))
 
 
-def check_threads_property(value):
+def checkThreadsProperty(value):
     """The CPU platform's ``Threads`` property as an int; a ValueError names a value that is not an integer in
-    [1, max_threads()] (OpenMM would silently take the default for "0", "-1", "abc" or "", and abort on 999999)."""
+    [1, maxThreads()] (OpenMM would silently take the default for "0", "-1", "abc" or "", and abort on 999999)."""
     text = str(value).strip()
     try:
         threads = int(text)
     except ValueError:
         threads = None
-    if threads is None or not 1 <= threads <= max_threads():
+    if threads is None or not 1 <= threads <= maxThreads():
         raise ValueError("FibreIntegrator: the CPU platform's Threads property is %r; it must be an integer from 1 to %d "
-                         "(8 times this machine's %d hardware threads, at least 64)" % (value, max_threads(), _os.cpu_count() or 1))
+                         "(8 times this machine's %d hardware threads, at least 64)" % (value, maxThreads(), _os.cpu_count() or 1))
     return threads
 
+
+_deprecated.functions(globals(), ("plugin_directory", "max_threads", "check_threads_property"))
 
 # Validate the Threads property of Contexts that run FibreIntegrator before OpenMM sees it (OpenMM makes its
 # thread pool before any openmm-lb kernel could refuse it).
@@ -84,7 +89,7 @@ def _checked_context_init(self, *args, **kwargs):
         if platform is not None and platform.getName() == "CPU" and properties:
             for key in ("Threads", "CpuThreads"):
                 if key in properties:
-                    check_threads_property(properties[key])
+                    checkThreadsProperty(properties[key])
     if fluids and system.getNumParticles() == 0:
         raise ValueError("LBFluidForce: the System holds the fluid but no particle, and OpenMM needs at least one; add a "
                          "massless particle (system.addParticle(0)), which neither moves nor couples to the fluid")

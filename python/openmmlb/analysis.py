@@ -11,27 +11,28 @@ Cox (1971) gives the equivalent aspect ratio of a slender cylinder, r_e = 1.24 r
 import math
 
 import numpy as np
+from . import _deprecated
 
 
-def cox_aspect_ratio(r):
+def coxAspectRatio(r):
     """Cox's equivalent aspect ratio of a cylinder of aspect ratio r: 1.24 r/sqrt(ln r)."""
     return 1.24 * r / math.sqrt(math.log(r))
 
 
-def jeffery_period(r_e):
+def jefferyPeriod(r_e):
     """Jeffery's period in units of 1/lambda: T lambda = 2 pi (r_e + 1/r_e)."""
     return 2 * math.pi * (r_e + 1 / r_e)
 
 
-def aspect_ratio_from_period(period):
+def aspectRatioFromPeriod(period):
     """The r_e (>= 1) whose Jeffery period is T lambda = period."""
     q = period / (2 * math.pi)
     if q < 2:
-        raise ValueError("aspect_ratio_from_period: T lambda = %r is below Jeffery's minimum 4 pi" % (period,))
+        raise ValueError("aspectRatioFromPeriod: T lambda = %r is below Jeffery's minimum 4 pi" % (period,))
     return (q + math.sqrt(q * q - 4)) / 2
 
 
-def jeffery_angle(phi0, strain, r_e):
+def jefferyAngle(phi0, strain, r_e):
     """The unwrapped angle phi (rad, from the gradient axis toward the flow) of a Jeffery orbit that
     starts at phi0 after the strain lambda t."""
     omega = r_e / (r_e * r_e + 1)
@@ -44,13 +45,13 @@ def jeffery_angle(phi0, strain, r_e):
     return math.atan(r_e * math.tan(psi - k * math.pi)) + k * math.pi
 
 
-def hasimoto_factor(x):
+def hasimotoFactor(x):
     """Hasimoto's (1959) drag factor of a simple cubic array of spheres, radius/period x:
     F = 6 pi eta a U/H(x), H(x) = 1 - 2.837 x + 4.19 x^3 - 27.4 x^6."""
     return 1 - 2.837 * x + 4.19 * x ** 3 - 27.4 * x ** 6
 
 
-def hydrodynamic_radius(force, viscosity, velocity, period):
+def hydrodynamicRadius(force, viscosity, velocity, period):
     """The a_h that solves F = 6 pi eta a_h U/H(a_h/L) for a fixed sphere in a periodic cubic array,
     with Hasimoto's F and U (docs/method.md): F the driving force per cell (a mean pressure gradient
     times L^3; for a body force on the fluid alone, the drag times L^3 over the fluid's volume), U the
@@ -59,27 +60,27 @@ def hydrodynamic_radius(force, viscosity, velocity, period):
     from scipy.optimize import brentq
 
     target = force / (6 * np.pi * viscosity * velocity)
-    return brentq(lambda a: a / hasimoto_factor(a / period) - target, 1e-3 * period, period / 4)
+    return brentq(lambda a: a / hasimotoFactor(a / period) - target, 1e-3 * period, period / 4)
 
 
 # ---- fibre trajectories --------------------------------------------------------------------------
 # positions: an array (frames, spheres, 3) of one fibre's sphere centres in nm; times in ps. The flow
 # is along y with its gradient along x (the Couette cells of openmmlb.scenes and openmmlb.cases).
 
-def flow_gradient_angle(positions):
+def flowGradientAngle(positions):
     """The unwrapped angle (rad) of the end-to-end vector in the flow-gradient plane, from the
     gradient axis x toward the flow y, for each frame (Jeffery's phi)."""
     ends = np.asarray(positions)[:, -1, :] - np.asarray(positions)[:, 0, :]
     return np.unwrap(np.arctan2(ends[:, 1], ends[:, 0]))
 
 
-def end_to_end_ratio(positions, diameter):
+def endToEndRatio(positions, diameter):
     """|R_N - R_1|/((N - 1) D) per frame: 1 for a straight fibre."""
     x = np.asarray(positions)
     return np.linalg.norm(x[:, -1] - x[:, 0], axis=1) / ((x.shape[1] - 1) * diameter)
 
 
-def curvature_signs(frame):
+def curvatureSigns(frame):
     """The signs of the bending of each interior joint in the plane the fibre mostly lies in (+1, -1
     or 0 for a straight joint), for one frame (spheres, 3)."""
     x = np.asarray(frame, dtype=float)
@@ -91,7 +92,7 @@ def curvature_signs(frame):
     return np.where(np.abs(turn) > 1e-3 * scale, np.sign(turn), 0).astype(int)
 
 
-def displacement_crossings(times, positions):
+def displacementCrossings(times, positions):
     """The times (linear interpolation) at which the displacement of the last sphere relative to the
     centre sphere along the gradient axis x passes zero: each time the fibre lies along the flow,
     every half period (the paper's definition of the period)."""
@@ -102,7 +103,7 @@ def displacement_crossings(times, positions):
     return t[cross] - d[cross] * (t[cross + 1] - t[cross]) / (d[cross + 1] - d[cross])
 
 
-def period_from_displacement(times, positions, discard=0.5):
+def periodFromDisplacement(times, positions, discard=0.5):
     """The full tumbling period by the paper's definition: from the displacement of an end sphere
     relative to the centre sphere along the gradient axis x. It passes zero, alternately up and
     down, each time the fibre lies along the flow, every half period; the period is twice the mean
@@ -113,41 +114,41 @@ def period_from_displacement(times, positions, discard=0.5):
     x = np.asarray(positions)
     t = np.asarray(times, dtype=float)
     keep = t >= t[0] + discard * (t[-1] - t[0])
-    crossings = displacement_crossings(t[keep], x[keep])
+    crossings = displacementCrossings(t[keep], x[keep])
     if len(crossings) < 5:
-        raise ValueError("period_from_displacement: %d zero crossings after discarding the first %g of the run; "
+        raise ValueError("periodFromDisplacement: %d zero crossings after discarding the first %g of the run; "
                          "two full periods need 5 (run longer)" % (len(crossings), discard))
     half = (crossings[-1] - crossings[0]) / (len(crossings) - 1)
     return float(2 * half), (len(crossings) - 1) // 2
 
 
-def jeffery_cdf(alpha, r_e):
+def jefferyCdf(alpha, r_e):
     """Jeffery's cumulative distribution of the angle alpha (rad, from the flow direction y, folded
     into (-pi/2, pi/2]) over an orbit: C(alpha) = 1/2 + arctan(r_e tan alpha)/pi."""
     return 0.5 + np.arctan(r_e * np.tan(np.asarray(alpha))) / np.pi
 
 
-def orientation_cdf_deviation(positions, r_e):
+def orientationCdfDeviation(positions, r_e):
     """max |C_sim - C_Jeffery| of the angle of the end-to-end vector from the flow direction, over
     equally spaced frames covering whole periods (a Kolmogorov-Smirnov distance)."""
-    phi = flow_gradient_angle(positions)
+    phi = flowGradientAngle(positions)
     alpha = np.mod(np.pi / 2 - phi + np.pi / 2, np.pi) - np.pi / 2  # from +y, folded into [-pi/2, pi/2)
     alpha = np.sort(alpha)
     empirical = (np.arange(len(alpha)) + 0.5) / len(alpha)
-    return float(np.abs(empirical - jeffery_cdf(alpha, r_e)).max())
+    return float(np.abs(empirical - jefferyCdf(alpha, r_e)).max())
 
 
 ORBIT_CLASSES = ("rigid", "springy", "snake or S-turn", "complex")
 
 
-def orbit_class(positions, diameter):
+def orbitClass(positions, diameter):
     """The orbit of a flexible fibre over its run, from the end-to-end ratio l and the shape at its
     most bent (docs/cases.md): rigid, l_min > 0.995; springy, 0.9 < l_min <= 0.995, or bent into a
     C (no change of the curvature's sign along it) that straightens again; snake or S-turn,
     0.5 < l_min <= 0.9 with the curvature changing sign once or twice along the fibre; complex,
     anything else, and any fibre that, once bent below l = 0.9, never straightens above it again.
     Returns (class, l_min)."""
-    ratio = end_to_end_ratio(positions, diameter)
+    ratio = endToEndRatio(positions, diameter)
     l_min = float(ratio.min())
     if l_min > 0.995:
         return "rigid", l_min
@@ -156,7 +157,7 @@ def orbit_class(positions, diameter):
     bent = int(np.argmin(ratio))
     if not (ratio[bent:] > 0.9).any():
         return "complex", l_min
-    signs = [s for s in curvature_signs(np.asarray(positions)[bent]) if s != 0]
+    signs = [s for s in curvatureSigns(np.asarray(positions)[bent]) if s != 0]
     changes = sum(1 for a, b in zip(signs[:-1], signs[1:]) if a != b)
     if changes == 0:
         return "springy", l_min
@@ -167,7 +168,7 @@ def orbit_class(positions, diameter):
 
 # ---- convergence -------------------------------------------------------------------------------
 
-def power_law(x, y):
+def powerLaw(x, y):
     """The least-squares line through log y against log x: (exponent p, prefactor C) of y = C x^p
     (scipy.stats.linregress on the logarithms). For errors against resolution N, -p is the order of
     convergence; for run time against N, p is the cost exponent."""
@@ -175,7 +176,7 @@ def power_law(x, y):
 
     x, y = np.asarray(x, dtype=float), np.abs(np.asarray(y, dtype=float))
     if len(x) < 2 or np.any(x <= 0) or np.any(y <= 0):
-        raise ValueError("power_law: needs at least two positive points (x = %r, y = %r)" % (x.tolist(), y.tolist()))
+        raise ValueError("powerLaw: needs at least two positive points (x = %r, y = %r)" % (x.tolist(), y.tolist()))
     fit = linregress(np.log(x), np.log(y))
     return float(fit.slope), float(math.exp(fit.intercept))
 
@@ -196,3 +197,9 @@ def extrapolate(resolutions, values, order=None):
     guess_c = (v[0] - v[-1]) * N[0] ** 2
     (limit, c, p), _ = curve_fit(lambda n, a, b, q: a + b * n ** -q, N, v, p0=(v[-1], guess_c, 2.0), maxfev=20000)
     return float(limit), float(c), float(p)
+
+
+_deprecated.functions(globals(), ("cox_aspect_ratio", "jeffery_period", "aspect_ratio_from_period", "jeffery_angle",
+                                   "hasimoto_factor", "hydrodynamic_radius", "flow_gradient_angle", "end_to_end_ratio",
+                                   "curvature_signs", "period_from_displacement", "jeffery_cdf", "orientation_cdf_deviation",
+                                   "orbit_class", "power_law"))

@@ -27,6 +27,7 @@ from openmm import app, unit
 
 from . import units as _units
 from .core import FibreForces, FibreIntegrator
+from . import _deprecated
 
 # The energies of the bending, repulsion and wall forces (C++ FibreForces, one definition for both languages).
 BENDING_ENERGY = FibreForces.bendingEnergy(False)
@@ -40,7 +41,7 @@ REPULSION_RANGE = FibreForces.repulsionRange()
 
 
 class Fibre:
-    """What :meth:`FibreBuilder.add_fibre` made: the particle indices, the integrator's fibre index,
+    """What :meth:`FibreBuilder.addFibre` made: the particle indices, the integrator's fibre index,
     the sphere radius, the bending constant kb = EI/D (kJ/mol), the torsional stiffness (kJ/mol/rad)
     and the rest angle of each interior joint (rad)."""
 
@@ -116,7 +117,7 @@ class FibreBuilder:
 
     # ---- public ---------------------------------------------------------------------------
 
-    def add_fibre(self, n_spheres, diameter, start, direction, density, young_modulus,
+    def addFibre(self, n_spheres, diameter, start, direction, density, young_modulus,
                   shear_modulus=None, rigid=False, rest_angle=0.0, bend_toward=None):
         """Add a fibre of touching spheres in its rest shape; returns a :class:`Fibre`.
 
@@ -139,25 +140,25 @@ class FibreBuilder:
             plane of direction and bend_toward, each joint turning the next bond toward bend_toward
         """
         if n_spheres != int(n_spheres) or n_spheres < 2:
-            raise ValueError("add_fibre: n_spheres = %r is not allowed: a fibre needs a whole number of spheres, "
+            raise ValueError("addFibre: n_spheres = %r is not allowed: a fibre needs a whole number of spheres, "
                              "at least 2" % (n_spheres,))
         n_spheres = int(n_spheres)
-        diameter = _units.strip(diameter, _units.NANOMETER, "add_fibre: diameter")
-        density = _units.strip(density, _units.DENSITY, "add_fibre: density")
-        young_modulus = _units.strip(young_modulus, _units.PRESSURE, "add_fibre: young_modulus")
-        shear_modulus = _units.strip(shear_modulus, _units.PRESSURE, "add_fibre: shear_modulus")
-        rest_angle = _units.strip(rest_angle, _units.ANGLE, "add_fibre: rest_angle")
+        diameter = _units.strip(diameter, _units.NANOMETER, "addFibre: diameter")
+        density = _units.strip(density, _units.DENSITY, "addFibre: density")
+        young_modulus = _units.strip(young_modulus, _units.PRESSURE, "addFibre: young_modulus")
+        shear_modulus = _units.strip(shear_modulus, _units.PRESSURE, "addFibre: shear_modulus")
+        rest_angle = _units.strip(rest_angle, _units.ANGLE, "addFibre: rest_angle")
         for name, value in (("diameter", diameter), ("density", density), ("young_modulus", young_modulus)):
             if not value > 0:
-                raise ValueError("add_fibre: %s = %r must be positive" % (name, value))
+                raise ValueError("addFibre: %s = %r must be positive" % (name, value))
         if shear_modulus is not None and not shear_modulus > 0:
-            raise ValueError("add_fibre: shear_modulus = %r must be positive (or None for no torsion)" % (shear_modulus,))
-        axis = np.asarray(_nm(direction, "add_fibre: direction"), dtype=float)
+            raise ValueError("addFibre: shear_modulus = %r must be positive (or None for no torsion)" % (shear_modulus,))
+        axis = np.asarray(_nm(direction, "addFibre: direction"), dtype=float)
         if not np.linalg.norm(axis) > 0:
-            raise ValueError("add_fibre: direction = %r has no length" % (direction,))
+            raise ValueError("addFibre: direction = %r has no length" % (direction,))
         axis = axis / np.linalg.norm(axis)
         rest_angles = self._rest_angles(n_spheres, rest_angle)
-        centres = _rest_shape(np.asarray(_nm(start, "add_fibre: start"), dtype=float), axis, diameter, rest_angles, bend_toward)
+        centres = _rest_shape(np.asarray(_nm(start, "addFibre: start"), dtype=float), axis, diameter, rest_angles, bend_toward)
         radius = 0.5 * diameter
         mass = density * math.pi * diameter ** 3 / 6
         chain = self.topology.addChain()
@@ -182,25 +183,25 @@ class FibreBuilder:
         self._update_repulsion(fibre)
         return fibre
 
-    def add_sphere(self, position, diameter, density, fixed=False):
+    def addSphere(self, position, diameter, density, fixed=False):
         """Add a free sphere (or, with fixed=True, a fixed obstacle: a massless particle); returns its index.
 
         position: Vec3 or sequence (nm, or a Quantity); diameter: nm; density: amu/nm^3 (each a number or a
         Quantity of a compatible unit)."""
-        diameter = _units.strip(diameter, _units.NANOMETER, "add_sphere: diameter")
-        density = _units.strip(density, _units.DENSITY, "add_sphere: density")
+        diameter = _units.strip(diameter, _units.NANOMETER, "addSphere: diameter")
+        density = _units.strip(density, _units.DENSITY, "addSphere: density")
         if not diameter > 0 or not density > 0:
-            raise ValueError("add_sphere: diameter = %r and density = %r must be positive" % (diameter, density))
+            raise ValueError("addSphere: diameter = %r and density = %r must be positive" % (diameter, density))
         if self.fluid is None:
-            raise ValueError("add_sphere: a free sphere needs the builder's fluid")
+            raise ValueError("addSphere: a free sphere needs the builder's fluid")
         mass = 0.0 if fixed else density * math.pi * diameter ** 3 / 6
         chain = self.topology.addChain()
-        particle = self._add_sphere_particle(mass, 0.5 * diameter, np.asarray(_nm(position, "add_sphere: position"), dtype=float), chain)
+        particle = self._add_sphere_particle(mass, 0.5 * diameter, np.asarray(_nm(position, "addSphere: position"), dtype=float), chain)
         self.bodies += 1
         self._update_repulsion(None)
         return particle
 
-    def get_positions(self):
+    def getPositions(self):
         """Positions of every particle of the System the builder knows, as a Quantity (nm)."""
         return [mm.Vec3(*p) for p in self.positions] * unit.nanometer
 
@@ -248,11 +249,11 @@ class FibreBuilder:
         else:
             angles = [float(a) for a in rest_angle]
             if len(angles) != n_spheres - 2:
-                raise ValueError("add_fibre: rest_angle has %d values; a fibre of %d spheres has %d interior joints"
+                raise ValueError("addFibre: rest_angle has %d values; a fibre of %d spheres has %d interior joints"
                                  % (len(angles), n_spheres, n_spheres - 2))
         for angle in angles:
             if not 0 <= angle <= MAX_REST_ANGLE:
-                raise ValueError("add_fibre: rest_angle = %r rad is outside [0, 2 pi/3 = %.4f]: beyond it the "
+                raise ValueError("addFibre: rest_angle = %r rad is outside [0, 2 pi/3 = %.4f]: beyond it the "
                                  "neighbours of a joint overlap" % (angle, MAX_REST_ANGLE))
         return angles
 
@@ -363,11 +364,11 @@ def _rest_shape(start, axis, diameter, rest_angles, bend_toward):
     normal = None
     if any(rest_angles):
         if bend_toward is None:
-            raise ValueError("add_fibre: rest_angle is not 0, so give bend_toward (the direction the fibre curves toward)")
-        toward = np.asarray(_nm(bend_toward, "add_fibre: bend_toward"), dtype=float)
+            raise ValueError("addFibre: rest_angle is not 0, so give bend_toward (the direction the fibre curves toward)")
+        toward = np.asarray(_nm(bend_toward, "addFibre: bend_toward"), dtype=float)
         toward = toward - toward.dot(axis) * axis
         if not np.linalg.norm(toward) > 1e-9 * max(1.0, np.linalg.norm(bend_toward)):
-            raise ValueError("add_fibre: bend_toward = %r is parallel to direction; it must point off the fibre axis"
+            raise ValueError("addFibre: bend_toward = %r is parallel to direction; it must point off the fibre axis"
                              % (bend_toward,))
         normal = toward / np.linalg.norm(toward)
     centres = [start]
@@ -382,7 +383,7 @@ def _rest_shape(start, axis, diameter, rest_angles, bend_toward):
         for j in range(i + 2, len(centres)):
             gap = np.linalg.norm(centres[j] - centres[i])
             if gap < diameter * (1 - 1e-9):
-                raise ValueError("add_fibre: with these rest angles spheres %d and %d overlap (centres %.4g nm apart, "
+                raise ValueError("addFibre: with these rest angles spheres %d and %d overlap (centres %.4g nm apart, "
                                  "diameter %.4g nm); the rest angles turn the fibre back onto itself" % (i, j, gap, diameter))
     return centres
 
@@ -397,3 +398,6 @@ def _nm(value, where):
     if len(values) != 3:
         raise ValueError("%s = %r has %d components; give three (x, y, z)" % (where, value, len(values)))
     return values
+
+
+_deprecated.methods(FibreBuilder, ("add_fibre", "add_sphere", "get_positions"))

@@ -16,6 +16,7 @@ import numpy as np
 from openmm import app, unit
 
 from .core import FibreIntegrator, LBFluidForce
+from . import _deprecated
 
 
 class FibreReporter:
@@ -97,7 +98,7 @@ def _interval(reporter, value):
     return int(value)
 
 
-def write_vti(path, fluid, context, extra=None):
+def writeVti(path, fluid, context, extra=None):
     """Write the fluid's velocity (nm/ps), density (amu/nm^3) and solid owner (the sphere index, -1
     for fluid) as VTK image data (XML, binary base64), one cell-centred point per node at
     ((i + 1/2) dx, ...). extra: more point arrays, {name: (nx, ny, nz) or (nx, ny, nz, 3) arrays}."""
@@ -129,8 +130,8 @@ def write_vti(path, fluid, context, extra=None):
         f.write(b"      </PointData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n")
 
 
-def read_vti(path):
-    """Read back a file written by write_vti: ({name: array shaped (nx, ny, nz[, 3])}, spacing)."""
+def readVti(path):
+    """Read back a file written by writeVti: ({name: array shaped (nx, ny, nz[, 3])}, spacing)."""
     import xml.etree.ElementTree as ET
     root = ET.parse(path).getroot()
     image = root.find("ImageData")
@@ -175,7 +176,7 @@ class FlowFieldReporter:
 
     def report(self, simulation, state):
         path = "%s_%06d.vti" % (self._prefix, simulation.currentStep)
-        write_vti(path, self._fluid, simulation.context)
+        writeVti(path, self._fluid, simulation.context)
         time = state.getTime().value_in_unit(unit.picosecond)
         # a restart writes steps again: their entries (and any later ones) give way to the new ones
         self._entries = [e for e in self._entries if e[0] < time] + [(time, os.path.basename(path))]
@@ -186,11 +187,11 @@ class FlowFieldReporter:
             f.write("  </Collection>\n</VTKFile>\n")
 
 
-def write_pdb(path, builder, positions=None):
+def writePdb(path, builder, positions=None):
     """A PDB file of the builder's topology whose B-factor column holds each sphere's radius in
     angstrom (0 for particles that are not spheres), so that molecular viewers draw the spheres at
     their size (NGL: radiusType "bfactor"; VMD: radius from beta; PyMOL: alter all, vdw=b)."""
-    positions = builder.get_positions() if positions is None else positions
+    positions = builder.getPositions() if positions is None else positions
     if unit.is_quantity(positions):
         positions = positions.value_in_unit(unit.nanometer)
     particle_of = {atom.index: particle for particle, atom in builder._atoms.items()}
@@ -211,3 +212,6 @@ def write_pdb(path, builder, positions=None):
     with open(path, "w") as f:
         f.write("REMARK   1 B-FACTORS ARE THE SPHERE RADII IN ANGSTROM (OPENMM-LB)\n")
         f.writelines(lines)
+
+
+_deprecated.functions(globals(), ("write_vti", "read_vti", "write_pdb"))

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import openmm as mm
 
-from openmmlb.analysis import cox_aspect_ratio, jeffery_angle
+from openmmlb.analysis import coxAspectRatio, jefferyAngle
 from openmmlb.core import LBFluidForce
 from openmmlb.fibres import FibreBuilder
-from openmmlb.scenes import _sphere_cell, couette_profile, fluid_box
+from openmmlb.scenes import _sphere_cell, couetteProfile, fluidBox
 
 
 def released_sphere(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1000, speed=0.01, spin=1e-3, tau=1.0,
@@ -52,18 +52,18 @@ def fibre_in_shear(platform, diameter, density_ratio, steps=1500, young_modulus=
     lattice units): the results do not depend on them."""
     box = int(round(8 * diameter))
     pressure = density * spacing ** 2 / step ** 2  # the lattice unit of a modulus
-    system, fluid, integrator = fluid_box((box, box, box), spacing=spacing, step=step, tau=tau, density=density,
+    system, fluid, integrator = fluidBox((box, box, box), spacing=spacing, step=step, tau=tau, density=density,
                                           equilibrium=LBFluidForce.Linear, wall_speed=wall_speed * spacing / step)
     builder = FibreBuilder(system, integrator, fluid)
     axis = np.array([math.cos(angle), math.sin(angle), 0.0])
     centre = (np.full(3, box / 2) + np.asarray(offset, dtype=float)) * spacing
     diameter = diameter * spacing
-    fibre = builder.add_fibre(5, diameter, centre - 2 * diameter * axis, axis, density_ratio * density,
+    fibre = builder.addFibre(5, diameter, centre - 2 * diameter * axis, axis, density_ratio * density,
                               young_modulus * pressure, rigid=rigid,
                               shear_modulus=None if shear_modulus is None else shear_modulus * pressure)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, couette_profile(fluid, wall_speed * spacing / step))
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, couetteProfile(fluid, wall_speed * spacing / step))
     shear = 2 * wall_speed / (box * step)
     bond_error, turned, previous = 0.0, 0.0, angle
     chunks = 30
@@ -76,4 +76,4 @@ def fibre_in_shear(platform, diameter, density_ratio, steps=1500, young_modulus=
         turned += (now - previous + math.pi) % (2 * math.pi) - math.pi
         previous = now
     strain = shear * step * (steps // chunks) * chunks
-    return dict(bond_error=bond_error, turned=turned, jeffery=jeffery_angle(angle, strain, cox_aspect_ratio(5)) - angle)
+    return dict(bond_error=bond_error, turned=turned, jeffery=jefferyAngle(angle, strain, coxAspectRatio(5)) - angle)

@@ -123,24 +123,24 @@ def test_builder_takes_quantities_and_checks_its_arguments():
     system.setDefaultPeriodicBoxVectors(mm.Vec3(100, 0, 0), mm.Vec3(0, 100, 0), mm.Vec3(0, 0, 100))
     integrator = openmmlb.FibreIntegrator(1.0)
     builder = openmmlb.FibreBuilder(system, integrator, repulsion_strength=1 * unit.kilojoule_per_mole / unit.nanometer)
-    fibre = builder.add_fibre(3, 40 * unit.angstrom, [50, 50, 50] * unit.nanometer, (1, 0, 0),
+    fibre = builder.addFibre(3, 40 * unit.angstrom, [50, 50, 50] * unit.nanometer, (1, 0, 0),
                               1 * unit.gram / unit.centimeter ** 3, 1 * unit.gigapascal, shear_modulus=0.4 * unit.gigapascal)
     # mass = rho pi D^3/6 with rho = 602.2 amu/nm^3, D = 4 nm; kb = E pi a^4/(4 D) with E = 602.2 kJ/mol/nm^3
     assert system.getParticleMass(0).value_in_unit(unit.dalton) == pytest.approx(602.214076 * math.pi * 64 / 6)
     assert fibre.bending_constant == pytest.approx(602.214076 * math.pi * 16 / 4 / 4)
     assert fibre.torsional_stiffness == pytest.approx(0.4 * 602.214076 * math.pi * 8 / 4)
-    positions = builder.get_positions().value_in_unit(unit.nanometer)
+    positions = builder.getPositions().value_in_unit(unit.nanometer)
     assert positions[2][0] == pytest.approx(58.0)
     for kwargs, error, message in [
             (dict(n_spheres=4.5), ValueError, r"n_spheres = 4.5 is not allowed: a fibre needs a whole number of spheres"),
             (dict(direction=(1, 0)), ValueError, r"direction = \(1, 0\) has 2 components; give three"),
             (dict(start=5.0), ValueError, r"start = 5.0: give three coordinates"),
-            (dict(density=1 * unit.nanometer), TypeError, r"add_fibre: density = 1 nm: the unit nanometer is not one of mass density"),
+            (dict(density=1 * unit.nanometer), TypeError, r"addFibre: density = 1 nm: the unit nanometer is not one of mass density"),
             (dict(young_modulus=1 * unit.newton), TypeError, r"young_modulus .* not one of pressure")]:
         arguments = dict(n_spheres=3, diameter=4.0, start=(10, 10, 10), direction=(1, 0, 0), density=1.0, young_modulus=37.5)
         arguments.update(kwargs)
         with pytest.raises(error, match=message):
-            builder.add_fibre(**arguments)
+            builder.addFibre(**arguments)
 
 
 def test_help_shows_the_cpp_documentation():

@@ -27,8 +27,8 @@ def test_free_sphere_in_shear_is_the_same_in_physical_units(platform):
     # D = 4, rho_s/rho_f = 0.1 (m = 3.4 rho dx^3: the drag stops it within a few steps, drag dt/m >> 1),
     # off the lattice's symmetry so that it also drifts: Omega/lambda and max |U|/(lambda D) over 200 steps.
     # Measured: Omega/lambda = 0.49742 in both (differing by 6e-16), drift 0.0544 (by 4e-14).
-    lattice = openmmlb.scenes.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **LATTICE)
-    physical = openmmlb.scenes.sphere_in_shear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **PHYSICAL)
+    lattice = openmmlb.scenes.sphereInShear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **LATTICE)
+    physical = openmmlb.scenes.sphereInShear(platform, 4.0, 0.1, offset=OFF_LATTICE, steps=200, **PHYSICAL)
     assert physical[0] == pytest.approx(lattice[0], rel=SAME)
     assert physical[1] == pytest.approx(lattice[1], rel=SAME)
     # The physics it repeats: a torque-free sphere spins at lambda/2 (Jeffery 1922); measured 0.4974
@@ -70,14 +70,14 @@ def array_drag(platform, spacing, step, density, box=16, a=4.0, g=1e-5, steps=15
     for a fixed number of steps from rest: (drag / (6 pi mu a U_s), U_s/(g dt)), U_s the superficial
     velocity (the whole cell's mean, the sphere's nodes counting zero)."""
     nu = openmmlb.units.viscosityFromTau(tau, spacing, step)
-    system, fluid, integrator = openmmlb.fluid_box((box,) * 3, spacing=spacing, step=step, density=density,
+    system, fluid, integrator = openmmlb.fluidBox((box,) * 3, spacing=spacing, step=step, density=density,
                                                    viscosity=nu, equilibrium=openmmlb.LBFluidForce.Linear)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_sphere(np.full(3, box / 2 * spacing), 2 * a * spacing, density, fixed=True)
+    builder.addSphere(np.full(3, box / 2 * spacing), 2 * a * spacing, density, fixed=True)
     acceleration = g * spacing / step ** 2
     fluid.setBodyAcceleration(mm.Vec3(acceleration, 0, 0))
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     fluid_nodes = fluid.getSolidField(context) < 0
     integrator.step(steps)
     force = context.getState(getForces=True).getForces(asNumpy=True)._value[0, 0]
@@ -110,13 +110,13 @@ def test_angular_momentum_of_fluid_and_a_moving_spinning_sphere_is_conserved(pla
     step pairs consistently (as released_sphere does for the linear momentum)."""
     dx, dt, rho = units["spacing"], units["step"], units["density"]
     box, D, U0 = 24, 6.0, 0.1  # 0.1 node per step: a node covered and one uncovered most steps
-    system, fluid, integrator = openmmlb.fluid_box((box,) * 3, spacing=dx, step=dt, density=rho, tau=1.0,
+    system, fluid, integrator = openmmlb.fluidBox((box,) * 3, spacing=dx, step=dt, density=rho, tau=1.0,
                                                    equilibrium=openmmlb.LBFluidForce.Linear)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     R0 = (np.full(3, box / 2) + OFF_LATTICE) * dx
-    builder.add_sphere(R0, D * dx, rho)
+    builder.addSphere(R0, D * dx, rho)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     a = D / 2 * dx
     U = np.array([U0, 0, 0]) * dx / dt
     axis = np.array([0.3, 0.2, 1.0])
@@ -171,13 +171,13 @@ def test_spinning_sphere_decays_at_the_stokes_rotlet_rate(platform):
     formed (t >> a^2/nu = 96 steps). In physical units (dx = 2.5 nm, dt = 0.3 ps, rho = 602.2)."""
     dx, dt, rho = PHYSICAL["spacing"], PHYSICAL["step"], PHYSICAL["density"]
     box, D, ratio, tau = 20, 8.0, 500.0, 1.0
-    system, fluid, integrator = openmmlb.fluid_box((box,) * 3, spacing=dx, step=dt, density=rho, tau=tau,
+    system, fluid, integrator = openmmlb.fluidBox((box,) * 3, spacing=dx, step=dt, density=rho, tau=tau,
                                                    equilibrium=openmmlb.LBFluidForce.Linear)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     # at the box centre, a lattice vertex: the placement of test_spheres.py's Hasimoto measurement
-    builder.add_sphere(np.full(3, box / 2 * dx), D * dx, ratio * rho)
+    builder.addSphere(np.full(3, box / 2 * dx), D * dx, ratio * rho)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     integrator.setAngularVelocities([mm.Vec3(0, 0, 1e-3 / dt)])
     mu = rho * openmmlb.units.viscosityFromTau(tau, dx, dt)
     a = D / 2 * dx  # the nominal radius

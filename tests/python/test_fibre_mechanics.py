@@ -39,13 +39,13 @@ def dry_bent_fibre(platform, h, n=5, diameter=2.0, rest_angle=0.6, young=1.0, sh
     system.setDefaultPeriodicBoxVectors(*BOX)
     integrator = openmmlb.FibreIntegrator(h)
     builder = openmmlb.FibreBuilder(system, integrator, None, repulsion_strength=1.0)
-    fibre = builder.add_fibre(n, diameter, (0, 0, 0), (1, 0, 0), 1.0, young, shear_modulus=shear,
+    fibre = builder.addFibre(n, diameter, (0, 0, 0), (1, 0, 0), 1.0, young, shear_modulus=shear,
                               rest_angle=rest_angle, bend_toward=(0, 1, 0))
     integrator.setFibreSubsteps(fibre.index, substeps)
     if extra is not None:
         system.addForce(extra)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     rng = np.random.default_rng(seed)
     integrator.setAngularVelocities([mm.Vec3(*rng.normal(0, 0.05, 3)) for _ in range(n)])
     context._keep = (system, builder)
@@ -217,14 +217,14 @@ def test_checkpoint_of_a_flexible_fibre_with_substeps_and_torsion_is_bit_identic
     # A flexible, twisting fibre with 3 substeps in a Couette cell: loading a checkpoint and stepping
     # again gives the same positions, velocities, spins, twists and fluid to the last bit.
     U = 0.02
-    system, fluid, integrator = openmmlb.fluid_box((16, 16, 24), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
+    system, fluid, integrator = openmmlb.fluidBox((16, 16, 24), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
                                                    wall_speed=U)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    fibre = builder.add_fibre(4, 3.0, (7.6, 8.1, 6.3), (0.6, 0.2, 1.0), 1.0, 2.0, shear_modulus=1.0)
+    fibre = builder.addFibre(4, 3.0, (7.6, 8.1, 6.3), (0.6, 0.2, 1.0), 1.0, 2.0, shear_modulus=1.0)
     integrator.setFibreSubsteps(fibre.index, 3)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, U))
     integrator.setAngularVelocities([mm.Vec3(0, 0, 0.01 * (-1) ** i) for i in range(4)])
     integrator.step(15)
     checkpoint = context.createCheckpoint()
@@ -253,10 +253,10 @@ def test_wall_repulsion_follows_eq_18_at_both_walls(platform, gap):
     # term, exp(-H g'/D) with g' = nx - D - g its gap (4e-13 of the near one at g = 0.3). Measured:
     # within 1e-14 relative, y and z exactly 0.
     nx, D = 16, 4.0
-    system, fluid, integrator = openmmlb.fluid_box((nx, 12, 12), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
+    system, fluid, integrator = openmmlb.fluidBox((nx, 12, 12), tau=1.0, equilibrium=openmmlb.LBFluidForce.Linear,
                                                    wall_speed=0.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_sphere((8, 6, 6), D, 1.0)
+    builder.addSphere((8, 6, 6), D, 1.0)
     groups = {system.getForce(i).getForceGroup() for i in range(system.getNumForces())
               if system.getForce(i).getName() == "FibreWallRepulsionX"}
     context = mm.Context(system, integrator, platform)

@@ -21,10 +21,10 @@ def dry_scene(platform, n, diameter=8.0, young=37.5, shear=None, rigid=False, dt
     system.setDefaultPeriodicBoxVectors(mm.Vec3(box, 0, 0), mm.Vec3(0, box, 0), mm.Vec3(0, 0, box))
     integrator = openmmlb.FibreIntegrator(dt)
     builder = openmmlb.FibreBuilder(system, integrator, repulsion_strength=1.0)
-    fibre = builder.add_fibre(n, diameter, (box / 2, box / 2, box / 2), (1, 0, 0), 1.0, young, shear_modulus=shear,
+    fibre = builder.addFibre(n, diameter, (box / 2, box / 2, box / 2), (1, 0, 0), 1.0, young, shear_modulus=shear,
                               rigid=rigid, rest_angle=rest_angle, bend_toward=(0, 1, 0) if rest_angle else None)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     context._keep = (system, builder)
     return system, integrator, context, fibre
 
@@ -82,16 +82,16 @@ def test_curved_fibre_is_built_at_rest_and_relaxes_back_in_fluid(platform):
     # angles theta0, in the plane of direction and bend_toward, no elastic force); bent away from
     # that shape in a quiescent fluid, the fibre comes back to it.
     D, rest = 4.0, [0.3, 0.0, 0.5]
-    system, fluid, integrator = openmmlb.fluid_box((36, 28, 20), tau=1.0)
+    system, fluid, integrator = openmmlb.fluidBox((36, 28, 20), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    fibre = builder.add_fibre(5, D, (9.3, 8.1, 10.2), (1, 0.2, 0), 1.0, 3.75, rest_angle=rest, bend_toward=(0, 1, 0))
+    fibre = builder.addFibre(5, D, (9.3, 8.1, 10.2), (1, 0.2, 0), 1.0, 3.75, rest_angle=rest, bend_toward=(0, 1, 0))
     assert fibre.rest_angles == rest
-    x = np.array(builder.get_positions().value_in_unit(unit.nanometer))
+    x = np.array(builder.getPositions().value_in_unit(unit.nanometer))
     assert np.allclose(np.linalg.norm(np.diff(x, axis=0), axis=1), D, rtol=1e-12)
     assert np.allclose(joint_angles(x), rest, atol=1e-9)
     assert np.abs(x[:, 2] - 10.2).max() < 1e-12
     assert np.cross(x[1] - x[0], x[2] - x[1])[2] > 0  # it turns toward +y
-    quantity = openmmlb.FibreBuilder(mm.System(), openmmlb.FibreIntegrator(1.0), repulsion_strength=1.0).add_fibre(
+    quantity = openmmlb.FibreBuilder(mm.System(), openmmlb.FibreIntegrator(1.0), repulsion_strength=1.0).addFibre(
         3, D, (0, 0, 0), (1, 0, 0), 1.0, 3.75, rest_angle=30 * unit.degree, bend_toward=(0, 1, 0))
     assert quantity.rest_angles == [pytest.approx(math.pi / 6)]
     context = mm.Context(system, integrator, platform)
@@ -125,16 +125,16 @@ def test_builder_adds_only_what_the_scene_needs():
         return sorted(system.getForce(i).getName() for i in range(system.getNumForces()))
 
     def scene(walls):
-        system, fluid, integrator = openmmlb.fluid_box((60, 40, 40), tau=1.0, wall_speed=0.01 if walls else None)
+        system, fluid, integrator = openmmlb.fluidBox((60, 40, 40), tau=1.0, wall_speed=0.01 if walls else None)
         return system, integrator, openmmlb.FibreBuilder(system, integrator, fluid)
 
     system, integrator, builder = scene(walls=False)
-    fibre = builder.add_fibre(5, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5, rigid=True)
+    fibre = builder.addFibre(5, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5, rigid=True)
     assert names(system) == ["LBFluidForce"]  # one straight rigid fibre far from walls: nothing else
     assert integrator.getFibreRigid(fibre.index)
 
     system, integrator, builder = scene(walls=False)
-    fibre = builder.add_fibre(5, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5)
+    fibre = builder.addFibre(5, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5)
     assert names(system) == ["FibreBending", "FibreRepulsion", "LBFluidForce"]  # it can fold onto itself
     assert integrator.getFibreTorsionalStiffness(fibre.index) == 0.0  # no shear modulus: no torsion
     bending = [system.getForce(i) for i in range(system.getNumForces()) if system.getForce(i).getName() == "FibreBending"][0]
@@ -142,23 +142,23 @@ def test_builder_adds_only_what_the_scene_needs():
     assert fibre.bending_constant == pytest.approx(37.5 * math.pi * 2.0 ** 4 / 4 / 4.0)
 
     system, integrator, builder = scene(walls=True)
-    fibre = builder.add_fibre(2, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5, shear_modulus=10.0)
+    fibre = builder.addFibre(2, 4.0, (10, 20, 20), (1, 0, 0), 1.0, 37.5, shear_modulus=10.0)
     assert names(system) == ["FibreWallRepulsionX", "LBFluidForce"]  # 2 spheres: no bending, no pair can meet
     assert integrator.getFibreTorsionalStiffness(fibre.index) == pytest.approx(10.0 * math.pi * 2.0 ** 3 / 4)
-    builder.add_fibre(3, 4.0, (40, 20, 20), (0, 1, 0), 1.0, 37.5, rigid=True)
+    builder.addFibre(3, 4.0, (40, 20, 20), (0, 1, 0), 1.0, 37.5, rigid=True)
     assert names(system) == ["FibreRepulsion", "FibreWallRepulsionX", "LBFluidForce"]  # two bodies can meet
 
 
 @pytest.mark.parametrize("rho, dx, dt", [(1.0, 1.0, 1.0), (3.0, 2.0, 0.5)])
 def test_repulsion_follows_eq_18(rho, dx, dt):
     # K defaults to one lattice force unit, rho dx^4/dt^2 (1 kJ/mol/nm, and 3*16/0.25 = 192)
-    system, fluid, integrator = openmmlb.fluid_box((60, 40, 40), spacing=dx, step=dt, tau=1.0, density=rho,
+    system, fluid, integrator = openmmlb.fluidBox((60, 40, 40), spacing=dx, step=dt, tau=1.0, density=rho,
                                                    wall_speed=0.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     D = 4.0 * dx
     c = 20.0 * dx
-    builder.add_sphere((c, c, c), D, 1.0)
-    builder.add_sphere((c + 5 * dx, c, c), D, 1.0)
+    builder.addSphere((c, c, c), D, 1.0)
+    builder.addSphere((c + 5 * dx, c, c), D, 1.0)
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName("Reference"))
     K, H = rho * dx ** 4 / dt ** 2, 10.0
     assert builder.repulsion_strength == pytest.approx(K, rel=1e-15)
@@ -206,15 +206,15 @@ def test_one_fibre_repels_itself_through_bonds_two_bodies_through_a_pair_search(
     system = mm.System()
     system.setDefaultPeriodicBoxVectors(mm.Vec3(400, 0, 0), mm.Vec3(0, 400, 0), mm.Vec3(0, 0, 400))
     builder = openmmlb.FibreBuilder(system, openmmlb.FibreIntegrator(1.0), repulsion_strength=K)
-    builder.add_fibre(5, D, (100, 100, 100), (1, 0, 0), 1.0, 37.5)
+    builder.addFibre(5, D, (100, 100, 100), (1, 0, 0), 1.0, 37.5)
     force, f = repulsion_forces(system, folded)
     assert isinstance(force, mm.CustomBondForce) and force.getNumBonds() == 6
     reference = expected_forces(np.inf)
     assert np.abs(reference).max() > 0.5 * K  # spheres 0 and 2 overlap
     assert np.allclose(f, reference, rtol=1e-12, atol=1e-15)
 
-    builder.add_fibre(3, D, (300, 300, 300), (0, 1, 0), 1.0, 37.5, rigid=True)
-    positions = np.vstack([folded, builder.get_positions()._value[5:]])
+    builder.addFibre(3, D, (300, 300, 300), (0, 1, 0), 1.0, 37.5, rigid=True)
+    positions = np.vstack([folded, builder.getPositions()._value[5:]])
     force, f = repulsion_forces(system, positions)
     assert isinstance(force, mm.CustomNonbondedForce)
     assert np.allclose(f[:5], expected_forces(2.4 * D), rtol=1e-12, atol=1e-15)
@@ -223,17 +223,17 @@ def test_one_fibre_repels_itself_through_bonds_two_bodies_through_a_pair_search(
 
 def test_topology_and_trajectory_open_in_mdtraj(platform, tmp_path):
     md = pytest.importorskip("mdtraj")
-    system, fluid, integrator = openmmlb.fluid_box((30, 24, 24), tau=1.0)
+    system, fluid, integrator = openmmlb.fluidBox((30, 24, 24), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_fibre(4, 4.0, (5, 12, 12), (1, 0, 0), 1.0, 37.5, rigid=True)
-    builder.add_fibre(3, 4.0, (12, 5, 6), (0, 1, 0), 1.0, 37.5)
+    builder.addFibre(4, 4.0, (5, 12, 12), (1, 0, 0), 1.0, 37.5, rigid=True)
+    builder.addFibre(3, 4.0, (12, 5, 6), (0, 1, 0), 1.0, 37.5)
     topology = builder.topology
     simulation = app.Simulation(topology, system, integrator, platform)
-    simulation.context.setPositions(builder.get_positions())
+    simulation.context.setPositions(builder.getPositions())
     pdb = tmp_path / "fibres.pdb"
     dcd = tmp_path / "fibres.dcd"
     with open(pdb, "w") as handle:
-        app.PDBFile.writeFile(topology, builder.get_positions(), handle)
+        app.PDBFile.writeFile(topology, builder.getPositions(), handle)
     simulation.reporters.append(app.DCDReporter(str(dcd), 5))
     simulation.step(20)
     trajectory = md.load(str(dcd), top=str(pdb))
@@ -255,7 +255,7 @@ def test_rest_angle_errors(rest_angle, bend_toward, message):
     system = mm.System()
     builder = openmmlb.FibreBuilder(system, openmmlb.FibreIntegrator(1.0), repulsion_strength=1.0)
     with pytest.raises(ValueError, match=message):
-        builder.add_fibre(5, 4.0, (0, 0, 0), (1, 0, 0), 1.0, 3.75, rest_angle=rest_angle, bend_toward=bend_toward)
+        builder.addFibre(5, 4.0, (0, 0, 0), (1, 0, 0), 1.0, 3.75, rest_angle=rest_angle, bend_toward=bend_toward)
     assert system.getNumParticles() == 0 and system.getNumForces() == 0
 
 

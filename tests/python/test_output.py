@@ -14,7 +14,7 @@ from openmmlb import analysis
 
 def jeffery_fibre(r_e, shear, times, n=5, D=4.0, phi0=0.3):
     """Sphere centres of a straight fibre turning on Jeffery's orbit (angle phi from the gradient axis x)."""
-    phi = np.array([analysis.jeffery_angle(phi0, shear * t, r_e) for t in times])
+    phi = np.array([analysis.jefferyAngle(phi0, shear * t, r_e) for t in times])
     axis = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)
     offsets = (np.arange(n) - (n - 1) / 2) * D
     return 50.0 + axis[:, None, :] * offsets[None, :, None]
@@ -22,20 +22,20 @@ def jeffery_fibre(r_e, shear, times, n=5, D=4.0, phi0=0.3):
 
 def test_period_and_orientation_of_a_synthetic_jeffery_orbit():
     r_e, shear = 4.887, 1e-3
-    T = analysis.jeffery_period(r_e) / shear
+    T = analysis.jefferyPeriod(r_e) / shear
     times = np.arange(0, 3.2 * T, 20.0)
     x = jeffery_fibre(r_e, shear, times)
-    period, count = analysis.period_from_displacement(times, x, discard=0.2)
+    period, count = analysis.periodFromDisplacement(times, x, discard=0.2)
     assert count >= 2
     assert period == pytest.approx(T, rel=1e-4)
-    phi = analysis.flow_gradient_angle(x)
+    phi = analysis.flowGradientAngle(x)
     assert np.all(np.diff(phi) > 0)  # unwrapped, turning toward the flow
     # the orientation's distribution is Jeffery's for the right r_e and not for another
     whole = times < 3 * T
-    assert analysis.orientation_cdf_deviation(x[whole], r_e) < 0.01
-    assert analysis.orientation_cdf_deviation(x[whole], 2 * r_e) > 0.05
+    assert analysis.orientationCdfDeviation(x[whole], r_e) < 0.01
+    assert analysis.orientationCdfDeviation(x[whole], 2 * r_e) > 0.05
     with pytest.raises(ValueError, match="zero crossings"):
-        analysis.period_from_displacement(times[times < 1.2 * T], x[times < 1.2 * T])
+        analysis.periodFromDisplacement(times[times < 1.2 * T], x[times < 1.2 * T])
 
 
 def chain(angles, D=4.0):
@@ -54,26 +54,26 @@ def test_orbit_classes_of_known_shapes():
     c_shape = chain([0.3] * 7)  # l = 0.780, one sense of curvature
     s_shape = chain([0.6, 0.6, 0.6, 0.0, -0.6, -0.6, -0.6])  # l = 0.788
     coil = chain([0.7] * 7)
-    assert analysis.end_to_end_ratio(straight[None], 4.0)[0] == pytest.approx(1.0)
-    assert list(analysis.curvature_signs(s_shape)) in ([1, 1, 1, 0, -1, -1, -1], [-1, -1, -1, 0, 1, 1, 1])
+    assert analysis.endToEndRatio(straight[None], 4.0)[0] == pytest.approx(1.0)
+    assert list(analysis.curvatureSigns(s_shape)) in ([1, 1, 1, 0, -1, -1, -1], [-1, -1, -1, 0, 1, 1, 1])
     # a run: straight, then bent, then straight again (or not)
-    assert analysis.orbit_class(np.stack([straight, straight]), 4.0)[0] == "rigid"
-    springy, l_min = analysis.orbit_class(np.stack([straight, gently, straight]), 4.0)
-    assert springy == "springy" and l_min == pytest.approx(analysis.end_to_end_ratio(gently[None], 4.0)[0])
-    assert analysis.orbit_class(np.stack([straight, c_shape, straight]), 4.0)[0] == "springy"
-    assert analysis.orbit_class(np.stack([straight, c_shape, c_shape]), 4.0)[0] == "complex"  # never straightens
-    assert 0.5 < analysis.end_to_end_ratio(s_shape[None], 4.0)[0] < 0.9
-    assert analysis.orbit_class(np.stack([straight, s_shape, straight]), 4.0)[0] == "snake or S-turn"
-    assert analysis.orbit_class(np.stack([straight, coil, coil]), 4.0)[0] == "complex"
+    assert analysis.orbitClass(np.stack([straight, straight]), 4.0)[0] == "rigid"
+    springy, l_min = analysis.orbitClass(np.stack([straight, gently, straight]), 4.0)
+    assert springy == "springy" and l_min == pytest.approx(analysis.endToEndRatio(gently[None], 4.0)[0])
+    assert analysis.orbitClass(np.stack([straight, c_shape, straight]), 4.0)[0] == "springy"
+    assert analysis.orbitClass(np.stack([straight, c_shape, c_shape]), 4.0)[0] == "complex"  # never straightens
+    assert 0.5 < analysis.endToEndRatio(s_shape[None], 4.0)[0] < 0.9
+    assert analysis.orbitClass(np.stack([straight, s_shape, straight]), 4.0)[0] == "snake or S-turn"
+    assert analysis.orbitClass(np.stack([straight, coil, coil]), 4.0)[0] == "complex"
 
 
 def sheared_fibre(platform):
-    system, fluid, integrator = openmmlb.fluid_box((24, 16, 16), tau=1.0, wall_speed=0.05)
+    system, fluid, integrator = openmmlb.fluidBox((24, 16, 16), tau=1.0, wall_speed=0.05)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    fibre = builder.add_fibre(5, 3.0, (6, 8, 8), (1, 0.3, 0), 1.0, 37.5, shear_modulus=37.5 / 2.6)
+    fibre = builder.addFibre(5, 3.0, (6, 8, 8), (1, 0.3, 0), 1.0, 37.5, shear_modulus=37.5 / 2.6)
     simulation = app.Simulation(builder.topology, system, integrator, platform)
-    simulation.context.setPositions(builder.get_positions())
-    fluid.setVelocityField(simulation.context, openmmlb.couette_profile(fluid, 0.05))
+    simulation.context.setPositions(builder.getPositions())
+    fluid.setVelocityField(simulation.context, openmmlb.couetteProfile(fluid, 0.05))
     return simulation, fluid, builder, fibre
 
 
@@ -95,7 +95,7 @@ def test_flow_field_reporter_writes_vtk_image_data(platform, tmp_path):
     simulation, fluid, builder, fibre = sheared_fibre(platform)
     simulation.reporters.append(openmmlb.FlowFieldReporter(str(tmp_path / "flow"), 100, fluid))
     simulation.step(200)
-    arrays, spacing = openmmlb.read_vti(str(tmp_path / "flow_000200.vti"))
+    arrays, spacing = openmmlb.readVti(str(tmp_path / "flow_000200.vti"))
     assert spacing == 1.0
     assert np.array_equal(arrays["velocity"], fluid.getVelocityField(simulation.context))
     assert np.array_equal(arrays["density"], fluid.getDensityField(simulation.context))
@@ -110,7 +110,7 @@ def test_flow_field_reporter_writes_vtk_image_data(platform, tmp_path):
 
 def test_pdb_carries_the_sphere_radii(platform, tmp_path):
     simulation, fluid, builder, fibre = sheared_fibre(platform)
-    openmmlb.write_pdb(str(tmp_path / "fibre.pdb"), builder)
+    openmmlb.writePdb(str(tmp_path / "fibre.pdb"), builder)
     atoms = [line for line in open(tmp_path / "fibre.pdb") if line.startswith(("ATOM", "HETATM"))]
     assert len(atoms) == 5
     assert all(float(line[60:66]) == pytest.approx(15.0) for line in atoms)  # radius 1.5 nm in angstrom
@@ -119,10 +119,10 @@ def test_pdb_carries_the_sphere_radii(platform, tmp_path):
 
 
 def test_convergence_fits_recover_known_orders():
-    from openmmlb.analysis import extrapolate, power_law
+    from openmmlb.analysis import extrapolate, powerLaw
 
     N = np.array([4.0, 6.0, 8.0, 12.0, 16.0])
-    p, C = power_law(N, 0.3 * N ** -2.0)
+    p, C = powerLaw(N, 0.3 * N ** -2.0)
     assert p == pytest.approx(-2.0, abs=1e-12) and C == pytest.approx(0.3, rel=1e-12)
     # a limit approached at first order, with and without the order given
     values = 33.0 + 5.0 / N

@@ -111,7 +111,7 @@ def test_a_velocity_that_is_not_finite_is_refused(platform):
 @pytest.mark.parametrize("value", ["0", "-1", "abc", "", "999999", "2.5"])
 def test_bad_threads_property_is_refused(value):
     cpu = mm.Platform.getPlatformByName("CPU")
-    limit = openmmlb.max_threads()
+    limit = openmmlb.maxThreads()
     with pytest.raises(ValueError, match=r"FibreIntegrator: the CPU platform's Threads property is '%s'; it must be an "
                                          r"integer from 1 to %d" % (value.replace(".", r"\."), limit)):
         sphere_box(cpu, [(8, 8, 8)], [2.0], [5.0], properties={"Threads": value})
@@ -437,10 +437,10 @@ def test_cpu_single_precision_with_spheres_is_reference_bit_for_bit(equilibrium,
 # ---- messages, reporters, packaging -------------------------------------------------------------
 
 def two_spheres(platform, walls=None):
-    system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0, wall_speed=walls)
+    system, fluid, integrator = openmmlb.fluidBox((16, 16, 16), tau=1.0, wall_speed=walls)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_sphere((5, 8, 8), 4.0, 1.0)
-    builder.add_sphere((11, 8, 8), 4.0, 1.0)
+    builder.addSphere((5, 8, 8), 4.0, 1.0)
+    builder.addSphere((11, 8, 8), 4.0, 1.0)
     context = mm.Context(system, integrator, platform)
     context._keep = (system, builder)
     return context, integrator, builder
@@ -455,13 +455,13 @@ def test_a_query_or_step_before_set_positions_says_so(platform):
             query(context)
     with pytest.raises(mm.OpenMMException, match=r"Particle positions have not been set"):  # OpenMM's own check
         integrator.step(1)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     integrator.step(1)  # and then it runs
     assert (fluid.getSolidField(context) >= 0).sum() > 0
 
 
 def test_a_fluid_only_system_needs_a_particle_and_says_so(platform):
-    system, fluid, integrator = openmmlb.fluid_box((8, 8, 8), tau=1.0)
+    system, fluid, integrator = openmmlb.fluidBox((8, 8, 8), tau=1.0)
     with pytest.raises(ValueError, match=r"LBFluidForce: the System holds the fluid but no particle.*system.addParticle\(0\)"):
         mm.Context(system, integrator, platform)
     system.addParticle(0.0)
@@ -473,7 +473,7 @@ def test_platforms_without_kernels_are_named():
               if mm.Platform.getPlatform(i).getName() not in ("Reference", "CPU")]
     if not others:
         pytest.skip("OpenMM has no platform here beyond Reference and CPU")
-    system, fluid, integrator = openmmlb.fluid_box((8, 8, 8), tau=1.0)
+    system, fluid, integrator = openmmlb.fluidBox((8, 8, 8), tau=1.0)
     system.addParticle(0.0)
     with pytest.raises(mm.OpenMMException, match=r"openmm-lb has kernels for the Reference and CPU platforms only, not %s"
                        % others[0].getName()):
@@ -507,7 +507,7 @@ def test_a_scene_in_the_stability_maps_wrong_region_warns(platform, recwarn):
     # Quadratic equilibrium, walls at 0.1 dx/dt, tau = 0.52: U dx/nu = 0.1/(0.02/3) = 15 > 3 (the map's
     # spurious steady flows); at tau = 1 and 0.05 it is 0.3: no warning.
     for tau, speed, warns in ((0.52, 0.1, True), (1.0, 0.05, False)):
-        system, fluid, integrator = openmmlb.fluid_box((8, 8, 8), tau=tau, wall_speed=speed)
+        system, fluid, integrator = openmmlb.fluidBox((8, 8, 8), tau=tau, wall_speed=speed)
         system.addParticle(0.0)
         recwarn.clear()
         mm.Context(system, integrator, platform)
@@ -521,7 +521,7 @@ def test_xml_state_is_refused_for_a_fluid(platform, tmp_path):
     from openmm import app
     context, integrator, builder = two_spheres(platform)
     simulation = app.Simulation(builder.topology, context.getSystem(), openmmlb.FibreIntegrator(1.0), platform)
-    simulation.context.setPositions(builder.get_positions())
+    simulation.context.setPositions(builder.getPositions())
     for call in (lambda: simulation.saveState(str(tmp_path / "s.xml")), lambda: simulation.loadState(str(tmp_path / "s.xml"))):
         with pytest.raises(mm.OpenMMException, match=r"LBFluidForce: Simulation.(save|load)State uses OpenMM's XML State.*saveCheckpoint"):
             call()
@@ -541,12 +541,12 @@ def test_reporter_intervals_are_checked(tmp_path, interval):
 
 def sheared_fibre_simulation(platform, angle_deg):
     from openmm import app
-    system, fluid, integrator = openmmlb.fluid_box((16, 24, 16), tau=1.0, wall_speed=0.01)
+    system, fluid, integrator = openmmlb.fluidBox((16, 24, 16), tau=1.0, wall_speed=0.01)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     axis = (np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg)), 0.0)
-    builder.add_fibre(3, 3.0, np.array([8, 12, 8]) - 3.0 * np.array(axis), axis, 1.0, 37.5)
+    builder.addFibre(3, 3.0, np.array([8, 12, 8]) - 3.0 * np.array(axis), axis, 1.0, 37.5)
     simulation = app.Simulation(builder.topology, system, integrator, platform)
-    simulation.context.setPositions(builder.get_positions())
+    simulation.context.setPositions(builder.getPositions())
     return simulation, builder, fluid
 
 

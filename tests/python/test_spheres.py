@@ -14,12 +14,12 @@ import fixtures
 
 def sphere_scene(box, platform, diameter, density, position, walls=None, tau=1.0, fixed=False):
     """A cube of fluid (Stokes, lattice units), optionally a Couette cell, with one sphere."""
-    system, fluid, integrator = openmmlb.fluid_box((box, box, box), tau=tau, equilibrium=openmmlb.LBFluidForce.Linear,
+    system, fluid, integrator = openmmlb.fluidBox((box, box, box), tau=tau, equilibrium=openmmlb.LBFluidForce.Linear,
                                                    wall_speed=walls)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_sphere(position, diameter, density, fixed=fixed)
+    builder.addSphere(position, diameter, density, fixed=fixed)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     context._keep = (system, builder)
     return fluid, integrator, context
 
@@ -42,15 +42,15 @@ def test_solid_nodes_are_those_strictly_inside(platform):
 
 
 def test_a_node_inside_two_spheres_belongs_to_the_one_it_is_deeper_in(platform):
-    system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0)
+    system, fluid, integrator = openmmlb.fluidBox((16, 16, 16), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     # Overlapping: 4.2 apart, radii 3 and 2.5. Free spheres may not start so (test_bad_input.py) but can
     # be pushed into each other during a run; fixed ones (a compound obstacle) may.
     centres = np.array([[6.2, 8.1, 7.9], [10.4, 8.3, 8.2]])
-    builder.add_sphere(centres[0], 6.0, 1.0, fixed=True)
-    builder.add_sphere(centres[1], 5.0, 1.0, fixed=True)
+    builder.addSphere(centres[0], 6.0, 1.0, fixed=True)
+    builder.addSphere(centres[1], 5.0, 1.0, fixed=True)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     x = node_coordinates(16)
     X = np.stack(np.meshgrid(x, x, x, indexing="ij"), axis=-1)
     depth = np.stack([np.linalg.norm(X - c, axis=-1) - r for c, r in zip(centres, (3.0, 2.5))])
@@ -63,13 +63,13 @@ def test_a_node_inside_two_spheres_belongs_to_the_one_it_is_deeper_in(platform):
 def cut_sphere_wrench(platform, wall_speed, centre=(1.8, 8.0, 8.0), radius=3.0, steps=2000):
     """A fixed sphere cut by the wall at x = 0 in a 16^3 Couette cell (Stokes, tau = 1), started on
     the Couette profile: (hydrodynamic force, torque, relative mass change, solid map) after the steps."""
-    system, fluid, integrator = openmmlb.fluid_box((16, 16, 16), tau=1.0, wall_speed=wall_speed,
+    system, fluid, integrator = openmmlb.fluidBox((16, 16, 16), tau=1.0, wall_speed=wall_speed,
                                                    equilibrium=openmmlb.LBFluidForce.Linear)
     system.addParticle(0.0)  # a massless particle: a fixed obstacle, and no wall repulsion on it
     fluid.addSphere(0, radius)
     context = mm.Context(system, integrator, platform)
     context.setPositions([mm.Vec3(*centre)])
-    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, wall_speed))
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, wall_speed))
     solid = fluid.getSolidField(context)
     mass0 = fluid.getTotalMass(context)
     integrator.step(steps)
@@ -108,7 +108,7 @@ def test_free_sphere_in_couette_rotates_at_half_the_shear_rate(platform):
     box, U = 40, 0.02
     shear = 2 * U / box
     fluid, integrator, context = sphere_scene(box, platform, 8.0, 1.0, (20, 20, 20), walls=U)
-    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, U))
     integrator.step(1000)
     spin = integrator.getAngularVelocities()[0]
     assert spin.z / shear == pytest.approx(0.5, rel=0.01)
@@ -178,11 +178,11 @@ def test_fixed_sphere_drag_matches_hasimoto(platform):
 def test_sphere_moving_with_the_fluid_feels_no_mean_force(platform):
     # Case g2 (Galilean check): fluid and sphere both at U = 0.02 along x, quadratic equilibrium.
     # Over 100 steps (two node crossings) the force averages to zero up to covering noise.
-    system, fluid, integrator = openmmlb.fluid_box((24, 24, 24), tau=0.8)
+    system, fluid, integrator = openmmlb.fluidBox((24, 24, 24), tau=0.8)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.add_sphere((10.3, 12.1, 11.7), 8.0, 1.0)
+    builder.addSphere((10.3, 12.1, 11.7), 8.0, 1.0)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     U = np.array([0.02, 0.0, 0.0])
     fluid.setVelocityField(context, np.broadcast_to(U, (24, 24, 24, 3)))
     context.setVelocities([mm.Vec3(*U)])
@@ -203,7 +203,7 @@ def test_sphere_moving_with_the_fluid_feels_no_mean_force(platform):
 def test_light_spheres_spin_at_half_the_shear_rate(platform, diameter, ratio):
     # Symmetric placement in a Couette cell 5 D wide: measured Omega/lambda = 0.4982 (D = 4) and
     # 0.4979 (D = 6) at every density ratio; the walls and the staircase surface account for the 0.4%.
-    spin, drift = openmmlb.scenes.sphere_in_shear(platform, diameter, ratio)
+    spin, drift = openmmlb.scenes.sphereInShear(platform, diameter, ratio)
     assert spin == pytest.approx(0.5, rel=0.01)
     assert drift < 1e-6  # the symmetric sphere stays put
 
@@ -234,7 +234,7 @@ def test_a_sphere_that_moves_more_than_a_node_per_step_is_an_error(platform):
 def test_checkpoint_with_spheres_and_spin_is_bit_identical(platform):
     box, U = 16, 0.02
     fluid, integrator, context = sphere_scene(box, platform, 5.0, 0.7, (7.7, 8.2, 8.4), walls=U)
-    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, U))
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, U))
     context.setVelocities([mm.Vec3(0.01, 0.02, 0)])
     integrator.step(20)
     checkpoint = context.createCheckpoint()

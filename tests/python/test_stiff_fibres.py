@@ -27,12 +27,12 @@ def couette_fibre(platform, young, shear, wall_speed=0.05, tau=1.0, substeps=Non
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
     axis = (math.cos(math.radians(80)), math.sin(math.radians(80)), 0)
     start = [c - 2 * diameter * a for c, a in zip((H / 2, W / 2, W / 2), axis)]
-    builder.add_fibre(5, diameter, start, axis, 1.0, young, shear_modulus=shear)
+    builder.addFibre(5, diameter, start, axis, 1.0, young, shear_modulus=shear)
     if substeps is not None:
         integrator.setFibreSubsteps(0, substeps)
     context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, openmmlb.scenes.couette_profile(fluid, wall_speed))
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, openmmlb.scenes.couetteProfile(fluid, wall_speed))
     context._keep = (system, builder)
     return fluid, integrator, context
 

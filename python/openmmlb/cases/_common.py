@@ -15,8 +15,8 @@ from openmm import app, unit
 from .. import analysis
 from ..core import LBFluidForce
 from ..fibres import FibreBuilder, _rest_shape
-from ..reporters import write_pdb, write_vti
-from ..scenes import couette_profile, fluid_box
+from ..reporters import writePdb, writeVti
+from ..scenes import couetteProfile, fluidBox
 from ..units import viscosityFromTau
 
 
@@ -112,14 +112,14 @@ class TumblingScene:
 
 
 def build_tumbling(scene, platform, properties):
-    system, fluid, integrator = fluid_box((scene.H, scene.W, scene.W), tau=scene.tau, wall_speed=scene.wall_speed,
+    system, fluid, integrator = fluidBox((scene.H, scene.W, scene.W), tau=scene.tau, wall_speed=scene.wall_speed,
                                           equilibrium=LBFluidForce.Quadratic if scene.quadratic else LBFluidForce.Linear,
                                           precision=scene.precision)
     builder = FibreBuilder(system, integrator, fluid)
     a = math.radians(scene.angle)
     axis = np.array([math.cos(a), math.sin(a), 0.0])
     centre = np.array([scene.H / 2, scene.W / 2, scene.W / 2])
-    fibre = builder.add_fibre(scene.spheres, scene.diameter, centre - axis * scene.diameter * (scene.spheres - 1) / 2, axis,
+    fibre = builder.addFibre(scene.spheres, scene.diameter, centre - axis * scene.diameter * (scene.spheres - 1) / 2, axis,
                               scene.density, scene.young_modulus, shear_modulus=scene.shear_modulus or None,
                               rigid=scene.rigid)
     if scene.bow:
@@ -129,8 +129,8 @@ def build_tumbling(scene, platform, properties):
         for particle, position in zip(fibre.particles, bowed_chain(scene.spheres, scene.diameter, centre, scene.angle, scene.bow)):
             builder.positions[particle] = position
     context = mm.Context(system, integrator, platform, properties)
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, couette_profile(fluid, scene.wall_speed))
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, couetteProfile(fluid, scene.wall_speed))
     return system, fluid, integrator, builder, fibre, context
 
 
@@ -147,7 +147,7 @@ def bowed_chain(spheres, diameter, centre, angle, bow):
     flow (docs/cases.md)."""
     if not 0 <= bow <= MAX_BOW:
         raise ValueError("bow = %r degrees is outside [0, %g]: it seeds buckling, it is not a shape (a bent rest "
-                         "shape is FibreBuilder.add_fibre's rest_angle)" % (bow, MAX_BOW))
+                         "shape is FibreBuilder.addFibre's rest_angle)" % (bow, MAX_BOW))
     # the builder's planar chain, its first bond turned back by half the arc so the chord lies at angle
     first = math.radians(angle) - math.radians(bow) * (spheres - 2) / 2
     axis, normal = np.array([math.cos(first), math.sin(first), 0.0]), np.array([-math.sin(first), math.cos(first), 0.0])
@@ -170,7 +170,7 @@ def run_tumbling(scene, periods, expected_period, out, platform, properties, lab
     progress = Progress(total, label, quiet=quiet)
     times, frames = [], []
     pdb = os.path.join(out, "trajectory.pdb")
-    write_pdb(pdb, builder)
+    writePdb(pdb, builder)
     dcd_file = open(os.path.join(out, "trajectory.dcd"), "wb")
     dcd = app.DCDFile(dcd_file, builder.topology, 1.0 * unit.picosecond, 0, interval)
     csv = open(os.path.join(out, "fibre.csv"), "w")
@@ -191,23 +191,23 @@ def run_tumbling(scene, periods, expected_period, out, platform, properties, lab
         progress(done)
     csv.close()
     dcd_file.close()
-    write_vti(os.path.join(out, "flow.vti"), fluid, context)
+    writeVti(os.path.join(out, "flow.vti"), fluid, context)
     times, frames = np.array(times, dtype=float), np.array(frames)
     result = dict(steps=total, wall_s=progress.elapsed(), R=shear * (scene.spheres * scene.diameter) ** 2 / viscosityFromTau(scene.tau),
                   substeps=integrator.getSubsteps())
     try:
-        period, count = analysis.period_from_displacement(times, frames, discard=discard_periods / periods)
+        period, count = analysis.periodFromDisplacement(times, frames, discard=discard_periods / periods)
         result.update(period=period * shear, periods_measured=count)
-        r_e = analysis.aspect_ratio_from_period(period * shear)
+        r_e = analysis.aspectRatioFromPeriod(period * shear)
         result["r_e"] = r_e
         # the angular distribution over the whole periods after the discarded start
         start = discard_periods * steps_per_period
         end = start + count * period
         keep = (times >= start) & (times < end)
-        result["cdf_deviation"] = analysis.orientation_cdf_deviation(frames[keep], r_e)
+        result["cdf_deviation"] = analysis.orientationCdfDeviation(frames[keep], r_e)
     except ValueError as error:
         result["period_error"] = str(error)
-    result["orbit"], result["l_min"] = analysis.orbit_class(frames, scene.diameter)
+    result["orbit"], result["l_min"] = analysis.orbitClass(frames, scene.diameter)
     if figures:
         draw_tumbling(out, times * shear, frames, result, scene, fluid, context)
     return result
@@ -215,12 +215,12 @@ def run_tumbling(scene, periods, expected_period, out, platform, properties, lab
 
 def draw_tumbling(out, strain, frames, result, scene, fluid, context):
     plt = pyplot()
-    phi = analysis.flow_gradient_angle(frames)
+    phi = analysis.flowGradientAngle(frames)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     ax = axes[0]
     ax.plot(strain, np.degrees(phi), label="measured")
     if "r_e" in result:
-        jeffery = [analysis.jeffery_angle(phi[0], s - strain[0], result["r_e"]) for s in strain]
+        jeffery = [analysis.jefferyAngle(phi[0], s - strain[0], result["r_e"]) for s in strain]
         ax.plot(strain, np.degrees(jeffery), "--", label="Jeffery, r_e = %.2f" % result["r_e"])
     ax.set_xlabel("strain  \u03bb t")
     ax.set_ylabel("angle from the gradient axis (deg)")

@@ -11,7 +11,7 @@ import openmm as mm
 
 from . import _common
 from ..core import LBFluidForce
-from ..scenes import fluid_box
+from ..scenes import fluidBox
 from ..units import viscosityFromTau
 
 NAMES = ("couette",)
@@ -34,7 +34,7 @@ PAPER = {"couette": {}}  # the reference is the exact steady solution
 
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
-    system, fluid, integrator = fluid_box((p.H, 4, 4), tau=p.tau, wall_speed=p.wall_speed,
+    system, fluid, integrator = fluidBox((p.H, 4, 4), tau=p.tau, wall_speed=p.wall_speed,
                                           equilibrium=LBFluidForce.Quadratic if p.quadratic else LBFluidForce.Linear)
     system.addParticle(0.0)
     context = mm.Context(system, integrator, platform, properties)

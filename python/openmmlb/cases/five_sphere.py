@@ -15,7 +15,7 @@ import dataclasses
 
 from . import _common
 from ..units import viscosityFromTau
-from ..scenes import couette_cell_size
+from ..scenes import couetteCellSize
 
 NAMES = ("e1", "e2", "e3")
 
@@ -40,7 +40,7 @@ PAPER = {"e1": {"period_flexible": 35.16, "period_rigid": 33.5}, "e2": {}, "e3":
 
 def scene(p, rigid):
     L = 5 * p.diameter
-    H, W = couette_cell_size(5, p.diameter)
+    H, W = couetteCellSize(5, p.diameter)
     nu = viscosityFromTau(p.tau)
     shear = p.reynolds * nu / L ** 2
     return _common.TumblingScene(spheres=5, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=shear * H / 2,

@@ -16,7 +16,7 @@ import dataclasses
 import os
 
 from . import _common
-from ..scenes import couette_cell_size
+from ..scenes import couetteCellSize
 
 NAMES = ("f1",)
 
@@ -60,7 +60,7 @@ PAPER = {"f1": {"trend": "T lambda falls as E falls; orbits rigid, springy, snak
 
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
-    H, W = couette_cell_size(9, p.diameter)
+    H, W = couetteCellSize(9, p.diameter)
     if not p.shear_ratio >= 0:
         raise ValueError("f1: shear_ratio = %r must be >= 0 (G/E; 0: no torsion)" % (p.shear_ratio,))
     measured, wall = {}, 0.0

@@ -14,7 +14,7 @@ with D, as between d3 and d1), and E = 30/D keeps the bending ratio.
 import dataclasses
 
 from . import _common
-from ..scenes import couette_cell_size
+from ..scenes import couetteCellSize
 
 NAMES = ("d1", "d3")
 
@@ -43,7 +43,7 @@ PAPER = {"d1": {"period": 49.8, "r_e": 7.8, "cdf_deviation_max": 0.05}, "d3": {"
 
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
-    H, W = couette_cell_size(9, p.diameter)
+    H, W = couetteCellSize(9, p.diameter)
     scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=p.shear * H / 2,
                                   quadratic=False, young_modulus=p.young_modulus, shear_modulus=p.young_modulus / 2.6,
                                   rigid=p.rigid, angle=p.angle)

@@ -14,7 +14,7 @@ import os
 
 from . import _common
 from ..units import relaxationTime
-from ..scenes import couette_cell_size
+from ..scenes import couetteCellSize
 
 NAMES = ("f2",)
 
@@ -45,7 +45,7 @@ PAPER = {"f2": {"trend": "T lambda rises with R"}}
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
     L = 9 * p.diameter
-    H, W = couette_cell_size(9, p.diameter)
+    H, W = couetteCellSize(9, p.diameter)
     measured, wall = {}, 0.0
     for R in p.reynolds:
         effective = R if R > 0 else 10.0

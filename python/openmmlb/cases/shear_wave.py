@@ -9,7 +9,7 @@ import openmm as mm
 
 from . import _common
 from ..core import LBFluidForce
-from ..scenes import fluid_box
+from ..scenes import fluidBox
 from ..units import viscosityFromTau
 
 NAMES = ("shear_wave",)
@@ -33,7 +33,7 @@ PAPER = {"shear_wave": {}}  # the reference is exact: nu = (tau - 1/2)/3
 def measure(p, platform, properties, precision=None, history=None):
     """(measured nu, exact nu, steps) of a shear wave; (step, amplitude) pairs are appended to history
     if given."""
-    system, fluid, integrator = fluid_box((p.n, 4, 4), tau=p.tau, precision=precision,
+    system, fluid, integrator = fluidBox((p.n, 4, 4), tau=p.tau, precision=precision,
                                           equilibrium=LBFluidForce.Quadratic if p.quadratic else LBFluidForce.Linear)
     system.addParticle(0.0)
     context = mm.Context(system, integrator, platform, properties)

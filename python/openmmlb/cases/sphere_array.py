@@ -14,9 +14,9 @@ import numpy as np
 import openmm as mm
 
 from . import _common
-from ..analysis import hasimoto_factor, hydrodynamic_radius
+from ..analysis import hasimotoFactor, hydrodynamicRadius
 from ..fibres import FibreBuilder
-from ..scenes import fluid_box
+from ..scenes import fluidBox
 from ..core import LBFluidForce
 from ..units import viscosityFromTau
 
@@ -41,17 +41,17 @@ PAPER = {"sphere_array": {}}
 def steady_drag(platform, box, a=4.0, g=1e-6, tau=1.0, properties=None, precision=None):
     """(a_h, force, blocks, context, fluid, integrator) for one box."""
     nu = viscosityFromTau(tau)
-    system, fluid, integrator = fluid_box((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear, precision=precision)
+    system, fluid, integrator = fluidBox((box, box, box), tau=tau, equilibrium=LBFluidForce.Linear, precision=precision)
     builder = FibreBuilder(system, integrator, fluid)
-    builder.add_sphere((box / 2,) * 3, 2 * a, 1.0, fixed=True)
+    builder.addSphere((box / 2,) * 3, 2 * a, 1.0, fixed=True)
     fluid.setBodyAcceleration(mm.Vec3(g, 0, 0))
     context = mm.Context(system, integrator, platform, properties or {})
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     context._keep = (system, builder)
     fluid_nodes = fluid.getSolidField(context) < 0
     u = np.zeros((box, box, box, 3))
     # Hasimoto's U for radius a under the force per cell g L^3, carried by the fluid nodes
-    U = box ** 3 * g * hasimoto_factor(a / box) / (6 * np.pi * nu * a)
+    U = box ** 3 * g * hasimotoFactor(a / box) / (6 * np.pi * nu * a)
     u[fluid_nodes, 0] = U * box ** 3 / fluid_nodes.sum()
     fluid.setVelocityField(context, u)
     block = int(round(box * box / nu))
@@ -66,7 +66,7 @@ def steady_drag(platform, box, a=4.0, g=1e-6, tau=1.0, properties=None, precisio
         raise RuntimeError("sphere_array: no steady drag after %d blocks of L^2/nu" % blocks)
     superficial = fluid.getVelocityField(context)[..., 0][fluid_nodes].sum() / box ** 3
     per_cell = force * box ** 3 / fluid_nodes.sum()  # the drag is rho g per fluid node; Hasimoto's F is rho g L^3
-    return hydrodynamic_radius(per_cell, nu, superficial, box), force, blocks, context, fluid, integrator
+    return hydrodynamicRadius(per_cell, nu, superficial, box), force, blocks, context, fluid, integrator
 
 
 def run(name, p, platform_name, threads, out, quiet=False):

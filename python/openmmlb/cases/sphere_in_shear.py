@@ -6,7 +6,7 @@ lattice's symmetry (the staircase surface then changes as it drifts)."""
 import dataclasses
 
 from . import _common
-from ..scenes import sphere_in_shear
+from ..scenes import sphereInShear
 
 NAMES = ("sphere_in_shear",)
 
@@ -30,7 +30,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
     progress = _common.Progress(p.steps, name, quiet=True)
     history = []
-    spin, drift = sphere_in_shear(platform, p.diameter, p.density_ratio, offset=p.offset, steps=p.steps,
+    spin, drift = sphereInShear(platform, p.diameter, p.density_ratio, offset=p.offset, steps=p.steps,
                                   properties=properties, history=history)
     _draw(out, p, history, spin)
     return dict(case=name, params=dataclasses.asdict(p), measured=dict(spin_over_shear=spin, drift=drift),
