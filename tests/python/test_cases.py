@@ -144,3 +144,18 @@ def test_sphere_cases_against_stokes_and_hasimoto(tmp_path):
     assert array["measured"]["a_h_L16"] == pytest.approx(array["measured"]["a_h_L12"], rel=0.003)
     wave = cases.run("shear_wave", cases.parameters("shear_wave", n=16), "CPU", out=str(tmp_path / "a3"), quiet=True)
     assert os.path.getsize(tmp_path / "a3" / "decay.png") > 0
+
+
+def test_list_prints_each_parameter_with_its_default():
+    for name in ("e1", "couette"):
+        listed = subprocess.run([sys.executable, "-m", "openmmlb.cases", name, "--list"], capture_output=True, text=True,
+                                timeout=120)
+        assert listed.returncode == 0, listed.stderr
+        defaults = cases.parameters(name)
+        for field in dataclasses.fields(defaults):
+            assert "  %s = %r\n" % (field.name, getattr(defaults, field.name)) in listed.stdout
+        assert "wrote" not in listed.stdout  # nothing ran
+    changed = subprocess.run([sys.executable, "-m", "openmmlb.cases", "couette", "--list", "--set", "tau=0.8"],
+                             capture_output=True, text=True, timeout=120)
+    assert "  tau = 0.8  (default %r)" % cases.parameters("couette").tau in changed.stdout
+

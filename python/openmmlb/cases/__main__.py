@@ -1,4 +1,4 @@
-"""python -m openmmlb.cases NAME [--diameter D] [--platform CPU] [--threads N] [--out DIR] [--set key=value ...]"""
+"""python -m openmmlb.cases NAME [--diameter D] [--platform CPU] [--threads N] [--out DIR] [--set key=value ...] [--list]"""
 
 import argparse
 import ast
@@ -32,6 +32,7 @@ def main(argv=None):
     parser.add_argument("--out", help="output folder (default out/NAME)")
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="override a parameter")
     parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--list", action="store_true", help="print the case's parameters (with --diameter and --set applied) and stop")
     args = parser.parse_args(argv)
     fields = {f.name: f for f in dataclasses.fields(CASES[args.name].Params)}
     overrides = {}
@@ -41,6 +42,14 @@ def main(argv=None):
             parser.error("--set %s: %s has no parameter %r (it has: %s)" % (item, args.name, key, ", ".join(fields)))
         overrides[key] = parse_value(fields[key], text)
     params = parameters(args.name, args.diameter, **overrides)
+    if args.list:
+        defaults = parameters(args.name)
+        print("%s parameters (--set KEY=VALUE):" % args.name)
+        for field in dataclasses.fields(params):
+            value, default = getattr(params, field.name), getattr(defaults, field.name)
+            changed = "" if value == default else "  (default %r)" % (default,)
+            print("  %s = %r%s" % (field.name, value, changed))
+        return
     out = args.out or "out/%s" % args.name
     print("%s: %s" % (args.name, params), flush=True)
     summary = run(args.name, params, args.platform, args.threads, out, quiet=args.quiet)
