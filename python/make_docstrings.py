@@ -5,7 +5,7 @@ meaning written next to the C++ declaration.
     python make_docstrings.py OUTPUT.i HEADER.h [HEADER.h ...]
 
 A doc comment is a /** ... */ block; it documents the class or the method declared right after it.
-@param lines become a numpy-style Parameters section, @return a Returns line.
+@param lines become a numpy-style Parameters section, @param[out] and @return a Returns section.
 """
 
 import re
@@ -31,13 +31,14 @@ def comment_text(block):
 
 
 def format_docstring(lines):
-    body, params, returns = [], [], []
+    body, params, outputs, returns = [], [], [], []
     current = None
     for line in lines:
-        match = re.match(r"@param\s+(?:\[\w+\]\s+)?(\w+)\s*(.*)", line)
+        match = re.match(r"@param\s*(\[[\w,\s]+\])?\s*(\w+)\s*(.*)", line)
         if match:
-            current = [match.group(1), match.group(2)]
-            params.append(current)
+            current = [match.group(2), match.group(3)]
+            # an [out] argument is returned by the Python method (SWIG)
+            (outputs if match.group(1) and "out" in match.group(1) and "in" not in match.group(1) else params).append(current)
             continue
         match = re.match(r"@return\s*(.*)", line)
         if match:
@@ -55,7 +56,9 @@ def format_docstring(lines):
     text = "\n".join(body).strip()
     if params:
         text += "\n\nParameters\n----------\n" + "\n".join("%s\n    %s" % (name, " ".join(desc.split())) for name, desc in params)
-    if returns:
+    if outputs:
+        text += "\n\nReturns\n-------\n" + "\n".join("%s\n    %s" % (name, " ".join(desc.split())) for name, desc in outputs)
+    elif returns:
         text += "\n\nReturns\n-------\n" + " ".join(" ".join(returns).split())
     return text
 
