@@ -1,7 +1,7 @@
 """Ready-made scenes: a System whose box is the fluid grid, and the Couette cell of the paper.
 
-    system, fluid, integrator = openmmlb.fluid_box((60, 84, 84), tau=1.0, wall_speed=0.05)
-    fluid.setVelocityField(context, openmmlb.couette_profile(fluid, 0.05))
+    system, fluid, integrator = openmmlb.fluidBox((60, 84, 84), tau=1.0, wall_speed=0.05)
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, 0.05))
 """
 
 import math
@@ -10,9 +10,11 @@ import numpy as np
 import openmm as mm
 
 from .core import FibreIntegrator, LBFluidForce
+from .units import viscosityFromTau
+from . import _deprecated
 
 
-def fluid_box(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.0,
+def fluidBox(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.0,
               equilibrium=LBFluidForce.Quadratic, wall_speed=None, precision=None):
     """A System with an LBFluidForce filling its periodic box, and a FibreIntegrator.
 
@@ -28,10 +30,10 @@ def fluid_box(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.
     Returns (system, fluid, integrator).
     """
     if (tau is None) == (viscosity is None):
-        raise ValueError("fluid_box: give exactly one of tau and viscosity (tau = %r, viscosity = %r)" % (tau, viscosity))
+        raise ValueError("fluidBox: give exactly one of tau and viscosity (tau = %r, viscosity = %r)" % (tau, viscosity))
     nx, ny, nz = (int(n) for n in shape)
     if viscosity is None:
-        viscosity = (tau - 0.5) / 3.0 * spacing * spacing / step
+        viscosity = viscosityFromTau(tau, spacing, step)
     fluid = LBFluidForce(nx, ny, nz, spacing)
     fluid.setViscosity(viscosity)
     fluid.setDensity(density)
@@ -46,7 +48,7 @@ def fluid_box(shape, spacing=1.0, step=1.0, tau=None, viscosity=None, density=1.
     return system, fluid, FibreIntegrator(step)
 
 
-def couette_profile(fluid, wall_speed):
+def couetteProfile(fluid, wall_speed):
     """The steady Couette flow between walls on x moving at -/+wall_speed along y:
     u_y = (2 U/H)(x - H/2) at the nodes x = (i + 1/2) dx, as an (nx, ny, nz, 3) array in nm/ps."""
     nx, ny, nz = fluid.getGridSize()
@@ -58,62 +60,77 @@ def couette_profile(fluid, wall_speed):
     return u
 
 
-def tumbling_period(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
+def couetteCellSize(spheres, diameter):
+    """The paper's Couette cell for a fibre of `spheres` spheres of diameter D (L = N D, in nodes):
+    H = 1.5 L nodes across the gap (x), W = 2.1 L along the flow (y) and the vorticity (z), each
+    rounded to the nearest node. Returns (H, W)."""
+    length = spheres * diameter
+    return int(round(1.5 * length)), int(round(2.1 * length))
+
+
+def couetteCell(spheres, diameter, wall_speed, tau=1.0, equilibrium=LBFluidForce.Quadratic, precision=None):
+    """:func:`fluidBox` of the paper's Couette cell (:func:`couetteCellSize`, lattice units) with
+    walls on x moving at -/+wall_speed along y. Returns (system, fluid, integrator, shear rate
+    lambda = 2 U/H)."""
+    H, W = couetteCellSize(spheres, diameter)
+    system, fluid, integrator = fluidBox((H, W, W), tau=tau, equilibrium=equilibrium, wall_speed=wall_speed,
+                                          precision=precision)
+    return system, fluid, integrator, 2 * wall_speed / H
+
+
+def tumblingPeriod(platform, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
                     rigid=False, young_modulus=37.5, n_spheres=5, max_periods=1.2):
     """Case e1 of Qi (2007), section 3.2: a fibre of touching spheres in a Couette cell
     1.5 L x 2.1 L x 2.1 L (L = n D) tumbles in Jeffery orbits; returns (T lambda, R = lambda L^2/nu).
 
     The fibre starts in the flow-gradient plane 95 degrees from the gradient axis x; the period is
-    twice the steps between its end-to-end vector passing 110 and 290 degrees (the orientation of
-    a symmetric fibre repeats every half period). Lattice units: dx = 1 nm, dt = 1 ps, rho = 1.
+    twice the time between two successive zero crossings of the end sphere's displacement from the
+    centre sphere along x (analysis.displacementCrossings, the definition of
+    analysis.periodFromDisplacement). Lattice units: dx = 1 nm, dt = 1 ps, rho = 1.
     """
-    periods, R = tumbling_half_periods(platform, 1, diameter, tau, wall_speed, equilibrium, rigid, young_modulus,
+    periods, R = tumblingHalfPeriods(platform, 1, diameter, tau, wall_speed, equilibrium, rigid, young_modulus,
                                        n_spheres, max_periods)
     return periods[0], R
 
 
-def tumbling_half_periods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
+def tumblingHalfPeriods(platform, count, diameter=8.0, tau=1.0, wall_speed=0.05, equilibrium=LBFluidForce.Quadratic,
                           rigid=False, young_modulus=37.5, n_spheres=5, max_periods=1.2, threads=None, return_steps=False):
-    """As :func:`tumbling_period`, for ``count`` successive half periods (between the end-to-end
-    vector passing 110 + 180 k degrees, k = 0..count); returns ([T lambda of each], R), and the
-    number of steps run if return_steps. threads: the CPU platform's thread count (default: all)."""
+    """As :func:`tumblingPeriod`, for ``count`` successive half periods (between count + 1 successive
+    displacement crossings); returns ([T lambda of each], R), and the number of steps run if
+    return_steps. threads: the CPU platform's thread count (default: all)."""
+    from .analysis import displacementCrossings
     from .fibres import FibreBuilder
 
     length = n_spheres * diameter
-    H, W = int(round(1.5 * length)), int(round(2.1 * length))
-    system, fluid, integrator = fluid_box((H, W, W), tau=tau, equilibrium=equilibrium, wall_speed=wall_speed)
+    system, fluid, integrator, shear = couetteCell(n_spheres, diameter, wall_speed, tau, equilibrium)
+    H, W = couetteCellSize(n_spheres, diameter)
     builder = FibreBuilder(system, integrator, fluid)
     axis = np.array([math.cos(math.radians(95)), math.sin(math.radians(95)), 0.0])
     centre = np.array([H / 2, W / 2, W / 2])
-    fibre = builder.add_fibre(n_spheres, diameter, centre - (n_spheres - 1) / 2 * diameter * axis, axis, 1.0,
+    fibre = builder.addFibre(n_spheres, diameter, centre - (n_spheres - 1) / 2 * diameter * axis, axis, 1.0,
                               young_modulus, rigid=rigid)
     properties = {"Threads": str(threads)} if threads is not None and platform.getName() == "CPU" else {}
     context = mm.Context(system, integrator, platform, properties)
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, couette_profile(fluid, wall_speed))
-    shear = 2 * wall_speed / H
-    first, last = fibre.particles[0], fibre.particles[-1]
-    crossings, turned, turned_before, previous, step = [], None, None, None, 0
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, couetteProfile(fluid, wall_speed))
+    chain = [fibre.particles[0], fibre.particles[n_spheres // 2], fibre.particles[-1]]
+    times, frames, crossings, step = [], [], [], 0
     while len(crossings) <= count:
-        if step > (max_periods + 0.5 * (count - 1)) * 40 / shear:
-            raise RuntimeError("tumbling_period: %d half periods not reached within %d steps" % (count, step))
+        if step > (max_periods + 0.5 * count) * 40 / shear:
+            raise RuntimeError("tumblingPeriod: %d half periods not reached within %d steps" % (count, step))
         integrator.step(10)
         step += 10
-        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        angle = math.degrees(math.atan2(x[last, 1] - x[first, 1], x[last, 0] - x[first, 0]))
-        turned = angle if previous is None else turned + (angle - previous + 180) % 360 - 180  # unwrapped
-        target = 110 + 180 * len(crossings)
-        if previous is not None and turned >= target > turned_before:
-            crossings.append(step - 10 * (turned - target) / (turned - turned_before))
-        previous, turned_before = angle, turned
-    nu = (tau - 0.5) / 3
-    periods = [2 * (b - a) * shear for a, b in zip(crossings[:-1], crossings[1:])]
+        times.append(step)
+        frames.append(context.getState(getPositions=True).getPositions(asNumpy=True)._value[chain])
+        crossings = displacementCrossings(times, frames)
+    nu = viscosityFromTau(tau)
+    periods = [2 * (b - a) * shear for a, b in zip(crossings[:count], crossings[1:count + 1])]
     if return_steps:
         return periods, shear * length * length / nu, step
     return periods, shear * length * length / nu
 
 
-# ---- small validation scenes (shared by the tests and benchmarks/stability_scan.py) ----------------
+# ---- a free sphere in shear (case b1; the tests' fixtures build on it) ---------------------------
 
 def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties=None, precision=None,
                  spacing=1.0, step=1.0, density=1.0):
@@ -121,23 +138,23 @@ def _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, pro
     wall_speed is given. diameter and offset in nodes, wall_speed in dx/dt; spacing dx (nm), step dt (ps)
     and fluid density (amu/nm^3) give the units (1, 1, 1: lattice units). Returns (context, fluid,
     integrator, box in nodes)."""
-    from .fibres import FibreBuilder
-
     box = int(round(5 * diameter))
-    system, fluid, integrator = fluid_box((box, box, box), spacing=spacing, step=step, tau=tau, density=density,
+    system, fluid, integrator = fluidBox((box, box, box), spacing=spacing, step=step, tau=tau, density=density,
                                           equilibrium=LBFluidForce.Linear,
                                           wall_speed=None if wall_speed is None else wall_speed * spacing / step,
                                           precision=precision)
+    from .fibres import FibreBuilder
+
     builder = FibreBuilder(system, integrator, fluid)
-    builder.add_sphere((np.full(3, box / 2) + np.asarray(offset, dtype=float)) * spacing, diameter * spacing,
+    builder.addSphere((np.full(3, box / 2) + np.asarray(offset, dtype=float)) * spacing, diameter * spacing,
                        density_ratio * density)
     context = mm.Context(system, integrator, platform, properties or {})
-    context.setPositions(builder.get_positions())
+    context.setPositions(builder.getPositions())
     context._keep = (system, builder)
     return context, fluid, integrator, box
 
 
-def sphere_in_shear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1200, tau=1.0, wall_speed=0.02, properties=None,
+def sphereInShear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1200, tau=1.0, wall_speed=0.02, properties=None,
                     precision=None, history=None, spacing=1.0, step=1.0, density=1.0):
     """A free sphere of density density_ratio (fluid: 1) in a Couette cell 5 D wide, started on the
     Couette profile: returns Omega_z/lambda averaged over the last half of the run (a torque-free
@@ -147,7 +164,7 @@ def sphere_in_shear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1
     on them."""
     context, fluid, integrator, box = _sphere_cell(platform, diameter, density_ratio, offset, wall_speed, tau, properties,
                                                    precision, spacing, step, density)
-    fluid.setVelocityField(context, couette_profile(fluid, wall_speed * spacing / step))
+    fluid.setVelocityField(context, couetteProfile(fluid, wall_speed * spacing / step))
     shear = 2 * wall_speed / (box * step)
     diameter = diameter * spacing
     spins, drift = [], 0.0
@@ -164,71 +181,5 @@ def sphere_in_shear(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1
     return float(np.mean(spins)), drift
 
 
-def released_sphere(platform, diameter, density_ratio, offset=(0, 0, 0), steps=1000, speed=0.01, spin=1e-3, tau=1.0,
-                    spacing=1.0, step=1.0, density=1.0):
-    """A free sphere of density density_ratio released at U0 = speed along x and Omega0 = spin about z
-    in a quiescent periodic box 5 D wide. Returns (|U - U_c|/U0, |Omega|/Omega0, |P - P0|/(M U0)) at the
-    end: U_c = P/M is the velocity that fluid and sphere share at rest relative to each other (M the
-    total mass), and the total momentum P of fluid plus sphere is conserved (the last number is the
-    drift of the centre-of-mass velocity, relative to U0). diameter and offset in nodes, speed in dx/dt,
-    spin in 1/dt; spacing (nm), step (ps) and density (amu/nm^3) set the units: the results do not
-    depend on them."""
-    context, fluid, integrator, box = _sphere_cell(platform, diameter, density_ratio, offset, None, tau,
-                                                   spacing=spacing, step=step, density=density)
-    speed, spin = speed * spacing / step, spin / step
-    context.setVelocities([mm.Vec3(speed, 0, 0)])
-    integrator.setAngularVelocities([mm.Vec3(0, 0, spin)])
-    mass = context.getSystem().getParticleMass(0)._value
-
-    def momentum():
-        v = context.getState(getVelocities=True).getVelocities(asNumpy=True)._value[0]
-        p = fluid.getTotalMomentum(context)
-        return np.array([p.x, p.y, p.z]) + mass * v, v
-
-    p0, _ = momentum()
-    integrator.step(steps)
-    p1, v = momentum()
-    total = fluid.getTotalMass(context) + mass
-    omega = integrator.getAngularVelocities()[0]
-    return (float(np.linalg.norm(v - p1 / total)) / speed, math.sqrt(omega.x ** 2 + omega.y ** 2 + omega.z ** 2) / spin,
-            float(np.linalg.norm(p1 - p0)) / (total * speed))
-
-
-def fibre_in_shear(platform, diameter, density_ratio, steps=1500, young_modulus=37.5, shear_modulus=None, rigid=False,
-                   wall_speed=0.02, tau=1.0, offset=(0.23, -0.31, 0.17), angle=1.2, spacing=1.0, step=1.0, density=1.0):
-    """A 5-sphere fibre (Stokes) in a Couette cell 8 D wide, started in the flow-gradient plane at the
-    given angle (rad) from the gradient axis on the Couette profile. Returns a dict: the largest
-    bond-length error |d - D|/D seen, the angle turned (rad) and Jeffery's prediction for it with Cox's
-    equivalent aspect ratio, r_e = 1.24 r/sqrt(ln r). diameter and offset in nodes, wall_speed in dx/dt,
-    the moduli in rho dx^2/dt^2; spacing (nm), step (ps) and density (amu/nm^3) set the units (1, 1, 1:
-    lattice units): the results do not depend on them."""
-    from .analysis import cox_aspect_ratio, jeffery_angle
-    from .fibres import FibreBuilder
-
-    box = int(round(8 * diameter))
-    pressure = density * spacing ** 2 / step ** 2  # the lattice unit of a modulus
-    system, fluid, integrator = fluid_box((box, box, box), spacing=spacing, step=step, tau=tau, density=density,
-                                          equilibrium=LBFluidForce.Linear, wall_speed=wall_speed * spacing / step)
-    builder = FibreBuilder(system, integrator, fluid)
-    axis = np.array([math.cos(angle), math.sin(angle), 0.0])
-    centre = (np.full(3, box / 2) + np.asarray(offset, dtype=float)) * spacing
-    diameter = diameter * spacing
-    fibre = builder.add_fibre(5, diameter, centre - 2 * diameter * axis, axis, density_ratio * density,
-                              young_modulus * pressure, rigid=rigid,
-                              shear_modulus=None if shear_modulus is None else shear_modulus * pressure)
-    context = mm.Context(system, integrator, platform)
-    context.setPositions(builder.get_positions())
-    fluid.setVelocityField(context, couette_profile(fluid, wall_speed * spacing / step))
-    shear = 2 * wall_speed / (box * step)
-    bond_error, turned, previous = 0.0, 0.0, angle
-    chunks = 30
-    for _ in range(chunks):
-        integrator.step(steps // chunks)
-        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value[fibre.particles]
-        bond_error = max(bond_error, float(np.abs(np.linalg.norm(np.diff(x, axis=0), axis=1) - diameter).max()) / diameter)
-        ends = x[-1] - x[0]
-        now = math.atan2(ends[1], ends[0])
-        turned += (now - previous + math.pi) % (2 * math.pi) - math.pi
-        previous = now
-    strain = shear * step * (steps // chunks) * chunks
-    return dict(bond_error=bond_error, turned=turned, jeffery=jeffery_angle(angle, strain, cox_aspect_ratio(5)) - angle)
+_deprecated.functions(globals(), ("fluid_box", "couette_profile", "tumbling_period", "tumbling_half_periods",
+                                   "sphere_in_shear"))

@@ -11,7 +11,8 @@ import openmm as mm
 
 from . import _common
 from ..core import LBFluidForce
-from ..scenes import fluid_box
+from ..scenes import fluidBox
+from ..units import viscosityFromTau
 
 NAMES = ("couette",)
 
@@ -33,12 +34,12 @@ PAPER = {"couette": {}}  # the reference is the exact steady solution
 
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
-    system, fluid, integrator = fluid_box((p.H, 4, 4), tau=p.tau, wall_speed=p.wall_speed,
+    system, fluid, integrator = fluidBox((p.H, 4, 4), tau=p.tau, wall_speed=p.wall_speed,
                                           equilibrium=LBFluidForce.Quadratic if p.quadratic else LBFluidForce.Linear)
     system.addParticle(0.0)
     context = mm.Context(system, integrator, platform, properties)
     context.setPositions([mm.Vec3(0, 0, 0)])
-    nu = (p.tau - 0.5) / 3
+    nu = viscosityFromTau(p.tau)
     steps = int(math.ceil(12 * math.log(10) * p.H ** 2 / (math.pi ** 2 * nu)))  # exp(-pi^2 nu t/H^2) = 1e-12
     progress = _common.Progress(steps, name, quiet=quiet)
     done = 0

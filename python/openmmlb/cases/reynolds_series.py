@@ -13,6 +13,8 @@ import math
 import os
 
 from . import _common
+from ..units import relaxationTime
+from ..scenes import couetteCellSize
 
 NAMES = ("f2",)
 
@@ -43,13 +45,13 @@ PAPER = {"f2": {"trend": "T lambda rises with R"}}
 def run(name, p, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
     L = 9 * p.diameter
-    H, W = _common.couette_cell(9, p.diameter)
+    H, W = couetteCellSize(9, p.diameter)
     measured, wall = {}, 0.0
     for R in p.reynolds:
         effective = R if R > 0 else 10.0
         shear = math.sqrt(effective * p.eta_lambda) / L
         nu = p.eta_lambda / shear
-        tau = 0.5 + 3 * nu
+        tau = relaxationTime(nu)
         scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=tau, wall_speed=shear * H / 2,
                                       quadratic=R > 0, young_modulus=p.young_modulus, shear_modulus=p.young_modulus / 2.6,
                                       rigid=False, angle=p.angle, bow=p.bow)

@@ -9,7 +9,8 @@ import openmm as mm
 
 from . import _common
 from ..core import LBFluidForce
-from ..scenes import fluid_box
+from ..scenes import fluidBox
+from ..units import viscosityFromTau
 
 NAMES = ("shear_wave",)
 
@@ -32,7 +33,7 @@ PAPER = {"shear_wave": {}}  # the reference is exact: nu = (tau - 1/2)/3
 def measure(p, platform, properties, precision=None, history=None):
     """(measured nu, exact nu, steps) of a shear wave; (step, amplitude) pairs are appended to history
     if given."""
-    system, fluid, integrator = fluid_box((p.n, 4, 4), tau=p.tau, precision=precision,
+    system, fluid, integrator = fluidBox((p.n, 4, 4), tau=p.tau, precision=precision,
                                           equilibrium=LBFluidForce.Quadratic if p.quadratic else LBFluidForce.Linear)
     system.addParticle(0.0)
     context = mm.Context(system, integrator, platform, properties)
@@ -41,7 +42,7 @@ def measure(p, platform, properties, precision=None, history=None):
     u = np.zeros((p.n, 4, 4, 3))
     u[:, :, :, 1] = p.amplitude * np.sin(2 * math.pi * x / p.n)[:, None, None]
     fluid.setVelocityField(context, u)
-    nu = (p.tau - 0.5) / 3
+    nu = viscosityFromTau(p.tau)
     k = 2 * math.pi / p.n
     steps = int(round(0.5 / (nu * k * k)))  # about half an e-folding, after a tenth of one to settle
     amplitude = lambda: float(np.sum(fluid.getVelocityField(context)[:, 0, 0, 1] * np.sin(2 * math.pi * x / p.n)) * 2 / p.n)
