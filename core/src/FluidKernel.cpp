@@ -141,7 +141,7 @@ void CoreCalcLBFluidForceKernel::checkPlacement(ContextImpl& context, const vect
     // positions were never set, not that the user placed them so.
     if (spheres.size() > 1 && all_of(x.begin(), x.end(), [](const Vec3& r) {return r == Vec3();}))
         throw OpenMMException("LBFluidForce: every particle is at (0, 0, 0): the positions were not set; call "
-                              "context.setPositions() (e.g. with FibreBuilder's get_positions()) before stepping or querying the fluid");
+                              "context.setPositions() (e.g. with FibreBuilder's getPositions()) before stepping or querying the fluid");
     for (size_t s = 0; s < spheres.size(); s++) {
         const int p = sphereParticles[s];
         const double a = sphereRadii[s];
