@@ -6,7 +6,7 @@ repeated; medians and their ratios to the rigid run are reported (machines are n
 
     python benchmarks/substep_cost.py [--threads 1] [--repeats 3] [--steps 4000] [--box 24 32 32]
 
-writes benchmarks/results/substep_cost.json.
+writes results/substep_cost.json.
 """
 
 import argparse
@@ -48,7 +48,7 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--steps", type=int, default=4000)
     parser.add_argument("--box", type=int, nargs=3, default=[24, 32, 32])
-    parser.add_argument("--json", default=os.path.join(HERE, "results", "substep_cost.json"))
+    parser.add_argument("--json", default=os.path.join(os.path.dirname(HERE), "results", "substep_cost.json"))
     args = parser.parse_args()
     cases = [("rigid", 37.5), ("flexible", 37.5), ("flexible", 1e3), ("flexible", 1e4)]
     times = {c: [] for c in cases}

@@ -9,7 +9,7 @@ test (pytest -x) on every platform, with no filter. A mutant must make one of th
 
     .venv/bin/python scripts/check_mutants.py                       # all mutants
     .venv/bin/python scripts/check_mutants.py --only "Guo"          # names starting so
-    .venv/bin/python scripts/check_mutants.py --table docs/mutants.md
+    .venv/bin/python scripts/check_mutants.py --table results/mutants.md
 
 Run it with the Python of a set-up checkout (bash scripts/run_tests.sh makes .venv). --scratch
 keeps the patched copy and its build between runs (the first build takes a few minutes).
@@ -135,8 +135,8 @@ def run_tests(src, build, env, log, first):
 
 def write_table(path, results, mutants):
     """The markdown table of every mutant: this run's results, with earlier runs' kept (in
-    benchmarks/results/mutants.json, each with the commit it ran on)."""
-    store = os.path.join(ROOT, "benchmarks", "results", "mutants.json")
+    results/mutants.json, each with the commit it ran on)."""
+    store = os.path.join(ROOT, "results", "mutants.json")
     known = {}
     if os.path.exists(store):
         with open(store) as f:
@@ -146,7 +146,7 @@ def write_table(path, results, mutants):
     with open(store, "w") as f:
         json.dump(known, f, indent=1, sort_keys=True)
     lines = ["# Mutants and the tests that kill them", "",
-             "Made by `scripts/check_mutants.py --table docs/mutants.md`: each mutant changes one term of the method",
+             "Made by `scripts/check_mutants.py --table results/mutants.md`: each mutant changes one term of the method",
              "(scripts/mutants/), the tree is rebuilt and the tests run against it: first the tests the mutant names,",
              "then, if they pass, every C++ and Python test on every platform. The first failing test is named.",
              "Every mutant must be killed.", "",

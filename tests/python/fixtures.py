@@ -1,4 +1,4 @@
-"""Small validation scenes shared by the tests and benchmarks/stability_scan.py (not part of the
+"""Small validation scenes shared by the tests and validation/stability_scan.py (not part of the
 installed package): a released sphere, a fibre in shear."""
 
 import math

@@ -1,10 +1,10 @@
-"""A seeded subset of benchmarks/fuzz_scenes.py: random small scenes, started on a random flow with
+"""A seeded subset of validation/fuzz_scenes.py: random small scenes, started on a random flow with
 randomly moving bodies, either run 300 steps with finite fields (and, fully periodic, conserved
 momentum) or stop with a message naming its class; none may crash, produce NaN or leak momentum, and
 none inside the stability map's stable region may stop as unstable. Four seeds in ten add a
 fault: a non-finite sphere position, a push beyond the repulsion's strength, a truncated checkpoint,
 a bad Threads property; each must be refused with a message naming its class, or (the push) run
-correctly. The full set: python benchmarks/fuzz_scenes.py (300 seeds)."""
+correctly. The full set: python validation/fuzz_scenes.py (300 seeds)."""
 
 import collections
 import os
@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks"))
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "validation"))
 import fuzz_scenes  # noqa: E402
 
 

@@ -73,7 +73,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
     return dict(case=name, params=dataclasses.asdict(p),
                 measured=dict(viscosity=measured_nu, exact_viscosity=nu, viscosity_error=measured_nu / nu - 1, steps=steps),
                 paper=PAPER[name], platform=platform_name, wall_s=progress.elapsed(),
-                notes=["the reference: nu = (tau - 1/2)/3; the error falls as 1/n^2 (docs/error_vs_runtime.md)"])
+                notes=["the reference: nu = (tau - 1/2)/3; the error falls as 1/n^2 (results/error_vs_runtime.md)"])
 
 
 def _draw(out, p, history, nu):

@@ -80,7 +80,7 @@ def run(name, p, platform_name, threads, out, quiet=False):
         _draw(out, box, p.radius, a_h, fluid, context)
     return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
                 wall_s=progress.elapsed(), notes=["a_h from Hasimoto's series; a_h - a is the staircase surface's offset, a fraction of a node at tau = 1 "
-                                                    "(docs/error_vs_runtime.md: the relative error against the sphere's size)"])
+                                                    "(results/error_vs_runtime.md: the relative error against the sphere's size)"])
 
 
 def _draw(out, box, a, a_h, fluid, context):

@@ -19,10 +19,10 @@ number (lattice units, dx = dt = rho_f = 1):
 For each study and platform: the fitted order of convergence (error ~ N^-p), the cost exponent
 (time ~ N^q), and the resolution (and time) needed for 1%, 3% and 10% error on CPU double.
 
-    python benchmarks/error_vs_runtime.py [--studies ...] [--threads 2] [--redo] [--quick]
+    python validation/error_vs_runtime.py [--studies ...] [--threads 2] [--redo] [--quick]
 
-Results accumulate in benchmarks/results/error_vs_runtime.json (a study already there is kept
-unless --redo); writes docs/error_vs_runtime.md and docs/error_vs_runtime.png.
+Results accumulate in results/error_vs_runtime.json (a study already there is kept
+unless --redo); writes results/error_vs_runtime.md and results/error_vs_runtime.png.
 """
 
 import argparse
@@ -43,8 +43,8 @@ from openmmlb.scenes import fluidBox, sphereInShear
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-RESULTS = os.path.join(HERE, "results", "error_vs_runtime.json")
-DOCS = os.path.join(ROOT, "docs")
+RESULTS = os.path.join(os.path.dirname(HERE), "results", "error_vs_runtime.json")
+DOCS = os.path.join(ROOT, "results")  # the report and its figure, which docs/validation.md links to
 
 VARIANTS = {"Reference": ("Reference", None), "CPU double": ("CPU", LBFluidForce.Double),
             "CPU single": ("CPU", LBFluidForce.Single)}
@@ -234,7 +234,7 @@ def write_report(results):
     fits = {key: line_fit(rows) for key, rows in groups(results).items()}
     machine = results.get("machine", "")
     lines = ["# Error against run time", "",
-             "Written by `python benchmarks/error_vs_runtime.py` (%s; CPU with %d threads; wall-clock time of the whole "
+             "Written by `python validation/error_vs_runtime.py` (%s; CPU with %d threads; wall-clock time of the whole "
              "run, Context creation included). Each case is measured against an independent number; the method and "
              "the cases are described in docs/method.md and docs/cases.md." % (machine, results["threads"]), "",
              "![error against run time](error_vs_runtime.png)", "",
@@ -273,7 +273,7 @@ def write_report(results):
     has = [r for r in results["studies"].get("hasimoto", []) if r["variant"] == "CPU double"]
     if has:
         lines.append("- Hydrodynamic radius: a_h with Hasimoto's force and mean velocity (the force per cell and the "
-                     "superficial velocity, docs/method.md), which take the box out of it: `benchmarks/hasimoto_box_scan.py` "
+                     "superficial velocity, docs/method.md), which take the box out of it: `validation/hasimoto_box_scan.py` "
                      "finds a_h the same in every box from L = 5 a to 10 a. So what is left, %s at D = %s, is the staircase "
                      "sphere's own size against its nominal radius. It is not monotone in D (it depends on where the "
                      "surface cuts the lattice), so this line's order and its row in the resolution table are "

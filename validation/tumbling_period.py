@@ -1,7 +1,7 @@
 """Case e1 of the validation list (Qi 2007, section 3.2): the tumbling period of a 5-sphere fibre
 in a Couette cell 1.5 L x 2.1 L x 2.1 L, as a rigid body and as a flexible fibre with E = 37.5.
 
-    python benchmarks/tumbling_period.py [--diameter 8] [--tau 1.0] [--wall-speed 0.05]
+    python validation/tumbling_period.py [--diameter 8] [--tau 1.0] [--wall-speed 0.05]
                                          [--equilibrium quadratic] [--kind rigid flexible]
                                          [--young-modulus 37.5] [--half-periods 1]
 

@@ -5,9 +5,9 @@ superficial velocity; docs/method.md), F the drag on the sphere (rho g per fluid
 superficial U, and that drag with U the mean over the fluid nodes. a_h belongs to the sphere, so
 with the right F and U it must not change with L.
 
-    python benchmarks/hasimoto_box_scan.py [--radius 4] [--boxes 20 24 28 32 40] [--threads 2]
+    python validation/hasimoto_box_scan.py [--radius 4] [--boxes 20 24 28 32 40] [--threads 2]
 
-writes benchmarks/results/hasimoto_box_scan.json (or --json) and prints a table.
+writes results/hasimoto_box_scan.json (or --json) and prints a table.
 """
 
 import argparse
@@ -30,7 +30,7 @@ def main():
     parser.add_argument("--radius", type=float, default=4.0)
     parser.add_argument("--boxes", type=int, nargs="+", default=[20, 24, 28, 32, 40])
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--json", default=os.path.join(HERE, "results", "hasimoto_box_scan.json"))
+    parser.add_argument("--json", default=os.path.join(os.path.dirname(HERE), "results", "hasimoto_box_scan.json"))
     args = parser.parse_args()
     platform = mm.Platform.getPlatformByName("CPU")
     properties = {"Threads": str(args.threads)}

@@ -9,7 +9,7 @@ NaN silently. Families (lattice units dx = dt = rho_f = 1):
   the automatic count; stable when the kink stays below 0.1 D for 3000 steps;
 - density: spheres in shear (Omega/lambda within 1% of 1/2), released spheres (at rest with the
   fluid, momentum kept) and flexible fibres in shear (bonds to 1e-10 D, turning by Jeffery's angle
-  within 5%) at D = 4, 6, 8 and rho_s/rho_f = 0.01 ... 10 (benchmarks/stability_scan.py's criteria);
+  within 5%) at D = 4, 6, 8 and rho_s/rho_f = 0.01 ... 10 (validation/stability_scan.py's criteria);
 - fluid: a Couette cell 32 nodes wide started at rest plus a 1% random perturbation, over tau and
   the wall speed, both equilibria; stable when after 4 viscous times the profile is linear within
   1% of the wall speed;
@@ -21,9 +21,9 @@ NaN silently. Families (lattice units dx = dt = rho_f = 1):
 - long: a bent 50-sphere chain relaxing in quiescent fluid (bonds to 1e-10 D, straighter at the
   end); and the fibre step's cost for N = 10 to 400 spheres without fluid, per sphere.
 
-    python benchmarks/stability_map.py [--families ...] [--quick] [--platform CPU]
+    python validation/stability_map.py [--families ...] [--quick] [--platform CPU]
 
-writes benchmarks/results/stability_map.csv, .png and .md (the table of docs/stability_map.md).
+writes results/stability_map.csv, .png and .md (the table of docs/stability_map.md).
 """
 
 import argparse
@@ -39,7 +39,7 @@ import openmmlb
 from openmmlb import scenes
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-RESULTS = os.path.join(HERE, "results")
+RESULTS = os.path.join(os.path.dirname(HERE), "results")
 
 
 def stopped(error):

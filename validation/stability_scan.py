@@ -11,7 +11,7 @@ physics is right (Stokes flow, tau = 1, lattice units):
 - fibre: a flexible 5-sphere fibre (E = 37.5) in a Couette cell 8 D wide keeps its bonds to 1e-10 D
   and turns by Jeffery's angle (Cox's r_e) within 5%.
 
-    python benchmarks/stability_scan.py [--cases shear release fibre] [--diameters 4 6 8]
+    python validation/stability_scan.py [--cases shear release fibre] [--diameters 4 6 8]
                                         [--ratios 0.001 0.01 0.1 1 10] [--platform Reference]
 
 FibreIntegrator takes the part of the hydrodynamic force that is linear in the body's own velocity

@@ -1,10 +1,10 @@
 """The table of docs/paper.md, from the summaries the case runs wrote.
 
     python -m openmmlb.cases d3 --out out/paper/d3     (and the others; see each row's command)
-    python benchmarks/paper_table.py [--runs out/paper]
+    python validation/paper_table.py [--runs out/paper]
 
-reads RUNS/<folder>/summary.json, writes benchmarks/results/paper.md (the table) and copies each
-run's summary to benchmarks/results/paper/<folder>.json and its figures to docs/figures/.
+reads RUNS/<folder>/summary.json, writes results/paper.md (the table) and copies each
+run's summary to results/paper/<folder>.json and its figures to results/figures/.
 The acceptance bands are the independent numbers: the paper's values with the resolution allowance
 stated in each row, Jeffery-Cox for the rigid fibres, and the trends the paper describes.
 """
@@ -175,19 +175,19 @@ def main():
         runs[os.path.basename(os.path.dirname(path))] = json.load(open(path))
     lines = ["| case and quantity | measured | paper | within the band? | command | platform, wall time |",
              "|---|---|---|---|---|---|"]
-    os.makedirs(os.path.join(HERE, "results", "paper"), exist_ok=True)
-    os.makedirs(os.path.join(ROOT, "docs", "figures"), exist_ok=True)
+    os.makedirs(os.path.join(os.path.dirname(HERE), "results", "paper"), exist_ok=True)
+    os.makedirs(os.path.join(ROOT, "results", "figures"), exist_ok=True)
     for folder in sorted(runs, key=position):
         summary = runs[folder]
         for k, (what, measured, paper, check) in enumerate(rows_for(folder, summary, runs)):
             lines.append("| %s | %s | %s | %s | %s | %s |" % (what, measured, paper, check, command(summary, folder) if k == 0 else "",
                                                               where(summary) if k == 0 else ""))
-        shutil.copy(os.path.join(args.runs, folder, "summary.json"), os.path.join(HERE, "results", "paper", folder + ".json"))
+        shutil.copy(os.path.join(args.runs, folder, "summary.json"), os.path.join(os.path.dirname(HERE), "results", "paper", folder + ".json"))
         for figure in glob.glob(os.path.join(args.runs, folder, "**", "*.png"), recursive=True):
             relative = os.path.relpath(figure, os.path.join(args.runs, folder)).replace(os.sep, "_")
-            shutil.copy(figure, os.path.join(ROOT, "docs", "figures", "%s_%s" % (folder, relative)))
+            shutil.copy(figure, os.path.join(ROOT, "results", "figures", "%s_%s" % (folder, relative)))
     text = "\n".join(lines) + "\n"
-    with open(os.path.join(HERE, "results", "paper.md"), "w") as f:
+    with open(os.path.join(os.path.dirname(HERE), "results", "paper.md"), "w") as f:
         f.write(text)
     print(text)
 

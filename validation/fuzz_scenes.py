@@ -19,9 +19,9 @@ push may also run: a wall stops it by name, a periodic box lets it go).
 The fluid starts on a smooth random flow (a few Fourier modes, up to 0.03 dx/dt), and every free
 body with a random rigid motion (up to 0.02 dx/dt and 0.005 rad/dt), so that the momentum check
 has momentum to keep.
-Every outcome can be reproduced from its seed: python benchmarks/fuzz_scenes.py --seeds 17.
+Every outcome can be reproduced from its seed: python validation/fuzz_scenes.py --seeds 17.
 
-    python benchmarks/fuzz_scenes.py [--count 300] [--platforms Reference CPU] [--steps 300]
+    python validation/fuzz_scenes.py [--count 300] [--platforms Reference CPU] [--steps 300]
 """
 
 import argparse
