@@ -10,7 +10,6 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 option(OPENMMLB_BUILD_TESTS "Build the C++ tests (run with ctest)" OFF)
-option(OPENMMLB_PORTABLE "Build the CPU kernels for any x86-64 (default: this machine's instruction set, e.g. AVX-512)" OFF)
 set(OPENMMLB_OPENMM_VERSION "8.6.1" CACHE STRING "The exact openmm wheel version this plugin is built for")
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
@@ -70,21 +69,30 @@ set_target_properties(OpenMMLBReference PROPERTIES
 # sweeps on the CPU platform's thread pool, fibres in parallel).
 find_library(OPENMM_CPU_LIBRARY OpenMMCPU PATHS "${OPENMM_LIBS_DIR}/lib/plugins" NO_DEFAULT_PATH REQUIRED)
 file(GLOB CPU_SOURCES platforms/cpu/src/*.cpp)
-add_library(OpenMMLBCPU SHARED ${CPU_SOURCES} platforms/reference/src/ReferenceLBPlatform.cpp)
+# The row sweep, built once per instruction set and chosen at run time (platforms/cpu/include/CpuSweep.h):
+# the library runs on any x86-64 host, at that host's best.
+set(CPU_SWEEP_BUILDS "AVX512|-march=x86-64-v4,-mprefer-vector-width=512|64"
+                     "AVX2|-march=x86-64-v3|32"
+                     "Baseline|-march=x86-64|16")
+set(CPU_SWEEP_OBJECTS "")
+foreach(build ${CPU_SWEEP_BUILDS})
+  string(REPLACE "|" ";" parts "${build}")
+  list(GET parts 0 isa)
+  list(GET parts 1 flags)
+  list(GET parts 2 bytes)
+  string(REPLACE "," ";" flags "${flags}")
+  add_library(OpenMMLBCPUSweep${isa} OBJECT platforms/cpu/sweep/CpuSweep.cpp)
+  target_include_directories(OpenMMLBCPUSweep${isa} PRIVATE platforms/cpu/include ${API_INCLUDE_DIRS} "${OPENMM_INCLUDE_DIR}")
+  target_compile_definitions(OpenMMLBCPUSweep${isa} PRIVATE OPENMMLB_VECTOR_BYTES=${bytes} OPENMMLB_SWEEP_TABLE=sweepKernels${isa})
+  target_compile_options(OpenMMLBCPUSweep${isa} PRIVATE -O3 -fopenmp-simd -ffp-contract=off ${flags})
+  set_target_properties(OpenMMLBCPUSweep${isa} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  list(APPEND CPU_SWEEP_OBJECTS $<TARGET_OBJECTS:OpenMMLBCPUSweep${isa}>)
+endforeach()
+add_library(OpenMMLBCPU SHARED ${CPU_SOURCES} platforms/reference/src/ReferenceLBPlatform.cpp ${CPU_SWEEP_OBJECTS})
 target_include_directories(OpenMMLBCPU PRIVATE platforms/cpu/include platforms/reference/include
                            "${OPENMM_INCLUDE_DIR}/openmm/cpu" "${OPENMM_INCLUDE_DIR}/openmm/reference")
 target_link_libraries(OpenMMLBCPU PRIVATE OpenMMLB "${OPENMM_CPU_LIBRARY}")
-target_compile_options(OpenMMLBCPU PRIVATE -O3 -fopenmp-simd -ffp-contract=off)
-if(OPENMMLB_PORTABLE)
-  message(STATUS "openmm-lb CPU kernels: portable x86-64 build")
-else()
-  include(CheckCXXCompilerFlag)
-  check_cxx_compiler_flag("-march=native" OPENMMLB_HAS_MARCH_NATIVE)
-  if(OPENMMLB_HAS_MARCH_NATIVE)
-    target_compile_options(OpenMMLBCPU PRIVATE -march=native -mprefer-vector-width=512)
-    message(STATUS "openmm-lb CPU kernels: built for this machine (-march=native)")
-  endif()
-endif()
+target_compile_options(OpenMMLBCPU PRIVATE -O3 -ffp-contract=off)
 set_target_properties(OpenMMLBCPU PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
   INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")

@@ -1,6 +1,7 @@
 #ifndef OPENMMLB_CPULBFLUID_H_
 #define OPENMMLB_CPULBFLUID_H_
 
+#include "CpuSweep.h"
 #include "openmmlb/LBFluid.h"
 #include <string>
 #include <vector>
@@ -11,8 +12,9 @@ namespace OpenMMLB {
  * The fluid on the CPU platform: LBFluidT with its sweep replaced by row kernels that the compiler
  * vectorises along z (the contiguous axis), threaded over rows, and specialised at compile time for
  * the equilibrium (linear or quadratic), the forcing (with or without a body force) and solids
- * (rows that hold solid nodes mask them; other rows do not look). Everything else (links, coupling,
- * covering, fields, checkpoints) is LBFluidT's, run on the same threads.
+ * (rows that hold solid nodes mask them; other rows do not look), in the build for the widest
+ * instruction set the host runs (CpuSweep.h). Everything else (links, coupling, covering, fields,
+ * checkpoints) is LBFluidT's, run on the same threads.
  */
 template <class Real>
 class CpuLBFluid : public LBFluidT<Real> {
@@ -21,9 +23,7 @@ public:
     void sweep();
     std::string describe() const;
 private:
-    template <bool Quadratic, bool Force, bool Wider>
-    void sweepRows(long long begin, long long end, std::vector<Real>& scratch, long long& badNode, double& badRho,
-                   double& badSpeed);
+    const SweepISA& isa;
 };
 
 } // namespace OpenMMLB

@@ -1,0 +1,613 @@
+/*
+ * The CPU platform's row sweep, compiled once per instruction set (CMakeLists.txt): OPENMMLB_VECTOR_BYTES
+ * sets the vector width, OPENMMLB_SWEEP_TABLE names this build's table of variants (CpuSweep.h).
+ */
+
+#include "CpuSweep.h"
+#include "openmmlb/D3Q15.h"
+#include <cmath>
+#include <cstring>
+#include <type_traits>
+#include <utility>
+#if defined(__AVX2__) || defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+#if !defined(OPENMMLB_VECTOR_BYTES) || !defined(OPENMMLB_SWEEP_TABLE)
+#error "CpuSweep.cpp is compiled with -DOPENMMLB_VECTOR_BYTES=... -DOPENMMLB_SWEEP_TABLE=... (see CMakeLists.txt)"
+#endif
+
+using namespace OpenMMLB;
+using namespace std;
+namespace lattice = OpenMMLB::D3Q15;
+
+namespace {
+
+
+/** Vectors of this build's width (OPENMMLB_VECTOR_BYTES: 64 for AVX-512, 32 for AVX2, 16 for
+ *  SSE2) in GCC's vector extension. */
+template <class Real>
+struct Vector {
+    typedef Real type __attribute__((vector_size(OPENMMLB_VECTOR_BYTES)));
+    static constexpr int width = OPENMMLB_VECTOR_BYTES/sizeof(Real);
+};
+
+template <class V>
+inline V load(const void* p) {
+    V v;
+    memcpy(&v, p, sizeof(V));
+    return v;
+}
+
+template <class V>
+inline void store(void* p, const V& v) {
+    memcpy(p, &v, sizeof(V));
+}
+
+/** Permutations of two vectors a, b: previous() = (a[W-1], b[0..W-2]), next() = (a[1..W-1], b[0]). */
+template <class Index, int W, size_t... l>
+constexpr Index lanesFrom(int first, std::index_sequence<l...>) {
+    return Index{(first + (int) l)...};
+}
+template <class Real>
+struct Lanes {
+    typedef typename std::conditional<sizeof(Real) == 8, long long, int>::type index;
+    static constexpr int W = Vector<Real>::width;
+    typedef index mask __attribute__((vector_size(OPENMMLB_VECTOR_BYTES)));
+    static constexpr mask previous() {
+        return lanesFrom<mask, W>(W-1, std::make_index_sequence<W>());
+    }
+    static constexpr mask next() {
+        return lanesFrom<mask, W>(1, std::make_index_sequence<W>());
+    }
+};
+
+/**
+ * The lanes of a vector whose bit is set in mask, loaded from p (the others are 0 and their memory is
+ * not touched) and stored to p (the others left alone). With AVX-512 these are single instructions.
+ */
+#if defined(__AVX512F__)
+inline Vector<double>::type loadMasked(const double* p, unsigned mask) {
+    return (Vector<double>::type) _mm512_maskz_loadu_pd((__mmask8) mask, p);
+}
+inline Vector<float>::type loadMasked(const float* p, unsigned mask) {
+    return (Vector<float>::type) _mm512_maskz_loadu_ps((__mmask16) mask, p);
+}
+inline void storeMasked(double* p, const Vector<double>::type& v, unsigned mask) {
+    _mm512_mask_storeu_pd(p, (__mmask8) mask, (__m512d) v);
+}
+inline void storeMasked(float* p, const Vector<float>::type& v, unsigned mask) {
+    _mm512_mask_storeu_ps(p, (__mmask16) mask, (__m512) v);
+}
+inline double firstLane(const Vector<double>::type& v) {
+    return _mm512_cvtsd_f64((__m512d) v);
+}
+inline float firstLane(const Vector<float>::type& v) {
+    return _mm512_cvtss_f32((__m512) v);
+}
+inline double lastLane(const Vector<double>::type& v) {
+    const __m512i i = _mm512_castpd_si512((__m512d) v);
+    return _mm512_cvtsd_f64(_mm512_castsi512_pd(_mm512_alignr_epi64(i, i, 7)));
+}
+inline float lastLane(const Vector<float>::type& v) {
+    const __m512i i = _mm512_castps_si512((__m512) v);
+    return _mm512_cvtss_f32(_mm512_castsi512_ps(_mm512_alignr_epi32(i, i, 15)));
+}
+#else
+#if defined(__AVX2__)
+// AVX2's masked loads and stores (vmaskmov): the lanes whose mask element has its sign bit set.
+inline __m256i laneMask64(unsigned mask) {
+    const __m256i bit = _mm256_set_epi64x(8, 4, 2, 1);
+    return _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_set1_epi64x(mask), bit), bit);
+}
+inline __m256i laneMask32(unsigned mask) {
+    const __m256i bit = _mm256_set_epi32(128, 64, 32, 16, 8, 4, 2, 1);
+    return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mask), bit), bit);
+}
+inline Vector<double>::type loadMasked(const double* p, unsigned mask) {
+    return (Vector<double>::type) _mm256_maskload_pd(p, laneMask64(mask));
+}
+inline Vector<float>::type loadMasked(const float* p, unsigned mask) {
+    return (Vector<float>::type) _mm256_maskload_ps(p, laneMask32(mask));
+}
+inline void storeMasked(double* p, const Vector<double>::type& v, unsigned mask) {
+    _mm256_maskstore_pd(p, laneMask64(mask), (__m256d) v);
+}
+inline void storeMasked(float* p, const Vector<float>::type& v, unsigned mask) {
+    _mm256_maskstore_ps(p, laneMask32(mask), (__m256) v);
+}
+#else
+template <class Real>
+inline typename Vector<Real>::type loadMasked(const Real* p, unsigned mask) {
+    typename Vector<Real>::type v = {};
+    for (int i = 0; i < Vector<Real>::width; i++)
+        if ((mask >> i) & 1)
+            v[i] = p[i];
+    return v;
+}
+template <class Real>
+inline void storeMasked(Real* p, const typename Vector<Real>::type& v, unsigned mask) {
+    for (int i = 0; i < Vector<Real>::width; i++)
+        if ((mask >> i) & 1)
+            p[i] = v[i];
+}
+#endif
+template <class V>
+inline auto firstLane(const V& v) -> decltype(v[0]) {
+    return v[0];
+}
+template <class V>
+inline auto lastLane(const V& v) -> decltype(v[0]) {
+    return v[sizeof(V)/sizeof(v[0])-1];
+}
+#endif
+
+/** The double-precision counterpart of a float or a vector of floats (of double and its vectors: themselves). */
+template <class T>
+struct Wide {
+    typedef T type;
+    static type of(const T& x) { return x; }
+    static T back(const type& x) { return x; }
+};
+template <>
+struct Wide<float> {
+    typedef double type;
+    static type of(float x) { return x; }
+    static float back(type x) { return (float) x; }
+};
+template <>
+struct Wide<Vector<float>::type> {
+    typedef double type __attribute__((vector_size(2*sizeof(Vector<float>::type))));
+    static type of(const Vector<float>::type& x) { return __builtin_convertvector(x, type); }
+    static Vector<float>::type back(const type& x) { return __builtin_convertvector(x, Vector<float>::type); }
+};
+
+/** The per-sweep constants of the collision, in the arithmetic type (computed as LBFluidT::sweep does). */
+template <class Real>
+struct Collision {
+    Real omega;               // 1/tau
+    Real p0, p1, p7;          // Guo's prefactor (1 - 1/(2 tau)) w_q for the rest, axis and diagonal populations
+    Real halfA[3], a[3];      // a/2 and a
+};
+
+/**
+ * BGK with Guo forcing at one node (T = Real) or at a vector of nodes (T = Vector<Real>::type), in
+ * place on its 15 zero-centred populations: the operations of LBFluidT::sweep (D3Q15.h, eqs. 7-8)
+ * in the same order, so that in double precision both platforms agree to the last bit. Opposite
+ * populations share c.u up to its sign, which is exact. Returns rho and |rho u|^2 for the check.
+ */
+template <class Real, class T, bool Quadratic, bool Force>
+inline __attribute__((always_inline)) void collideNode(T f[lattice::Q], const Collision<Real>& k, T& rho, T& mm) {
+    // moments: drho = sum g, j = sum g c. In double precision summed in the order of q, as the
+    // Reference platform does; in single precision pairwise, which keeps its rounding errors small.
+    T drho, jx, jy, jz;
+    if (sizeof(Real) == sizeof(double)) {
+        drho = f[0];
+        for (int q = 1; q < lattice::Q; q++)
+            drho += f[q];
+        jx = f[1] - f[2];
+        jx += f[7]; jx -= f[8]; jx += f[9]; jx -= f[10]; jx += f[11]; jx -= f[12]; jx -= f[13]; jx += f[14];
+        jy = f[3] - f[4];
+        jy += f[7]; jy -= f[8]; jy += f[9]; jy -= f[10]; jy -= f[11]; jy += f[12]; jy += f[13]; jy -= f[14];
+        jz = f[5] - f[6];
+        jz += f[7]; jz -= f[8]; jz -= f[9]; jz += f[10]; jz += f[11]; jz -= f[12]; jz += f[13]; jz -= f[14];
+    }
+    else {
+        const T d7 = f[7] - f[8], d9 = f[9] - f[10], d11 = f[11] - f[12], d13 = f[13] - f[14];
+        drho = f[0] + ((f[1] + f[2]) + (f[3] + f[4]) + (f[5] + f[6])) + (((f[7] + f[8]) + (f[9] + f[10])) + ((f[11] + f[12]) + (f[13] + f[14])));
+        jx = (f[1] - f[2]) + ((d7 + d9) + (d11 - d13));
+        jy = (f[3] - f[4]) + ((d7 + d9) + (d13 - d11));
+        jz = (f[5] - f[6]) + ((d7 - d9) + (d11 + d13));
+    }
+    rho = Real(1) + drho;
+    // m = rho u = j + rho a/2, u = j/rho + a/2 (Guo's half-force velocity)
+    T mx = jx, my = jy, mz = jz;
+    if (Force) {
+        mx = jx + rho*k.halfA[0];
+        my = jy + rho*k.halfA[1];
+        mz = jz + rho*k.halfA[2];
+    }
+    mm = mx*mx + my*my + mz*mz;
+    const Real w0 = Real(2.0/9.0), w1 = Real(1.0/9.0), w7 = Real(1.0/72.0);
+    const Real weight[7] = {w1, w1, w1, w7, w7, w7, w7};
+    const Real prefactor[7] = {k.p1, k.p1, k.p1, k.p7, k.p7, k.p7, k.p7};
+    // c.v for the first member of each pair (+x, +y, +z, (+++), (++-), (+-+), (-++)), as D3Q15::cdot sums it
+    auto cdot = [](const T& x, const T& y, const T& z, int p) -> T {
+        switch (p) {
+        case 0: return x;
+        case 1: return y;
+        case 2: return z;
+        case 3: return (x + y) + z;
+        case 4: return (x + y) - z;
+        case 5: return (x - y) + z;
+        default: return (y - x) + z;
+        }
+    };
+    T ux, uy, uz, uu, Fx, Fy, Fz, uF;
+    if (Quadratic) {
+        ux = jx/rho;
+        uy = jy/rho;
+        uz = jz/rho;
+        if (Force) {
+            ux += k.halfA[0];
+            uy += k.halfA[1];
+            uz += k.halfA[2];
+        }
+        uu = ux*ux + uy*uy + uz*uz;
+    }
+    if (Force) {
+        Fx = rho*k.a[0];
+        Fy = rho*k.a[1];
+        Fz = rho*k.a[2];
+        if (Quadratic)
+            uF = ux*Fx + uy*Fy + uz*Fz;
+    }
+    // rest population
+    T eq0, s0;
+    if (Quadratic)
+        eq0 = w0*(drho - rho*(Real(1.5)*uu));
+    else
+        eq0 = w0*drho;
+    f[0] = f[0] - k.omega*(f[0] - eq0);
+    if (Force && Quadratic) {
+        s0 = -(k.p0*(Real(3)*uF));
+        f[0] = f[0] + s0;
+    }
+#pragma GCC unroll 7
+    for (int p = 0; p < 7; p++) {
+        const int plus = 2*p+1, minus = 2*p+2;
+        const Real w = weight[p];
+        T eqPlus, eqMinus, cu;
+        if (Quadratic) {
+            cu = cdot(ux, uy, uz, p);
+            const T three = Real(3)*cu, square = (Real(4.5)*cu)*cu, uu15 = Real(1.5)*uu;
+            eqPlus = w*(drho + rho*((three + square) - uu15));
+            eqMinus = w*(drho + rho*((square - three) - uu15));
+        }
+        else {
+            const T cm = cdot(mx, my, mz, p);
+            eqPlus = w*(drho + Real(3)*cm);
+            eqMinus = w*(drho - Real(3)*cm);
+        }
+        T fPlus = f[plus] - k.omega*(f[plus] - eqPlus);
+        T fMinus = f[minus] - k.omega*(f[minus] - eqMinus);
+        if (Force) {
+            const T cF = cdot(Fx, Fy, Fz, p);
+            if (Quadratic) {
+                const T nine = (Real(9)*cu)*cF;
+                fPlus = fPlus + prefactor[p]*(Real(3)*(cF - uF) + nine);
+                fMinus = fMinus + prefactor[p]*(nine - Real(3)*(cF + uF));
+            }
+            else {
+                const T s = prefactor[p]*(Real(3)*cF);
+                fPlus = fPlus + s;
+                fMinus = fMinus - s;
+            }
+        }
+        f[plus] = fPlus;
+        f[minus] = fMinus;
+    }
+}
+
+/** Whether a node's moments are outside the lattice's range (negative density, Mach 1; NaN too). */
+template <class Real>
+inline bool unstable(Real rho, Real mm) {
+    return !(rho > Real(0)) || !(mm < Real(lattice::cs2)*rho*rho);
+}
+
+
+/**
+ * One row of the grid (fixed i, j; z = 0 .. nz-1) for one parity: the row's 15 input and output
+ * streams, in[q][z] holding f_q of node z and out[q][z] receiving f*_q, before the shift along z by
+ * -c_z (input) and +c_z (output) of an odd sweep, which wraps around the row's ends.
+ */
+template <class Real, bool Quadratic, bool Force, int Parity, bool Wider>
+struct Row {
+    typedef typename Vector<Real>::type V;
+    static constexpr int W = Vector<Real>::width;
+    static constexpr unsigned all = (1u << W) - 1;
+    const Real* in[lattice::Q];
+    Real* out[lattice::Q];
+    int nz;
+    const int* owner;   // of this row's nodes, or NULL if the row has no solid node
+    Real* rhoRow;
+    Real* mmRow;
+    const Collision<Real>* k;
+    const Collision<double>* kDouble; // for Wider
+    typedef typename Lanes<Real>::mask Mask;
+    Mask bad;           // lanes that met an unstable node (all bits set)
+    bool aligned;       // whether the rows start on 64-byte boundaries
+
+    static constexpr int shift(int q) {
+        return Parity == 0 ? 0 : lattice::c[q][2];
+    }
+    /** The lanes of a vector at z0 whose node is fluid (a solid node computes the fluid at rest). */
+    unsigned fluidLanes(int z0, unsigned lanes) const {
+        if (owner == NULL)
+            return lanes;
+#if defined(__AVX512F__)
+        if (lanes == all) {
+            if (W == 8)
+                return _mm256_cmplt_epi32_mask(_mm256_loadu_si256((const __m256i*) (owner + z0)), _mm256_setzero_si256());
+            return _mm512_cmplt_epi32_mask(_mm512_loadu_si512(owner + z0), _mm512_setzero_si512());
+        }
+#elif defined(__AVX2__)
+        if (lanes == all) {
+            // the sign bits of the owners: set for fluid (-1)
+            if (W == 4)
+                return _mm_movemask_ps(_mm_castsi128_ps(_mm_loadu_si128((const __m128i*) (owner + z0))));
+            return _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_loadu_si256((const __m256i*) (owner + z0))));
+        }
+#endif
+        unsigned fluid = lanes;
+        for (int l = 0; l < W; l++)
+            if (((lanes >> l) & 1) && owner[z0+l] >= 0)
+                fluid &= ~(1u << l);
+        return fluid;
+    }
+    /**
+     * The nodes z0 .. z0+W-1 in the lanes given. Edge 1 is the row's first vector of an odd sweep,
+     * whose reads from z - 1 and writes to z - 1 wrap to the row's end; Edge 2 its last, whose reads
+     * and writes at z + 1 wrap to the start. Full: all lanes, all fluid (plain loads and stores).
+     */
+    template <int Edge, bool Full>
+    inline __attribute__((always_inline)) void vector(int z0, unsigned lanes) {
+        const unsigned fluid = (Full ? all : fluidLanes(z0, lanes));
+        V f[lattice::Q];
+#pragma GCC unroll 15
+        for (int q = 0; q < lattice::Q; q++) {
+            const Real* p = in[q] + z0 - shift(q);
+            if (Edge == 3 && shift(q) != 0) {
+                // aligned loads of the two vectors the shifted one straddles, then one permutation
+                f[q] = shifted(in[q] + z0, shift(q));
+            }
+            else if (Full && Edge == 1 && shift(q) == 1)
+                f[q] = __builtin_shuffle(load<V>(in[q] + nz - W), load<V>(in[q]), Lanes<Real>::previous()); // (z = nz-1, 0, .. W-2)
+            else if (Full && Edge == 2 && shift(q) == -1)
+                f[q] = __builtin_shuffle(load<V>(in[q] + nz - W), load<V>(in[q]), Lanes<Real>::next());     // (nz-W+1, .. nz-1, 0)
+            else if (Edge == 1 && shift(q) == 1) {
+                f[q] = loadMasked(p, fluid & ~1u);
+                if (fluid & 1)
+                    f[q][0] = in[q][nz-1];
+            }
+            else if (Edge == 2 && shift(q) == -1) {
+                f[q] = loadMasked(p, fluid & ~(1u << (W-1)));
+                if ((fluid >> (W-1)) & 1)
+                    f[q][W-1] = in[q][0];
+            }
+            else if (Full)
+                f[q] = load<V>(p);
+            else
+                f[q] = loadMasked(p, fluid);
+        }
+        V rho, mm;
+        collide(f, rho, mm);
+        // !(rho > 0) or !(mm < cs2 rho^2), NaN included (inactive lanes hold the fluid at rest)
+        bad |= ~((rho > Real(0)) & (mm < (Real(lattice::cs2)*rho)*rho));
+        if (Full && Edge == 0) {
+            store(rhoRow + z0, rho);
+            store(mmRow + z0, mm);
+        }
+        else {
+            storeMasked(rhoRow + z0, rho, lanes);
+            storeMasked(mmRow + z0, mm, lanes);
+        }
+#pragma GCC unroll 15
+        for (int q = 0; q < lattice::Q; q++) {
+            Real* p = out[q] + z0 + shift(q);
+            if (Edge == 1 && shift(q) == -1) {
+                storeMasked(p, f[q], lanes & ~1u);
+                out[q][nz-1] = firstLane(f[q]);
+            }
+            else if (Edge == 2 && shift(q) == 1) {
+                storeMasked(p, f[q], lanes & ~(1u << (W-1)));
+                out[q][0] = lastLane(f[q]);
+            }
+            else if (Full)
+                store(p, f[q]);
+            else
+                storeMasked(p, f[q], lanes);
+        }
+    }
+    /**
+     * The collision of one node or vector. Wider (single precision with spheres): in double from the
+     * stored floats, rounded once, as LBFluidT::sweep does; so the fluid's momentum changes only by the
+     * unbiased rounding of its stored populations, bit for bit as on the Reference platform.
+     */
+    template <class T>
+    inline __attribute__((always_inline)) void collide(T f[lattice::Q], T& rho, T& mm) {
+        if (!Wider) {
+            collideNode<Real, T, Quadratic, Force>(f, *k, rho, mm);
+            return;
+        }
+        typedef Wide<T> W;
+        typename W::type wide[lattice::Q], rhoWide, mmWide;
+        for (int q = 0; q < lattice::Q; q++)
+            wide[q] = W::of(f[q]);
+        collideNode<double, typename W::type, Quadratic, Force>(wide, *kDouble, rhoWide, mmWide);
+        for (int q = 0; q < lattice::Q; q++)
+            f[q] = W::back(wide[q]);
+        rho = W::back(rhoWide);
+        mm = W::back(mmWide);
+    }
+    /** The vector at p - s (s = +-1) from the aligned vectors at p - W, p and p + W. */
+    static inline V shifted(const Real* p, int s) {
+        const V a = load<V>(p);
+        if (s == 1)
+            return __builtin_shuffle(load<V>(p - W), a, Lanes<Real>::previous());
+        return __builtin_shuffle(a, load<V>(p + W), Lanes<Real>::next());
+    }
+    /** The nodes zBegin .. zEnd-1, where nothing wraps. */
+    void inside(int zBegin, int zEnd) {
+        int z = zBegin;
+        if (owner == NULL && aligned)
+            for (; z+W <= zEnd; z += W)
+                vector<3, true>(z, all);
+        if (owner != NULL && aligned)
+            for (; z+W <= zEnd; z += W) {
+                // a row with solid nodes: most of its vectors are still all fluid
+                if (fluidLanes(z, all) == all)
+                    vector<3, true>(z, all);
+                else
+                    vector<0, false>(z, all);
+            }
+        if (owner == NULL)
+            for (; z+W <= zEnd; z += W)
+                vector<0, true>(z, all);
+        for (; z+W <= zEnd; z += W) {
+            // a row with solid nodes: most of its vectors are still all fluid
+            if (fluidLanes(z, all) == all)
+                vector<0, true>(z, all);
+            else
+                vector<0, false>(z, all);
+        }
+        if (z < zEnd)
+            vector<0, false>(z, (1u << (zEnd-z)) - 1);
+    }
+    /** One node (rows too short for vectors). */
+    void node(int z) {
+        const bool fluid = (owner == NULL || owner[z] < 0);
+        Real f[lattice::Q];
+        for (int q = 0; q < lattice::Q; q++)
+            f[q] = fluid ? in[q][((z - shift(q)) % nz + nz) % nz] : Real(0);
+        Real rho, mm;
+        collide(f, rho, mm);
+        rhoRow[z] = rho;
+        mmRow[z] = mm;
+        if (unstable(rho, mm))
+            bad[0] = -1;
+        for (int q = 0; q < lattice::Q; q++)
+            out[q][((z + shift(q)) % nz + nz) % nz] = f[q];
+    }
+    /** Run the row; returns whether it met an unstable node. */
+    bool run() {
+        bad = Mask{};
+        if (Parity == 0)
+            inside(0, nz);
+        else if (nz >= 2*W) {
+            if (fluidLanes(0, all) == all)
+                vector<1, true>(0, all);
+            else
+                vector<1, false>(0, all);
+            inside(W, nz-W);
+            if (fluidLanes(nz-W, all) == all)
+                vector<2, true>(nz-W, all);
+            else
+                vector<2, false>(nz-W, all);
+        }
+        else
+            for (int z = 0; z < nz; z++)
+                node(z);
+        for (int l = 0; l < W; l++)
+            if (bad[l] != 0)
+                return true;
+        return false;
+    }
+};
+
+
+/** Rows [begin, end) of the grid in one sweep (the variant of a scene: Quadratic, Force, Wider). */
+template <class Real, bool Quadratic, bool Force, bool Wider>
+void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vector<Real>& scratch, SweepTrouble& trouble) {
+    const LBGrid& grid = *call.grid;
+    const int ny = grid.n[1], nz = grid.n[2];
+    const long long N = call.stride;
+    Real* const g = call.g;
+    const int* rows = call.solidRows;
+    const int* owner = call.owner;
+    // The constants as LBFluidT::sweep computes them, in double, then in the arithmetic type.
+    Collision<Real> k;
+    Collision<double> kDouble;
+    const double forcing = 1.0 - 0.5/call.tau;
+    kDouble.omega = 1.0/call.tau;
+    kDouble.p0 = forcing*lattice::w[0];
+    kDouble.p1 = forcing*lattice::w[1];
+    kDouble.p7 = forcing*lattice::w[7];
+    for (int d = 0; d < 3; d++) {
+        kDouble.a[d] = call.acceleration[d];
+        kDouble.halfA[d] = 0.5*call.acceleration[d];
+    }
+    k.omega = Real(kDouble.omega);
+    k.p0 = Real(kDouble.p0);
+    k.p1 = Real(kDouble.p1);
+    k.p7 = Real(kDouble.p7);
+    for (int d = 0; d < 3; d++) {
+        k.a[d] = Real(kDouble.a[d]);
+        k.halfA[d] = Real(kDouble.halfA[d]);
+    }
+    const int parity = call.parity;
+    scratch.resize(2*nz);
+    Row<Real, Quadratic, Force, 0, Wider> even;
+    Row<Real, Quadratic, Force, 1, Wider> odd;
+    for (long long row = begin; row < end; row++) {
+        const int i = (int) (row/ny), j = (int) (row%ny);
+        const long long base = row*nz;
+        const int* solid = (owner != NULL && rows[row] > 0 ? owner + base : NULL);
+        bool unstableRow;
+        if (parity == 0) {
+            for (int q = 0; q < lattice::Q; q++) {
+                even.in[q] = g + q*N + base;
+                even.out[q] = g + lattice::opposite(q)*N + base;
+            }
+            even.nz = nz;
+            even.owner = solid;
+            even.rhoRow = scratch.data();
+            even.mmRow = scratch.data() + nz;
+            even.k = &k;
+            even.kDouble = &kDouble;
+            even.aligned = false;
+            unstableRow = even.run();
+        }
+        else {
+            // the rows (i + a, j + b), a, b = -1, 0, 1, wrapped
+            long long rowAt[3][3];
+            for (int a = -1; a <= 1; a++)
+                for (int b = -1; b <= 1; b++)
+                    rowAt[a+1][b+1] = ((long long) grid.wrap(i + a, 0)*ny + grid.wrap(j + b, 1))*nz;
+            for (int q = 0; q < lattice::Q; q++) {
+                const int cx = lattice::c[q][0], cy = lattice::c[q][1];
+                odd.in[q] = g + lattice::opposite(q)*N + rowAt[1-cx][1-cy];
+                odd.out[q] = g + q*N + rowAt[1+cx][1+cy];
+            }
+            odd.nz = nz;
+            odd.owner = solid;
+            odd.rhoRow = scratch.data();
+            odd.mmRow = scratch.data() + nz;
+            odd.k = &k;
+            odd.kDouble = &kDouble;
+            odd.aligned = (nz % Vector<Real>::width == 0);
+            unstableRow = odd.run();
+        }
+        const Real* rhoRow = scratch.data();
+        const Real* mmRow = scratch.data() + nz;
+        if (unstableRow && trouble.node < 0)
+            for (int z = 0; z < nz; z++)
+                if (unstable(rhoRow[z], mmRow[z])) {
+                    trouble.node = base + z;
+                    trouble.rho = rhoRow[z];
+                    trouble.speed = sqrt(mmRow[z])/fabs(rhoRow[z]);
+                    break;
+                }
+    }
+}
+
+
+template <class Real>
+void fill(SweepKernels<Real>& table) {
+    table.variants[0][0][0] = &sweepRows<Real, false, false, false>;
+    table.variants[0][0][1] = &sweepRows<Real, false, true, false>;
+    table.variants[0][1][0] = &sweepRows<Real, true, false, false>;
+    table.variants[0][1][1] = &sweepRows<Real, true, true, false>;
+    table.variants[1][0][0] = &sweepRows<Real, false, false, true>;
+    table.variants[1][0][1] = &sweepRows<Real, false, true, true>;
+    table.variants[1][1][0] = &sweepRows<Real, true, false, true>;
+    table.variants[1][1][1] = &sweepRows<Real, true, true, true>;
+    table.width = Vector<Real>::width;
+}
+
+} // namespace
+
+void OpenMMLB::OPENMMLB_SWEEP_TABLE(SweepKernels<double>& doubles, SweepKernels<float>& floats) {
+    fill(doubles);
+    fill(floats);
+}
