@@ -3,7 +3,7 @@ machine's memory bandwidth measured in the same run, and what the coupling to sp
 
     python benchmarks/fluid_throughput.py [--threads 1 2] [--precisions double single] [--size 128]
                                           [--platform CPU] [--repeats 5] [--parts fluid coupling]
-                                          [--json results.json]
+                                          [--isa avx512 avx2 x86-64] [--lbmpy PYTHON] [--json results.json]
 
 fluid:    a periodic box of size^3 nodes (linear equilibrium, no body force: the leanest variant;
           and the quadratic one), timed over whole FibreIntegrator steps, on 1 and 2 threads, in
@@ -11,6 +11,8 @@ fluid:    a periodic box of size^3 nodes (linear equilibrium, no body force: the
           node and step in double (read and write 15 populations of 8 bytes) and 120 in single, so
           the roofline is bandwidth/240 B (or /120 B), with the bandwidth of an in-place update
           a[i] = s a[i] + t over 1 GiB measured just before, on as many threads.
+          --isa runs the fluid part with each named build of the CPU sweep (OPENMMLB_CPU_ISA; default:
+          the widest this host runs), so an AVX-512 host also measures its AVX2 build.
 coupling: the fluid-only step of the e1 Couette cell (60 x 84 x 84) against the same cell with one
           5-sphere fibre of D = 8 (rigid, and flexible with E = 37.5), and a 96^3 Couette cell with
           20 flexible 5-sphere fibres of D = 4; the overhead is the ratio of step times minus 1, the
@@ -38,6 +40,22 @@ import openmm as mm
 import openmmlb
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def cpu_model():
+    with open("/proc/cpuinfo") as info:
+        for line in info:
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return "unknown CPU"
+
+
+def instruction_sets():
+    """The vector instruction sets the host has, as lscpu's flags name them."""
+    with open("/proc/cpuinfo") as info:
+        flags = next((line.split(":", 1)[1].split() for line in info if line.startswith("flags")), [])
+    have = [name for name, flag in (("AVX-512", "avx512f"), ("AVX2", "avx2"), ("FMA", "fma")) if flag in flags]
+    return " ".join(have) or "SSE2 only"
 
 
 def bandwidth_probe():
@@ -130,6 +148,30 @@ def interleaved(scenes, repeats, seconds=1.0):
 
 
 def fluid_part(args, platform, probe, results):
+    for isa in args.isa or [None]:
+        if isa is None:
+            os.environ.pop("OPENMMLB_CPU_ISA", None)
+        else:
+            os.environ["OPENMMLB_CPU_ISA"] = isa
+        fluid_part_of(args, platform, probe, results, isa)
+    os.environ.pop("OPENMMLB_CPU_ISA", None)
+
+
+def lbmpy_peer(args, isa, precision, equilibrium, threads):
+    """lbmpy's kernel for the same box (lbmpy_peer.py, in the interpreter --lbmpy names), MLUPS; None without it."""
+    if not args.lbmpy:
+        return None
+    vector = isa or ("avx512" if "AVX-512" in instruction_sets() else "avx2")
+    if vector not in ("avx512", "avx2"):
+        return None
+    out = subprocess.run([args.lbmpy, os.path.join(HERE, "lbmpy_peer.py"), "--size", str(args.size), "--isa", vector,
+                          "--precision", precision, "--equilibrium", equilibrium, "--threads", str(threads),
+                          "--repeats", str(args.repeats)], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])["mlups"]
+
+
+def fluid_part_of(args, platform, probe, results, isa):
+    print(f"sweep build: {isa or 'the widest this host runs'}")
     print(f"{'threads':>7} {'precision':>9} {'equilibrium':>11} {'grid':>9} {'MLUPS':>8} {'min..max':>15} "
           f"{'bandwidth':>10} {'roofline':>9} {'of roofline':>11}")
     for threads in args.threads:
@@ -141,11 +183,15 @@ def fluid_part(args, platform, probe, results):
                 median, rates, variant = run_scene(lambda: periodic_box(args.size, equilibrium, precision), platform, threads,
                                                    args.repeats)
                 roofline = bw * 1e3 / bytes_per_node
+                peer = lbmpy_peer(args, isa, name, label, threads)
                 print(f"{threads:>7} {name:>9} {label:>11} {args.size:>4}^3 {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
-                      f"{bw:>6.1f} GB/s {roofline:>9.1f} {median / roofline:>11.1%}", flush=True)
-                results.append(dict(part="fluid", threads=threads, precision=name, equilibrium=label, grid=args.size,
+                      f"{bw:>6.1f} GB/s {roofline:>9.1f} {median / roofline:>11.1%}"
+                      + (f"   lbmpy {peer:.1f} MLUPS, ours {median / peer:.2f}x" if peer else ""), flush=True)
+                results.append(dict(part="fluid", isa=isa, threads=threads, precision=name, equilibrium=label, grid=args.size,
                                     mlups=median, mlups_repeats=rates, bandwidth_GBs=bw, roofline_mlups=roofline,
-                                    fraction=median / roofline, variant=variant))
+                                    fraction=median / roofline, variant=variant, lbmpy_mlups=peer))
+                if label == "linear" and threads == args.threads[0]:
+                    print(f"        variant: {variant}", flush=True)
 
 
 def coupling_part(args, platform, results):
@@ -182,11 +228,14 @@ def main():
     parser.add_argument("--size", type=int, default=128)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--parts", nargs="+", choices=["fluid", "coupling"], default=["fluid", "coupling"])
+    parser.add_argument("--isa", nargs="+", choices=["avx512", "avx2", "x86-64"], help="builds of the CPU sweep to run")
+    parser.add_argument("--lbmpy", help="a Python with lbmpy 2.0: time its kernel on the same box next to each fluid measurement")
     parser.add_argument("--json", help="write the results here")
     args = parser.parse_args()
     platform = mm.Platform.getPlatformByName(args.platform)
     probe = bandwidth_probe()
-    print(f"machine: {_platform.machine()}, {os.cpu_count()} cores; platform {args.platform}; openmm-lb {openmmlb.__version__}")
+    print(f"machine: {cpu_model()} ({_platform.machine()}, {os.cpu_count()} cores, {instruction_sets()}); "
+          f"platform {args.platform}; openmm-lb {openmmlb.__version__}")
     results = []
     if "fluid" in args.parts:
         fluid_part(args, platform, probe, results)

@@ -73,7 +73,8 @@ void LBFluidT<Real>::sweep() {
                 const double mm = m[0]*m[0] + m[1]*m[1] + m[2]*m[2];
                 if (!(rho > 0.0) || !(mm < lattice::cs2*rho*rho))
                     stopUnstable(x, rho, sqrt(mm)/fabs(rho));
-                const double u[3] = {J[0]/rho + halfA[0], J[1]/rho + halfA[1], J[2]/rho + halfA[2]};
+                const double rhoInverse = 1.0/rho; // one division per node (the CPU sweep does the same)
+                const double u[3] = {J[0]*rhoInverse + halfA[0], J[1]*rhoInverse + halfA[1], J[2]*rhoInverse + halfA[2]};
                 const double F[3] = {rho*a[0], rho*a[1], rho*a[2]};
                 for (int q = 0; q < lattice::Q; q++) {
                     const double geq = lattice::equilibrium(q, drho, rho, m, u, params.quadratic);

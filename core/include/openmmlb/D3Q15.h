@@ -66,8 +66,9 @@ inline void moments(const double g[Q], const double a[3], double& rho, double u[
     double drho, j[3];
     moments(g, drho, j);
     rho = 1.0 + drho;
+    const double rhoInverse = 1.0/rho; // one division, as the sweeps
     for (int d = 0; d < 3; d++)
-        u[d] = j[d]/rho + 0.5*a[d];
+        u[d] = j[d]*rhoInverse + 0.5*a[d];
 }
 
 /**

@@ -13,6 +13,11 @@
 #include <immintrin.h>
 #endif
 
+// The odd sweep's loads shifted by one node along z: from two aligned loads and one two-register
+// permutation where that is one instruction (AVX-512's vpermt2), else as unaligned loads.
+#if !defined(OPENMMLB_SHIFT_BY_PERMUTE)
+#define OPENMMLB_SHIFT_BY_PERMUTE (OPENMMLB_VECTOR_BYTES == 64)
+#endif
 #if !defined(OPENMMLB_VECTOR_BYTES) || !defined(OPENMMLB_SWEEP_TABLE)
 #error "CpuSweep.cpp is compiled with -DOPENMMLB_VECTOR_BYTES=... -DOPENMMLB_SWEEP_TABLE=... (see CMakeLists.txt)"
 #endif
@@ -225,9 +230,10 @@ inline __attribute__((always_inline)) void collideNode(T f[lattice::Q], const Co
     };
     T ux, uy, uz, uu, Fx, Fy, Fz, uF;
     if (Quadratic) {
-        ux = jx/rho;
-        uy = jy/rho;
-        uz = jz/rho;
+        const T rhoInverse = Real(1)/rho;
+        ux = jx*rhoInverse;
+        uy = jy*rhoInverse;
+        uz = jz*rhoInverse;
         if (Force) {
             ux += k.halfA[0];
             uy += k.halfA[1];
@@ -575,7 +581,7 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
             odd.mmRow = scratch.data() + nz;
             odd.k = &k;
             odd.kDouble = &kDouble;
-            odd.aligned = (nz % Vector<Real>::width == 0);
+            odd.aligned = OPENMMLB_SHIFT_BY_PERMUTE && (nz % Vector<Real>::width == 0);
             unstableRow = odd.run();
         }
         const Real* rhoRow = scratch.data();
