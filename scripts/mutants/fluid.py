@@ -4,18 +4,11 @@ part of Guo's forcing, and the wall velocity at edges and corners."""
 F3D = "test_fluid_3d.py::"
 
 MUTANTS = {
-    "single-precision lane repeated (CPU)": {
-        "why": "the float permutation Lanes<float>::previous() of the odd AA sweep repeats lane 29 in its last lane",
-        "edits": [("platforms/cpu/src/CpuLBFluid.cpp",
-                   "return mask{15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30};",
-                   "return mask{15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 29};")],
-        "first": [F3D + "test_shear_wave_along_z_decays_at_the_lattice_rate",
-                  F3D + "test_taylor_green_vortex_decays"]},
-    "double-precision lane repeated (CPU)": {
-        "why": "the double permutation Lanes<double>::previous() of the odd AA sweep repeats lane 13 in its last lane",
-        "edits": [("platforms/cpu/src/CpuLBFluid.cpp",
-                   "return mask{7, 8, 9, 10, 11, 12, 13, 14};",
-                   "return mask{7, 8, 9, 10, 11, 12, 13, 13};")],
+    "vector lane repeated (CPU)": {
+        "why": "the permutations of the odd AA sweep (Lanes::previous/next, both precisions) repeat the lane before the last in their last lane",
+        "edits": [("platforms/cpu/sweep/CpuSweep.cpp",
+                   "return Index{(first + (int) l)...};",
+                   "return Index{(first + (int) l - (l + 1 == sizeof...(l) ? 1 : 0))...};")],
         "first": [F3D + "test_shear_wave_along_z_decays_at_the_lattice_rate",
                   F3D + "test_taylor_green_vortex_decays"]},
     "Guo velocity-dependent terms dropped (both platforms)": {
@@ -23,13 +16,13 @@ MUTANTS = {
         "edits": [("core/include/openmmlb/D3Q15.h",
                    "return prefactor*(3.0*(cF - uF) + 9.0*cdot(q, u)*cF);",
                    "return prefactor*(3.0*cF) + 0.0*uF;"),
-                  ("platforms/cpu/src/CpuLBFluid.cpp",
+                  ("platforms/cpu/sweep/CpuSweep.cpp",
                    "s0 = -(k.p0*(Real(3)*uF));",
                    "s0 = Real(0)*uF;"),
-                  ("platforms/cpu/src/CpuLBFluid.cpp",
+                  ("platforms/cpu/sweep/CpuSweep.cpp",
                    "fPlus = fPlus + prefactor[p]*(Real(3)*(cF - uF) + nine);",
                    "fPlus = fPlus + prefactor[p]*(Real(3)*cF) + Real(0)*nine;"),
-                  ("platforms/cpu/src/CpuLBFluid.cpp",
+                  ("platforms/cpu/sweep/CpuSweep.cpp",
                    "fMinus = fMinus + prefactor[p]*(nine - Real(3)*(cF + uF));",
                    "fMinus = fMinus - prefactor[p]*(Real(3)*cF);")],
         "first": [F3D + "test_guo_forcing_advects_a_shear_wave_with_the_accelerating_stream"]},

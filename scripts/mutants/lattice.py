@@ -2,15 +2,15 @@
 
 GUO_REFERENCE = ("core/src/LBFluidT.cpp", "forcing = 1.0 - 0.5/params.tau;",
                  "forcing = 1.1*(1.0 - 0.5/params.tau);")
-GUO_CPU = ("platforms/cpu/src/CpuLBFluid.cpp", "const double forcing = 1.0 - 0.5/this->params.tau;",
-           "const double forcing = 1.1*(1.0 - 0.5/this->params.tau);")
+GUO_CPU = ("platforms/cpu/sweep/CpuSweep.cpp", "const double forcing = 1.0 - 0.5/call.tau;",
+           "const double forcing = 1.1*(1.0 - 0.5/call.tau);")
 QUADRATIC_REFERENCE = ("core/include/openmmlb/D3Q15.h",
                        "return w[q]*(drho + rho*(3.0*cu + 4.5*cu*cu - 1.5*uu));",
                        "return w[q]*(drho + rho*(3.0*cu + 1.02*(4.5*cu*cu - 1.5*uu)));")
-QUADRATIC_CPU = [("platforms/cpu/src/CpuLBFluid.cpp",  # the moving populations, then the rest population
+QUADRATIC_CPU = [("platforms/cpu/sweep/CpuSweep.cpp",  # the moving populations, then the rest population
                   "square = (Real(4.5)*cu)*cu, uu15 = Real(1.5)*uu;",
                   "square = Real(1.02)*((Real(4.5)*cu)*cu), uu15 = Real(1.02)*(Real(1.5)*uu);"),
-                 ("platforms/cpu/src/CpuLBFluid.cpp",
+                 ("platforms/cpu/sweep/CpuSweep.cpp",
                   "eq0 = w0*(drho - rho*(Real(1.5)*uu));",
                   "eq0 = w0*(drho - rho*(Real(1.02)*(Real(1.5)*uu)));")]
 
@@ -25,8 +25,8 @@ MUTANTS = {
         "first": ["test_fluid_3d.py::test_duct_with_all_walls_sliding_moves_as_one"]},
     "sphere moving-wall term x0.9": {
         "why": "eq. 13 at spheres: the moving-wall term scaled by 0.9",
-        "edits": [("core/include/openmmlb/D3Q15.h", "return gPost - 6.0*w[q]*cU;",
-                   "return gPost - 0.9*6.0*w[q]*cU;")],
+        "edits": [("core/include/openmmlb/D3Q15.h", "return gPost - movingWallShift(q, cU);",
+                   "return gPost - 0.9*movingWallShift(q, cU);")],
         "first": ["test_coupling_scales.py::test_free_sphere_in_shear_is_the_same_in_physical_units"]},
     "Guo prefactor x1.1 (Reference)": {
         "why": "Guo's prefactor 1 - 1/(2 tau) scaled by 1.1 on the Reference platform",
