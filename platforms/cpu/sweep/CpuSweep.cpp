@@ -545,6 +545,18 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
     scratch.resize(2*nz);
     Row<Real, Quadratic, Force, 0, Wider> even;
     Row<Real, Quadratic, Force, 1, Wider> odd;
+    // what every row shares; each row sets its streams and solid map below
+    auto share = [&](auto& r) {
+        r.nz = nz;
+        r.rhoRow = scratch.data();
+        r.mmRow = scratch.data() + nz;
+        r.k = &k;
+        r.kDouble = &kDouble;
+    };
+    share(even);
+    share(odd);
+    even.aligned = false;
+    odd.aligned = OPENMMLB_SHIFT_BY_PERMUTE && (nz % Vector<Real>::width == 0);
     for (long long row = begin; row < end; row++) {
         const int i = (int) (row/ny), j = (int) (row%ny);
         const long long base = row*nz;
@@ -555,13 +567,7 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
                 even.in[q] = g + q*N + base;
                 even.out[q] = g + lattice::opposite(q)*N + base;
             }
-            even.nz = nz;
             even.owner = solid;
-            even.rhoRow = scratch.data();
-            even.mmRow = scratch.data() + nz;
-            even.k = &k;
-            even.kDouble = &kDouble;
-            even.aligned = false;
             unstableRow = even.run();
         }
         else {
@@ -575,13 +581,7 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
                 odd.in[q] = g + lattice::opposite(q)*N + rowAt[1-cx][1-cy];
                 odd.out[q] = g + q*N + rowAt[1+cx][1+cy];
             }
-            odd.nz = nz;
             odd.owner = solid;
-            odd.rhoRow = scratch.data();
-            odd.mmRow = scratch.data() + nz;
-            odd.k = &k;
-            odd.kDouble = &kDouble;
-            odd.aligned = OPENMMLB_SHIFT_BY_PERMUTE && (nz % Vector<Real>::width == 0);
             unstableRow = odd.run();
         }
         const Real* rhoRow = scratch.data();
