@@ -74,6 +74,77 @@ void testLatticeMoments() {
     }
 }
 
+/** One node's collision for the scene's flags: D3Q15::collide, the function both platforms call. */
+template <bool Quadratic, bool Force>
+static void checkCollisionMoments(double tau, const double a[3]) {
+    // populations of a node near rest, with a flow and a perturbed stress
+    double g[lattice::Q], drho = 0, j[3] = {0, 0, 0};
+    for (int q = 0; q < lattice::Q; q++) {
+        g[q] = 0.01*sin(1.7*q + 0.3) + 0.004*lattice::c[q][0] - 0.002*lattice::c[q][2];
+        drho += g[q];
+        for (int d = 0; d < 3; d++)
+            j[d] += g[q]*lattice::c[q][d];
+    }
+    const lattice::Collision<double> k(tau, a);
+    double after[lattice::Q], rho, mm;
+    for (int q = 0; q < lattice::Q; q++)
+        after[q] = g[q];
+    lattice::collide<double, double, Quadratic, Force>(after, k, rho, mm);
+    ASSERT_ABS_TOL(1.0 + drho, rho, 1e-15);
+    // mass is kept, and Guo's scheme adds exactly the force density F = rho a to the momentum:
+    // j* = j - (j - (j + F/2))/tau + (1 - 1/(2 tau)) F = j + F
+    double drhoAfter = 0, jAfter[3] = {0, 0, 0}, stress[3][3] = {};
+    for (int q = 0; q < lattice::Q; q++) {
+        drhoAfter += after[q];
+        for (int d = 0; d < 3; d++) {
+            jAfter[d] += after[q]*lattice::c[q][d];
+            for (int e = 0; e < 3; e++)
+                stress[d][e] += after[q]*lattice::c[q][d]*lattice::c[q][e];
+        }
+    }
+    ASSERT_ABS_TOL(drho, drhoAfter, 1e-15);
+    for (int d = 0; d < 3; d++)
+        ASSERT_ABS_TOL(j[d] + (Force ? rho*a[d] : 0.0), jAfter[d], 1e-15);
+    if (tau == 1.0 && !Force) {
+        // omega = 1 leaves the equilibrium, whose second moment is drho c_s^2 delta + rho u u (eq. 8),
+        // without the u u term for the linear one
+        for (int d = 0; d < 3; d++)
+            for (int e = 0; e < 3; e++)
+                ASSERT_ABS_TOL((d == e ? drho*lattice::cs2 : 0.0) + (Quadratic ? j[d]*j[e]/rho : 0.0), stress[d][e], 1e-15);
+    }
+    // a vector of nodes gives each lane what the node alone gives, to the bit, in both summations
+    typedef double Vector4 __attribute__((vector_size(32)));
+    Vector4 lanes[lattice::Q], rhoLanes, mmLanes;
+    for (int q = 0; q < lattice::Q; q++)
+        for (int l = 0; l < 4; l++)
+            lanes[q][l] = (l == 0 ? g[q] : g[(q + 3*l) % lattice::Q]);
+    lattice::collide<double, Vector4, Quadratic, Force>(lanes, k, rhoLanes, mmLanes);
+    for (int q = 0; q < lattice::Q; q++)
+        ASSERT_EQUAL(after[q], lanes[q][0]);
+    ASSERT_EQUAL(rho, rhoLanes[0]);
+    ASSERT_EQUAL(mm, mmLanes[0]);
+    double pairwise[lattice::Q], rhoPairwise, mmPairwise;
+    for (int q = 0; q < lattice::Q; q++)
+        pairwise[q] = g[q];
+    lattice::collide<double, double, Quadratic, Force, true>(pairwise, k, rhoPairwise, mmPairwise);
+    for (int q = 0; q < lattice::Q; q++)
+        ASSERT_ABS_TOL(after[q], pairwise[q], 1e-16);
+}
+
+void testCollisionMoments() {
+    // c_opp(q) . v = -(c_q . v) to the bit, which the collision uses to compute one c.u per pair
+    const double v[3] = {0.1234567, -0.7654321, 0.3141593};
+    for (int q = 1; q < lattice::Q; q++)
+        ASSERT_EQUAL(-lattice::cdot(q, v), lattice::cdot(lattice::opposite(q), v));
+    const double none[3] = {0, 0, 0}, a[3] = {1e-4, -3e-5, 2e-5};
+    for (double tau : {0.6, 1.0, 1.7}) {
+        checkCollisionMoments<false, false>(tau, none);
+        checkCollisionMoments<true, false>(tau, none);
+        checkCollisionMoments<false, true>(tau, a);
+        checkCollisionMoments<true, true>(tau, a);
+    }
+}
+
 /** Walls on x moving at -U and +U along y: from rest, the fluid converges to exactly u_y = lambda (x - H/2). */
 void testCouetteIsExact(Platform& platform, double tau, LBFluidForce::EquilibriumType equilibrium) {
     const int H = 24;
@@ -473,6 +544,7 @@ void testSinglePrecisionMass(Platform& platform) {
 
 void runTests(Platform& platform) {
     testLatticeMoments();
+    testCollisionMoments();
     for (double tau : {0.52, 0.6, 0.8, 1.0, 1.5})
         testCouetteIsExact(platform, tau, LBFluidForce::Linear);
     for (double tau : {0.6, 1.0})

@@ -53,36 +53,22 @@ template <class Real>
 void LBFluidT<Real>::sweep() {
     // The readable sweep: one node at a time, every population where PopulationLayout says it is.
     const PopulationLayout layout = this->layout(parity());
-    const double omega = 1.0/params.tau, forcing = 1.0 - 0.5/params.tau;
-    const double* a = params.acceleration;
-    const double halfA[3] = {0.5*a[0], 0.5*a[1], 0.5*a[2]};
-    const bool force = params.hasForce();
+    const lattice::Collision<double> k(params.tau, params.acceleration);
+    const bool quadratic = params.quadratic, force = params.hasForce();
     for (int i = 0; i < grid.n[0]; i++)
         for (int j = 0; j < grid.n[1]; j++)
-            for (int k = 0; k < grid.n[2]; k++) {
-                const long long x = grid.index(i, j, k);
+            for (int z = 0; z < grid.n[2]; z++) {
+                const long long x = grid.index(i, j, z);
                 if (getOwner(x) >= 0)
                     continue; // no fluid inside spheres
-                double f[lattice::Q], drho, J[3];
+                double f[lattice::Q], rho, mm;
                 for (int q = 0; q < lattice::Q; q++)
-                    f[q] = g[layout.pre(q, x, i, j, k)];
-                lattice::moments(f, drho, J);
-                const double rho = 1.0 + drho;
-                // Guo's half-force velocity: m = rho u = j + rho a/2, u = j/rho + a/2
-                const double m[3] = {J[0] + rho*halfA[0], J[1] + rho*halfA[1], J[2] + rho*halfA[2]};
-                const double mm = m[0]*m[0] + m[1]*m[1] + m[2]*m[2];
-                if (!(rho > 0.0) || !(mm < lattice::cs2*rho*rho))
+                    f[q] = g[layout.pre(q, x, i, j, z)];
+                lattice::collide(f, k, quadratic, force, rho, mm); // eqs. 7-8 with Guo's forcing
+                if (!lattice::stable<double>(rho, mm))
                     stopUnstable(x, rho, sqrt(mm)/fabs(rho));
-                const double rhoInverse = 1.0/rho; // one division per node (the CPU sweep does the same)
-                const double u[3] = {J[0]*rhoInverse + halfA[0], J[1]*rhoInverse + halfA[1], J[2]*rhoInverse + halfA[2]};
-                const double F[3] = {rho*a[0], rho*a[1], rho*a[2]};
-                for (int q = 0; q < lattice::Q; q++) {
-                    const double geq = lattice::equilibrium(q, drho, rho, m, u, params.quadratic);
-                    const double source = (force ? lattice::guoForcing(q, u, F, forcing, params.quadratic) : 0.0);
-                    f[q] = lattice::bgkCollision(f[q], geq, omega, source);
-                }
                 for (int q = 0; q < lattice::Q; q++)
-                    g[layout.post(q, x, i, j, k)] = (Real) f[q];
+                    g[layout.post(q, x, i, j, z)] = (Real) f[q];
             }
 }
 

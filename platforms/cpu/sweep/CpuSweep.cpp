@@ -167,140 +167,17 @@ struct Wide<Vector<float>::type> {
     static Vector<float>::type back(const type& x) { return __builtin_convertvector(x, Vector<float>::type); }
 };
 
-/** The per-sweep constants of the collision, in the arithmetic type (computed as LBFluidT::sweep does). */
-template <class Real>
-struct Collision {
-    Real omega;               // 1/tau
-    Real p0, p1, p7;          // Guo's prefactor (1 - 1/(2 tau)) w_q for the rest, axis and diagonal populations
-    Real halfA[3], a[3];      // a/2 and a
-};
+using lattice::Collision;
 
 /**
- * BGK with Guo forcing at one node (T = Real) or at a vector of nodes (T = Vector<Real>::type), in
- * place on its 15 zero-centred populations: the operations of LBFluidT::sweep (D3Q15.h, eqs. 7-8)
- * in the same order, so that in double precision both platforms agree to the last bit. Opposite
- * populations share c.u up to its sign, which is exact. Returns rho and |rho u|^2 for the check.
+ * The collision of one node (T = Real) or of a vector of nodes (T = Vector<Real>::type): D3Q15::collide,
+ * the function the Reference platform calls, so that in double precision both platforms agree to the
+ * last bit. In single precision the moments are summed pairwise, which keeps their rounding small.
  */
 template <class Real, class T, bool Quadratic, bool Force>
 inline __attribute__((always_inline)) void collideNode(T f[lattice::Q], const Collision<Real>& k, T& rho, T& mm) {
-    // moments: drho = sum g, j = sum g c. In double precision summed in the order of q, as the
-    // Reference platform does; in single precision pairwise, which keeps its rounding errors small.
-    T drho, jx, jy, jz;
-    if (sizeof(Real) == sizeof(double)) {
-        drho = f[0];
-        for (int q = 1; q < lattice::Q; q++)
-            drho += f[q];
-        jx = f[1] - f[2];
-        jx += f[7]; jx -= f[8]; jx += f[9]; jx -= f[10]; jx += f[11]; jx -= f[12]; jx -= f[13]; jx += f[14];
-        jy = f[3] - f[4];
-        jy += f[7]; jy -= f[8]; jy += f[9]; jy -= f[10]; jy -= f[11]; jy += f[12]; jy += f[13]; jy -= f[14];
-        jz = f[5] - f[6];
-        jz += f[7]; jz -= f[8]; jz -= f[9]; jz += f[10]; jz += f[11]; jz -= f[12]; jz += f[13]; jz -= f[14];
-    }
-    else {
-        const T d7 = f[7] - f[8], d9 = f[9] - f[10], d11 = f[11] - f[12], d13 = f[13] - f[14];
-        drho = f[0] + ((f[1] + f[2]) + (f[3] + f[4]) + (f[5] + f[6])) + (((f[7] + f[8]) + (f[9] + f[10])) + ((f[11] + f[12]) + (f[13] + f[14])));
-        jx = (f[1] - f[2]) + ((d7 + d9) + (d11 - d13));
-        jy = (f[3] - f[4]) + ((d7 + d9) + (d13 - d11));
-        jz = (f[5] - f[6]) + ((d7 - d9) + (d11 + d13));
-    }
-    rho = Real(1) + drho;
-    // m = rho u = j + rho a/2, u = j/rho + a/2 (Guo's half-force velocity)
-    T mx = jx, my = jy, mz = jz;
-    if (Force) {
-        mx = jx + rho*k.halfA[0];
-        my = jy + rho*k.halfA[1];
-        mz = jz + rho*k.halfA[2];
-    }
-    mm = mx*mx + my*my + mz*mz;
-    const Real w0 = Real(2.0/9.0), w1 = Real(1.0/9.0), w7 = Real(1.0/72.0);
-    const Real weight[7] = {w1, w1, w1, w7, w7, w7, w7};
-    const Real prefactor[7] = {k.p1, k.p1, k.p1, k.p7, k.p7, k.p7, k.p7};
-    // c.v for the first member of each pair (+x, +y, +z, (+++), (++-), (+-+), (-++)), as D3Q15::cdot sums it
-    auto cdot = [](const T& x, const T& y, const T& z, int p) -> T {
-        switch (p) {
-        case 0: return x;
-        case 1: return y;
-        case 2: return z;
-        case 3: return (x + y) + z;
-        case 4: return (x + y) - z;
-        case 5: return (x - y) + z;
-        default: return (y - x) + z;
-        }
-    };
-    T ux, uy, uz, uu, Fx, Fy, Fz, uF;
-    if (Quadratic) {
-        const T rhoInverse = Real(1)/rho;
-        ux = jx*rhoInverse;
-        uy = jy*rhoInverse;
-        uz = jz*rhoInverse;
-        if (Force) {
-            ux += k.halfA[0];
-            uy += k.halfA[1];
-            uz += k.halfA[2];
-        }
-        uu = ux*ux + uy*uy + uz*uz;
-    }
-    if (Force) {
-        Fx = rho*k.a[0];
-        Fy = rho*k.a[1];
-        Fz = rho*k.a[2];
-        if (Quadratic)
-            uF = ux*Fx + uy*Fy + uz*Fz;
-    }
-    // rest population
-    T eq0, s0;
-    if (Quadratic)
-        eq0 = w0*(drho - rho*(Real(1.5)*uu));
-    else
-        eq0 = w0*drho;
-    f[0] = f[0] - k.omega*(f[0] - eq0);
-    if (Force && Quadratic) {
-        s0 = -(k.p0*(Real(3)*uF));
-        f[0] = f[0] + s0;
-    }
-#pragma GCC unroll 7
-    for (int p = 0; p < 7; p++) {
-        const int plus = 2*p+1, minus = 2*p+2;
-        const Real w = weight[p];
-        T eqPlus, eqMinus, cu;
-        if (Quadratic) {
-            cu = cdot(ux, uy, uz, p);
-            const T three = Real(3)*cu, square = (Real(4.5)*cu)*cu, uu15 = Real(1.5)*uu;
-            eqPlus = w*(drho + rho*((three + square) - uu15));
-            eqMinus = w*(drho + rho*((square - three) - uu15));
-        }
-        else {
-            const T cm = cdot(mx, my, mz, p);
-            eqPlus = w*(drho + Real(3)*cm);
-            eqMinus = w*(drho - Real(3)*cm);
-        }
-        T fPlus = f[plus] - k.omega*(f[plus] - eqPlus);
-        T fMinus = f[minus] - k.omega*(f[minus] - eqMinus);
-        if (Force) {
-            const T cF = cdot(Fx, Fy, Fz, p);
-            if (Quadratic) {
-                const T nine = (Real(9)*cu)*cF;
-                fPlus = fPlus + prefactor[p]*(Real(3)*(cF - uF) + nine);
-                fMinus = fMinus + prefactor[p]*(nine - Real(3)*(cF + uF));
-            }
-            else {
-                const T s = prefactor[p]*(Real(3)*cF);
-                fPlus = fPlus + s;
-                fMinus = fMinus - s;
-            }
-        }
-        f[plus] = fPlus;
-        f[minus] = fMinus;
-    }
+    lattice::collide<Real, T, Quadratic, Force, sizeof(Real) != sizeof(double)>(f, k, rho, mm);
 }
-
-/** Whether a node's moments are outside the lattice's range (negative density, Mach 1; NaN too). */
-template <class Real>
-inline bool unstable(Real rho, Real mm) {
-    return !(rho > Real(0)) || !(mm < Real(lattice::cs2)*rho*rho);
-}
-
 
 /**
  * One row of the grid (fixed i, j; z = 0 .. nz-1) for one parity: the row's 15 input and output
@@ -388,8 +265,8 @@ struct Row {
         }
         V rho, mm;
         collide(f, rho, mm);
-        // !(rho > 0) or !(mm < cs2 rho^2), NaN included (inactive lanes hold the fluid at rest)
-        bad |= ~((rho > Real(0)) & (mm < (Real(lattice::cs2)*rho)*rho));
+        // NaN included (inactive lanes hold the fluid at rest)
+        bad |= (Mask) ~lattice::stable<Real>(rho, mm);
         if (Full && Edge == 0) {
             store(rhoRow + z0, rho);
             store(mmRow + z0, mm);
@@ -480,7 +357,7 @@ struct Row {
         collide(f, rho, mm);
         rhoRow[z] = rho;
         mmRow[z] = mm;
-        if (unstable(rho, mm))
+        if (!lattice::stable<Real>(rho, mm))
             bad[0] = -1;
         for (int q = 0; q < lattice::Q; q++)
             out[q][((z + shift(q)) % nz + nz) % nz] = f[q];
@@ -521,26 +398,9 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
     Real* const g = call.g;
     const int* rows = call.solidRows;
     const int* owner = call.owner;
-    // The constants as LBFluidT::sweep computes them, in double, then in the arithmetic type.
-    Collision<Real> k;
-    Collision<double> kDouble;
-    const double forcing = 1.0 - 0.5/call.tau;
-    kDouble.omega = 1.0/call.tau;
-    kDouble.p0 = forcing*lattice::w[0];
-    kDouble.p1 = forcing*lattice::w[1];
-    kDouble.p7 = forcing*lattice::w[7];
-    for (int d = 0; d < 3; d++) {
-        kDouble.a[d] = call.acceleration[d];
-        kDouble.halfA[d] = 0.5*call.acceleration[d];
-    }
-    k.omega = Real(kDouble.omega);
-    k.p0 = Real(kDouble.p0);
-    k.p1 = Real(kDouble.p1);
-    k.p7 = Real(kDouble.p7);
-    for (int d = 0; d < 3; d++) {
-        k.a[d] = Real(kDouble.a[d]);
-        k.halfA[d] = Real(kDouble.halfA[d]);
-    }
+    // the constants in the arithmetic type, and in double for Wider
+    const Collision<Real> k(call.tau, call.acceleration);
+    const Collision<double> kDouble(call.tau, call.acceleration);
     const int parity = call.parity;
     scratch.resize(2*nz);
     Row<Real, Quadratic, Force, 0, Wider> even;
@@ -588,7 +448,7 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
         const Real* mmRow = scratch.data() + nz;
         if (unstableRow && trouble.node < 0)
             for (int z = 0; z < nz; z++)
-                if (unstable(rhoRow[z], mmRow[z])) {
+                if (!lattice::stable<Real>(rhoRow[z], mmRow[z])) {
                     trouble.node = base + z;
                     trouble.rho = rhoRow[z];
                     trouble.speed = sqrt(mmRow[z])/fabs(rhoRow[z]);
