@@ -1,4 +1,4 @@
-/* The fluid: parameters, threads, walls and its checkpoint (the solid map is in SolidMap.cpp, the populations in LBFluidT.cpp). */
+/* The fluid: parameters, threads and its checkpoint (spheres in LBFluidSpheres.cpp, links in BoundaryLinks.cpp, populations in LBFluidT.cpp). */
 
 #include "openmmlb/LBFluid.h"
 #include "openmm/OpenMMException.h"
@@ -18,8 +18,9 @@ using namespace std;
 namespace lattice = OpenMMLB::D3Q15;
 
 LBFluid::LBFluid(const LBGrid& grid, const Parameters& parameters, WorkerPool* threads, int valueSize) :
-        grid(grid), stride(PopulationLayout::strideFor(grid, valueSize)), params(parameters), stepCount(0), threads(threads) {
-    buildWallLinks();
+        grid(grid), stride(PopulationLayout::strideFor(grid, valueSize)), params(parameters), stepCount(0), threads(threads),
+        solid(grid) {
+    links.buildWalls(grid, params.wallVelocity, stride);
 }
 
 LBFluid::~LBFluid() {
@@ -42,7 +43,7 @@ void LBFluid::forRanges(long long count, const function<void(long long, long lon
 
 void LBFluid::setParameters(const Parameters& parameters) {
     params = parameters;
-    buildWallLinks(); // the wall velocities may have changed
+    links.buildWalls(grid, params.wallVelocity, stride); // the wall velocities may have changed
 }
 
 string LBFluid::describe() const {
@@ -58,35 +59,12 @@ string LBFluid::describe() const {
     if (wallAxes.empty())
         s << ", fully periodic (no wall pass)";
     else
-        s << ", walls on " << wallAxes << " (" << wallLinks.size() << " wall links)";
+        s << ", walls on " << wallAxes << " (" << links.wall.size() << " wall links)";
     if (spheres.empty())
         s << ", no solids";
     else
-        s << ", " << spheres.size() << " spheres (" << numSphereLinks << " links, " << solidNodes.size() << " solid nodes)";
+        s << ", " << spheres.size() << " spheres (" << links.numSphereLinks << " links, " << solid.nodes().size() << " solid nodes)";
     return s.str();
-}
-
-double LBFluid::separation(int axis, double x, double R) const {
-    double d = x - R;
-    if (!grid.walls[axis])
-        d -= grid.n[axis]*floor(d/grid.n[axis] + 0.5);
-    return d;
-}
-
-void LBFluid::solidVelocity(long long node, double u[3]) const {
-    int x[3];
-    grid.coordinates(node, x);
-    const Sphere& s = spheres[owner[node]];
-    double r[3];
-    for (int d = 0; d < 3; d++)
-        r[d] = separation(d, x[d], s.centre[d]);
-    rigidVelocity(s, r, u);
-}
-
-double LBFluid::nodeDensity(long long node) const {
-    double rho, u[3];
-    nodeMoments(node, rho, u);
-    return rho;
 }
 
 void LBFluid::stopUnstable(long long node, double rho, double speed) const {
@@ -98,57 +76,6 @@ void LBFluid::stopUnstable(long long node, double rho, double speed) const {
         << "; the lattice needs a positive density and Mach well below 1). The relaxation time is tau = " << params.tau
         << ". Lower the wall speeds, the body acceleration or the step size, or raise the viscosity.";
     throw OpenMM::OpenMMException(msg.str());
-}
-
-// ---- walls -------------------------------------------------------------------------------
-
-void LBFluid::buildWallLinks() {
-    // Every link that leaves the box through a wall bounces back from it (eq. 13). A link through an
-    // edge or a corner crosses several walls; each component t of the velocity it sees is the mean,
-    // over the walls it crosses that are not normal to t, of their t-components. That keeps the mass
-    // at every node: the links of a node through one wall W are symmetric under the reflection
-    // c_t -> -c_t along each axis t of W, so sum_q w_q c_q,t U_W,t vanishes over them, provided each
-    // pair of mirror links sees U_W,t with the same weight; the reflection changes only whether a
-    // link crosses a wall normal to t, which this rule ignores. Two walls sliding along their common
-    // edge at U give its links U; walls on one axis only (Couette) have no edges: plain eq. 13.
-    wallLinks.clear();
-    if (!grid.walls[0] && !grid.walls[1] && !grid.walls[2])
-        return;
-    const PopulationLayout even = layout(0);
-    for (int i = 0; i < grid.n[0]; i++)
-        for (int j = 0; j < grid.n[1]; j++)
-            for (int k = 0; k < grid.n[2]; k++) {
-                const int x[3] = {i, j, k};
-                const long long node = grid.index(i, j, k);
-                for (int q = 1; q < lattice::Q; q++) {
-                    double U[3] = {0, 0, 0};
-                    int count[3] = {0, 0, 0}, crossed = 0;
-                    for (int d = 0; d < 3; d++) {
-                        const int y = x[d] + lattice::c[q][d];
-                        if (grid.walls[d] && (y < 0 || y >= grid.n[d])) {
-                            const int side = (y < 0 ? 0 : 1);
-                            for (int t = 0; t < 3; t++)
-                                if (t != d) {
-                                    U[t] += params.wallVelocity[d][side][t];
-                                    count[t]++;
-                                }
-                            crossed++;
-                        }
-                    }
-                    if (crossed == 0)
-                        continue;
-                    for (int t = 0; t < 3; t++)
-                        if (count[t] > 1)
-                            U[t] /= count[t];
-                    WallLink link;
-                    link.node = node;
-                    link.slot[0] = even.post(q, node, i, j, k);
-                    link.slot[1] = even.bounced(q, node, i, j, k);
-                    link.shift = lattice::movingWallShift(q, lattice::cdot(q, U)); // eq. 13: g_opp = g* - 6 w c.U
-                    wallLinks.push_back(link);
-                }
-            }
-    wallBuffer.resize(wallLinks.size());
 }
 
 // ---- checkpoints -------------------------------------------------------------------------------
@@ -185,7 +112,7 @@ void LBFluid::writeState(ostream& stream) const {
     stream.write((const char*) &single, sizeof(single));
     stream.write((const char*) &stepCount, sizeof(stepCount));
     writePopulations(stream);
-    writeVector(stream, owner);
+    writeVector(stream, solid.ownerVector());
     writeVector(stream, spheres);
     writeVector(stream, pending);
     writeVector(stream, applied);
@@ -205,27 +132,12 @@ void LBFluid::readState(istream& stream) {
     readChecked(stream, &stepCount, sizeof(stepCount), "the step count");
     readPopulations(stream);
     const long long N = grid.numNodes();
-    readVector(stream, owner, N, "the solid map");
-    if (!owner.empty() && (long long) owner.size() != N)
-        throw OpenMM::OpenMMException("LBFluidForce: the checkpoint's solid map does not cover the grid; it is corrupt");
+    vector<int> owners;
+    readVector(stream, owners, N, "the solid map");
     readVector(stream, spheres, N, "the spheres");
     readVector(stream, pending, spheres.size(), "the pending impulses");
     readVector(stream, applied, spheres.size(), "the applied wrenches");
-    for (int o : owner)
-        if (o < -1 || o >= (int) spheres.size())
-            throw OpenMM::OpenMMException("LBFluidForce: the checkpoint's solid map names a sphere it does not hold; it is corrupt");
-    solidNodes.clear();
-    mapScratch.clear();
-    rowSolid.clear();
-    if (!owner.empty()) {
-        mapScratch.assign(owner.size(), -1);
-        rowSolid.assign(grid.n[0]*grid.n[1], 0);
-        for (long long node = 0; node < (long long) owner.size(); node++)
-            if (owner[node] >= 0) {
-                solidNodes.push_back(node);
-                rowSolid[node/grid.n[2]]++;
-            }
-    }
-    buildSphereLinks();
+    solid.assign(owners, spheres.size());
+    links.buildSpheres(grid, solid, spheres, stride);
 }
 

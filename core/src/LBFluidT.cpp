@@ -72,20 +72,6 @@ void LBFluidT<Real>::sweep() {
             }
 }
 
-void LBFluid::linkDrag(const LinkMoments& m, const double centre[3], double drag[6][6]) {
-    // sum k J J^T with J = (c, r x c), r = b - R = r0 - delta, delta = R - anchor, X = [delta]x,
-    // so r x c = a - X c:  tt = M0,  tr = A1 + M0 X,  rt = tr^T,  rr = A2 + A1^T X - X A1 - X M0 X.
-    const Mat3 X = Mat3::cross(OpenMM::Vec3(centre[0], centre[1], centre[2]) - m.anchor);
-    const Mat3 tr = m.A1 + m.M0*X, rr = m.A2 + m.A1.transpose()*X - X*m.A1 - X*(m.M0*X);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            drag[i][j] = m.M0.m[i][j];
-            drag[i][3+j] = drag[3+j][i] = tr.m[i][j];
-            // exactly symmetric, as the sum it replaces
-            drag[3+i][3+j] = (i == j ? rr.m[i][j] : 0.5*(rr.m[i][j] + rr.m[j][i]));
-        }
-}
-
 template <class Real>
 void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
     // Eq. 14 per link, with U_b = U + Omega x r = J (U, Omega), J = (c, r x c):
@@ -93,13 +79,13 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
     // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega).
     const int P = parity();
     couplings.resize(spheres.size());
-    const long long grain = (numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
+    const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
             Coupling& coupling = couplings[s];
             for (int a = 0; a < 6; a++)
                 coupling.wrench[a] = pending[s].w[a]; // covering/uncovering impulses of the last move (eq. 15)
-            for (SphereLink& link : sphereLinks[s]) {
+            for (BoundaryLinks::SphereLink& link : links.sphere[s]) {
                 const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
                 double rxc[3];
                 cross(link.r, c, rxc);
@@ -109,7 +95,7 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
                 for (int a = 0; a < 6; a++)
                     coupling.wrench[a] += exchanged*J[a];
             }
-            linkDrag(linkMoments[s], spheres[s].centre, coupling.drag);
+            BoundaryLinks::drag(links.moments[s], spheres[s].centre, coupling.drag);
         }
     }, grain);
     applied = pending;
@@ -120,23 +106,23 @@ template <class Real>
 void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
     const int P = parity();
     // Walls: a link and its partner through the periodic storage swap places, so read all, then write.
-    forRanges(wallLinks.size(), [&](long long begin, long long end) {
+    forRanges(links.wall.size(), [&](long long begin, long long end) {
         for (long long l = begin; l < end; l++)
-            wallBuffer[l] = g[wallLinks[l].slot[P]] - wallLinks[l].shift;
+            links.wallBuffer[l] = g[links.wall[l].slot[P]] - links.wall[l].shift;
     });
-    forRanges(wallLinks.size(), [&](long long begin, long long end) {
+    forRanges(links.wall.size(), [&](long long begin, long long end) {
         for (long long l = begin; l < end; l++)
-            if (getOwner(wallLinks[l].node) < 0)
-                g[wallLinks[l].slot[1-P]] = (Real) wallBuffer[l];
+            if (getOwner(links.wall[l].node) < 0)
+                g[links.wall[l].slot[1-P]] = (Real) links.wallBuffer[l];
     });
     // Spheres: bounce back from the moving surface (eq. 13); the momentum given to the sphere
     // (eq. 14) and its torque r x dP (eqs. 16-17).
     setSphereVelocities(movingSpheres);
-    const long long grain = (numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
+    const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
             Wrench& w = applied[s];
-            for (const SphereLink& link : sphereLinks[s]) {
+            for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
                 double ub[3];
                 rigidVelocity(spheres[s], link.r, ub);
                 const double cu = lattice::cdot(link.q, ub);

@@ -3,7 +3,7 @@
 
 /* Two small vector helpers of the fluid's sphere passes (core/src only). */
 
-#include "openmmlb/LBFluid.h"
+#include "openmmlb/SolidMap.h"
 
 namespace OpenMMLB {
 
@@ -14,7 +14,7 @@ inline void cross(const double a[3], const double b[3], double out[3]) {
 }
 
 /** Rigid-body velocity of a sphere at lever arm r: U + Omega x r. */
-inline void rigidVelocity(const LBFluid::Sphere& s, const double r[3], double u[3]) {
+inline void rigidVelocity(const LBSphere& s, const double r[3], double u[3]) {
     cross(s.angularVelocity, r, u);
     for (int d = 0; d < 3; d++)
         u[d] += s.velocity[d];

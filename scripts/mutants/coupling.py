@@ -2,7 +2,7 @@
 covering impulse's torque (eq. 15), the link torques (eqs. 16-17)."""
 
 KERNELS = "core/src/FluidKernel.cpp"
-SOLID = "core/src/SolidMap.cpp"
+SOLID = "core/src/LBFluidSpheres.cpp"
 FLUID = "core/src/LBFluidT.cpp"
 DRAG = "const double dragScale[2][2] = {{uf*dt/dx, uf*dt}, {uf*dt, uf*dx*dt}};"
 TESTS = "test_coupling_scales.py::"

@@ -14,20 +14,11 @@ MUTANTS = {
     "Guo velocity-dependent terms dropped (both platforms)": {
         "why": "Guo's source without its u-dependent part 3(-u.F) + 9(c.u)(c.F), on the Reference and CPU platforms at once",
         "edits": [("core/include/openmmlb/D3Q15.h",
-                   "return prefactor*(3.0*(cF - uF) + 9.0*cdot(q, u)*cF);",
-                   "return prefactor*(3.0*cF) + 0.0*uF;"),
-                  ("platforms/cpu/sweep/CpuSweep.cpp",
-                   "s0 = -(k.p0*(Real(3)*uF));",
-                   "s0 = Real(0)*uF;"),
-                  ("platforms/cpu/sweep/CpuSweep.cpp",
-                   "fPlus = fPlus + prefactor[p]*(Real(3)*(cF - uF) + nine);",
-                   "fPlus = fPlus + prefactor[p]*(Real(3)*cF) + Real(0)*nine;"),
-                  ("platforms/cpu/sweep/CpuSweep.cpp",
-                   "fMinus = fMinus + prefactor[p]*(nine - Real(3)*(cF + uF));",
-                   "fMinus = fMinus - prefactor[p]*(Real(3)*cF);")],
+                   "return prefactor*(R(3)*(cF - uF) + (R(9)*cu)*cF);",
+                   "return prefactor*(R(3)*cF) + R(0)*(uF*cu);")],
         "first": [F3D + "test_guo_forcing_advects_a_shear_wave_with_the_accelerating_stream"]},
     "wall edge velocity summed, not averaged": {
         "why": "links through an edge or corner of the walls see the sum of the walls' velocities, not their mean",
-        "edits": [("core/src/LBFluid.cpp", "U[t] /= count[t];", "U[t] /= 1;")],
+        "edits": [("core/src/BoundaryLinks.cpp", "U[t] /= count[t];", "U[t] /= 1;")],
         "first": [F3D + "test_duct_with_all_walls_sliding_moves_as_one"]},
 }

@@ -20,8 +20,9 @@
  * Every population is read and written through PopulationLayout (LBLattice.h).
  */
 
+#include "openmmlb/BoundaryLinks.h"
 #include "openmmlb/LBLattice.h"
-#include "openmmlb/SmallMatrix.h"
+#include "openmmlb/SolidMap.h"
 #include <cmath>
 #include <functional>
 #include <iosfwd>
@@ -45,13 +46,7 @@ public:
             return acceleration[0] != 0 || acceleration[1] != 0 || acceleration[2] != 0;
         }
     };
-    /** A sphere in lattice units: centre in lattice coordinates (node i sits at i). */
-    struct Sphere {
-        double centre[3] = {0, 0, 0};
-        double radius = 0;
-        double velocity[3] = {0, 0, 0};
-        double angularVelocity[3] = {0, 0, 0};
-    };
+    typedef LBSphere Sphere;
     /** Force (0-2) and torque about the centre (3-5) on a sphere during one LB step, lattice units. */
     struct Wrench {
         double w[6] = {0, 0, 0, 0, 0, 0};
@@ -102,13 +97,13 @@ public:
     void setSphereVelocities(const std::vector<Sphere>& moving);
     /** Index of the sphere a node lies in, or -1. */
     int getOwner(long long node) const {
-        return owner.empty() ? -1 : owner[node];
+        return solid.ownerOf(node);
     }
     /** How many nodes each sphere covers. */
     std::vector<int> solidNodeCounts() const {
         std::vector<int> counts(spheres.size(), 0);
-        for (long long node : solidNodes)
-            counts[owner[node]]++;
+        for (long long node : solid.nodes())
+            counts[solid.ownerOf(node)]++;
         return counts;
     }
     /** The wrench the fluid exerted on each sphere in the last step (links plus impulses). */
@@ -156,30 +151,6 @@ protected:
     int parity() const {
         return (int) (stepCount & 1);
     }
-    /** Number of solid nodes in a row (i, j) of the grid (empty without spheres). */
-    const std::vector<int>& solidRows() const {
-        return rowSolid;
-    }
-
-    /** A link from a fluid node into a wall: bounces with the constant shift 6 w c.U_wall. */
-    struct WallLink {
-        long long node;
-        long long slot[2];   // where the post-collision population is after an even sweep, and where it goes
-        double shift;
-    };
-    /**
-     * A link from a fluid node x into a sphere, with its boundary point b = x + c/2 (in the sphere's
-     * periodic image) and lever arm r = b - R; post keeps the post-collision population between
-     * couple() and bounceBack().
-     */
-    struct SphereLink {
-        long long node;
-        long long slot[2];
-        int q;
-        double point[3];
-        double r[3];
-        double post;
-    };
     /** The layout of the populations for a parity (that of the coming sweep, unless stated). */
     PopulationLayout layout(int parity) const {
         return PopulationLayout(grid, parity, stride);
@@ -190,50 +161,17 @@ protected:
     long long stepCount;
     WorkerPool* threads;
     std::vector<Sphere> spheres;
-    std::vector<int> owner;               // per node; empty (all fluid) when there are no spheres
-    std::vector<WallLink> wallLinks;
-    std::vector<double> wallBuffer;       // the bounced values, between the read and the write pass
-    std::vector<std::vector<SphereLink>> sphereLinks; // per sphere
-    /**
-     * Per sphere, the sums over its links that give the drag of eq. 14 for any centre R in O(1):
-     * with weights k = 6 w_q, r0 = b - A about the anchor A (the first link's boundary point) and
-     * a = r0 x c: M0 = sum k c c^T, A1 = sum k c a^T, A2 = sum k a a^T (built with the links).
-     */
-    struct LinkMoments {
-        OpenMM::Vec3 anchor;
-        Mat3 M0, A1, A2;
-    };
-    std::vector<LinkMoments> linkMoments;
-    /** The drag sum k J J^T over a sphere's links (eq. 14's part linear in its twist) at centre R. */
-    static void linkDrag(const LinkMoments& moments, const double centre[3], double drag[6][6]);
-    long long numSphereLinks = 0;
+    SolidMap solid;                       // which nodes the spheres cover
+    BoundaryLinks links;                  // the wall and sphere links
     std::vector<Wrench> pending, applied;
 private:
-    void buildWallLinks();
-    /** The links of one sphere, from the solid map. */
-    void buildSphereLinks(int sphere);
-    /** The links of every sphere. */
-    void buildSphereLinks();
-    /** The lever arms of a sphere's links (it moved without changing its part of the map). */
-    void updateLeverArms(int sphere);
-    /** The solid map of a set of spheres over the nodes they may touch; returns the nodes it set. */
-    void mapSpheres(const std::vector<Sphere>& s, std::vector<long long>& touched);
-    void updateSolidMap(const std::vector<Sphere>& newSpheres, bool impulses);
-    /** Displacement x - R along one axis, by minimum image on periodic axes. */
-    double separation(int axis, double x, double R) const;
+    /** The spheres at new positions: the solid map, eq. 15 at the nodes that change (with impulses
+     *  unless placing) and the links. */
+    void updateSpheres(const std::vector<Sphere>& newSpheres, bool impulses);
+    /** Eq. 15 at one node whose owner changes from before to after (-1: fluid). */
+    void coverOrUncover(long long node, int before, int after, const std::vector<Sphere>& newSpheres, bool impulses,
+                        std::vector<Wrench>& impulse);
     double nodeDensity(long long node) const;
-    /** A centre coordinate brought into [0, n) on a periodic axis (the particles' positions are not wrapped). */
-    double onGrid(double x, int axis) const {
-        return grid.walls[axis] ? x : x - grid.n[axis]*std::floor(x/grid.n[axis]);
-    }
-    /** A coordinate of a box around a sphere (within one box length of the grid) on the grid. */
-    int wrapInto(int x, int axis) const {
-        return x < 0 ? x + grid.n[axis] : (x >= grid.n[axis] ? x - grid.n[axis] : x);
-    }
-    std::vector<int> mapScratch;          // per node: the new owner while the map is rebuilt, else -1
-    std::vector<long long> touchedScratch, candidateScratch;
-    std::vector<long long> solidNodes;    // the solid nodes, ascending
-    std::vector<int> rowSolid;
 };
 
 /**

@@ -85,7 +85,7 @@ template <class Real>
 string CpuLBFluid<Real>::describe() const {
     stringstream s;
     s << LBFluid::describe() << "; vectorised row sweep (" << isa.description << ", " << kernelsOf<Real>(isa).width << " lanes)";
-    if (sizeof(Real) == sizeof(float) && !this->owner.empty())
+    if (sizeof(Real) == sizeof(float) && this->solid.isKept())
         s << ", collisions in double (spheres present)";
     s << " on " << this->numThreads() << (this->numThreads() == 1 ? " thread" : " threads");
     return s.str();
@@ -101,14 +101,14 @@ void CpuLBFluid<Real>::sweep() {
     // collision's momentum error, 9.5e-9 of a node's momentum per step from the rounded weights 3 w_q,
     // adds up when fluid and spheres hold a net momentum (a drift of 1e-4 of it per 1e4 steps). A
     // fluid without spheres keeps the float collision and its speed.
-    const bool wider = (sizeof(Real) == sizeof(float) && !this->owner.empty());
+    const bool wider = (sizeof(Real) == sizeof(float) && this->solid.isKept());
     const typename SweepKernels<Real>::Rows sweepRows = kernelsOf<Real>(isa).variants[wider][quadratic][force];
     SweepCall<Real> call;
     call.g = this->g;
     call.stride = this->stride;
     call.grid = &this->grid;
-    call.owner = this->owner.empty() ? NULL : this->owner.data();
-    call.solidRows = this->owner.empty() ? NULL : this->solidRows().data();
+    call.owner = this->solid.owners();
+    call.solidRows = this->solid.rows();
     call.tau = this->params.tau;
     for (int d = 0; d < 3; d++)
         call.acceleration[d] = this->params.acceleration[d];

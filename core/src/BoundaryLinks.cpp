@@ -1,0 +1,161 @@
+/* The fluid's boundary links: walls (eq. 13) and spheres, with the spheres' drag sums (eq. 14). */
+
+#include "openmmlb/BoundaryLinks.h"
+#include "openmmlb/D3Q15.h"
+#include "RigidMotion.h"
+
+using namespace OpenMMLB;
+using namespace std;
+namespace lattice = OpenMMLB::D3Q15;
+
+void BoundaryLinks::buildWalls(const LBGrid& grid, const double wallVelocity[3][2][3], long long stride) {
+    // Every link that leaves the box through a wall bounces back from it (eq. 13). A link through an
+    // edge or a corner crosses several walls; each component t of the velocity it sees is the mean,
+    // over the walls it crosses that are not normal to t, of their t-components. That keeps the mass
+    // at every node: the links of a node through one wall W are symmetric under the reflection
+    // c_t -> -c_t along each axis t of W, so sum_q w_q c_q,t U_W,t vanishes over them, provided each
+    // pair of mirror links sees U_W,t with the same weight; the reflection changes only whether a
+    // link crosses a wall normal to t, which this rule ignores. Two walls sliding along their common
+    // edge at U give its links U; walls on one axis only (Couette) have no edges: plain eq. 13.
+    wall.clear();
+    wallBuffer.clear();
+    if (!grid.walls[0] && !grid.walls[1] && !grid.walls[2])
+        return;
+    const PopulationLayout even(grid, 0, stride);
+    for (int i = 0; i < grid.n[0]; i++)
+        for (int j = 0; j < grid.n[1]; j++)
+            for (int k = 0; k < grid.n[2]; k++) {
+                const int x[3] = {i, j, k};
+                const long long node = grid.index(i, j, k);
+                for (int q = 1; q < lattice::Q; q++) {
+                    double U[3] = {0, 0, 0};
+                    int count[3] = {0, 0, 0}, crossed = 0;
+                    for (int d = 0; d < 3; d++) {
+                        const int y = x[d] + lattice::c[q][d];
+                        if (grid.walls[d] && (y < 0 || y >= grid.n[d])) {
+                            const int side = (y < 0 ? 0 : 1);
+                            for (int t = 0; t < 3; t++)
+                                if (t != d) {
+                                    U[t] += wallVelocity[d][side][t];
+                                    count[t]++;
+                                }
+                            crossed++;
+                        }
+                    }
+                    if (crossed == 0)
+                        continue;
+                    for (int t = 0; t < 3; t++)
+                        if (count[t] > 1)
+                            U[t] /= count[t];
+                    WallLink link;
+                    link.node = node;
+                    link.slot[0] = even.post(q, node, i, j, k);
+                    link.slot[1] = even.bounced(q, node, i, j, k);
+                    link.shift = lattice::movingWallShift(q, lattice::cdot(q, U)); // eq. 13: g_opp = g* - 6 w c.U
+                    wall.push_back(link);
+                }
+            }
+    wallBuffer.resize(wall.size());
+}
+
+void BoundaryLinks::buildSpheres(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, long long stride) {
+    sphere.assign(spheres.size(), vector<SphereLink>());
+    moments.assign(spheres.size(), LinkMoments());
+    for (int s = 0; s < (int) spheres.size(); s++)
+        buildSphere(grid, map, spheres, s, stride);
+    countSphereLinks();
+}
+
+void BoundaryLinks::countSphereLinks() {
+    numSphereLinks = 0;
+    for (const vector<SphereLink>& links : sphere)
+        numSphereLinks += links.size();
+}
+
+void BoundaryLinks::buildSphere(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, int s, long long stride) {
+    // Every link from a fluid node x into a solid node y = x + c_q (not through a wall) belongs to
+    // the owner of y; the boundary point is half-way along it, lever arm r = x + c_q/2 - R. Found
+    // from the sphere's solid nodes, each looking back along every c_q.
+    vector<SphereLink>& links = sphere[s];
+    links.clear();
+    const PopulationLayout even(grid, 0, stride);
+    const LBSphere& body = spheres[s];
+    int lo[3], hi[3];
+    double centre[3]; // on the grid
+    map.reach(body, centre, lo, hi);
+    for (int iu = lo[0]; iu <= hi[0]; iu++)
+        for (int ju = lo[1]; ju <= hi[1]; ju++)
+            for (int ku = lo[2]; ku <= hi[2]; ku++) {
+                const int y[3] = {map.wrapInto(iu, 0), map.wrapInto(ju, 1), map.wrapInto(ku, 2)};
+                if (map.ownerOf(grid.index(y[0], y[1], y[2])) != s)
+                    continue;
+                for (int q = 1; q < lattice::Q; q++) {
+                    int x[3];
+                    bool beyondWall = false;
+                    for (int d = 0; d < 3; d++) {
+                        x[d] = y[d] - lattice::c[q][d];
+                        beyondWall = beyondWall || (grid.walls[d] && (x[d] < 0 || x[d] >= grid.n[d]));
+                        x[d] = grid.wrap(x[d], d);
+                    }
+                    const long long node = grid.index(x[0], x[1], x[2]);
+                    if (beyondWall || map.ownerOf(node) >= 0)
+                        continue;
+                    SphereLink link;
+                    link.node = node;
+                    link.q = q;
+                    link.slot[0] = even.post(q, node, x[0], x[1], x[2]);
+                    link.slot[1] = even.bounced(q, node, x[0], x[1], x[2]);
+                    for (int d = 0; d < 3; d++) {
+                        // the boundary point in the sphere's periodic image, so that r = point - R
+                        double r = (x[d] + 0.5*lattice::c[q][d]) - centre[d];
+                        if (!grid.walls[d])
+                            r = (2*r > grid.n[d] ? r - grid.n[d] : (2*r < -grid.n[d] ? r + grid.n[d] : r));
+                        link.point[d] = body.centre[d] + r;
+                        link.r[d] = link.point[d] - body.centre[d];
+                    }
+                    links.push_back(link);
+                }
+            }
+    // The drag's link sums about the first link's boundary point (independent of when the links
+    // were built, so a checkpoint restart gives the same bits).
+    LinkMoments& m = moments[s];
+    m = LinkMoments();
+    if (links.empty())
+        return;
+    for (int d = 0; d < 3; d++)
+        m.anchor[d] = links[0].point[d];
+    for (const SphereLink& link : links) {
+        const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
+        double r0[3], a[3];
+        for (int d = 0; d < 3; d++)
+            r0[d] = link.point[d] - m.anchor[d];
+        cross(r0, c, a);
+        const double k = 6.0*lattice::w[link.q];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                m.M0.m[i][j] += k*c[i]*c[j];
+                m.A1.m[i][j] += k*c[i]*a[j];
+                m.A2.m[i][j] += k*a[i]*a[j];
+            }
+    }
+}
+
+void BoundaryLinks::updateLeverArms(int s, const LBSphere& at) {
+    for (SphereLink& link : sphere[s])
+        for (int d = 0; d < 3; d++)
+            link.r[d] = link.point[d] - at.centre[d];
+}
+
+void BoundaryLinks::drag(const LinkMoments& m, const double centre[3], double drag[6][6]) {
+    // sum k J J^T with J = (c, r x c), r = b - R = r0 - delta, delta = R - anchor, X = [delta]x,
+    // so r x c = a - X c:  tt = M0,  tr = A1 + M0 X,  rt = tr^T,  rr = A2 + A1^T X - X A1 - X M0 X.
+    const Mat3 X = Mat3::cross(OpenMM::Vec3(centre[0], centre[1], centre[2]) - m.anchor);
+    const Mat3 tr = m.A1 + m.M0*X, rr = m.A2 + m.A1.transpose()*X - X*m.A1 - X*(m.M0*X);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            drag[i][j] = m.M0.m[i][j];
+            drag[i][3+j] = drag[3+j][i] = tr.m[i][j];
+            // exactly symmetric, as the sum it replaces
+            drag[3+i][3+j] = (i == j ? rr.m[i][j] : 0.5*(rr.m[i][j] + rr.m[j][i]));
+        }
+}

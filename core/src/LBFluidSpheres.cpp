@@ -1,0 +1,162 @@
+/* The fluid's spheres: moving them over the lattice, with covering and uncovering (eq. 15). */
+
+#include "openmmlb/LBFluid.h"
+#include "openmmlb/D3Q15.h"
+#include "RigidMotion.h"
+
+using namespace OpenMMLB;
+using namespace std;
+namespace lattice = OpenMMLB::D3Q15;
+
+void LBFluid::placeSpheres(const vector<Sphere>& newSpheres) {
+    pending.assign(newSpheres.size(), Wrench());
+    applied.assign(newSpheres.size(), Wrench());
+    updateSpheres(newSpheres, false);
+}
+
+void LBFluid::moveSpheres(const vector<Sphere>& newSpheres) {
+    updateSpheres(newSpheres, true);
+}
+
+void LBFluid::setSphereVelocities(const vector<Sphere>& moving) {
+    for (size_t s = 0; s < spheres.size(); s++)
+        for (int d = 0; d < 3; d++) {
+            spheres[s].velocity[d] = moving[s].velocity[d];
+            spheres[s].angularVelocity[d] = moving[s].angularVelocity[d];
+        }
+}
+
+void LBFluid::solidVelocity(long long node, double u[3]) const {
+    int x[3];
+    grid.coordinates(node, x);
+    const Sphere& s = spheres[solid.ownerOf(node)];
+    double r[3];
+    for (int d = 0; d < 3; d++)
+        r[d] = solid.separation(d, x[d], s.centre[d]);
+    rigidVelocity(s, r, u);
+}
+
+double LBFluid::nodeDensity(long long node) const {
+    double rho, u[3];
+    nodeMoments(node, rho, u);
+    return rho;
+}
+
+void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
+    if (!solid.isKept() && newSpheres.empty())
+        return; // no solid map without spheres
+    const vector<long long>& candidates = solid.propose(newSpheres);
+    vector<Wrench> impulse(newSpheres.size());
+    // The spheres whose links change: those that gain or lose a node, and those next to a node that
+    // turns from fluid to solid or back (its links into them appear or go).
+    const bool resized = (newSpheres.size() != spheres.size());
+    vector<char> relink(newSpheres.size(), resized);
+    for (long long node : candidates) {
+        const int before = solid.ownerOf(node), after = solid.proposedOwner(node);
+        if (before == after)
+            continue;
+        if (before >= 0 && before < (int) relink.size())
+            relink[before] = true;
+        if (after >= 0)
+            relink[after] = true;
+        if ((before < 0) == (after < 0))
+            continue;
+        for (int q = 1; q < lattice::Q; q++) {
+            const int nearBy = solid.proposedOwner(grid.neighbour(node, q, +1)); // x links into it
+            if (nearBy >= 0)
+                relink[nearBy] = true;
+        }
+        coverOrUncover(node, before, after, newSpheres, impulses, impulse);
+    }
+    solid.commit();
+    spheres = newSpheres;
+    pending.resize(spheres.size());
+    applied.resize(spheres.size());
+    for (size_t s = 0; s < spheres.size(); s++)
+        for (int a = 0; a < 6; a++)
+            pending[s].w[a] += impulse[s].w[a];
+    // The links follow the map; a sphere whose part of it did not change keeps its links, with new lever arms.
+    if (resized || links.sphere.size() != spheres.size())
+        links.buildSpheres(grid, solid, spheres, stride);
+    else {
+        const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
+        forRanges(spheres.size(), [&](long long begin, long long end) {
+            for (long long s = begin; s < end; s++) {
+                if (relink[s])
+                    links.buildSphere(grid, solid, spheres, s, stride);
+                else
+                    links.updateLeverArms(s, spheres[s]);
+            }
+        }, grain);
+        links.countSphereLinks();
+    }
+}
+
+void LBFluid::coverOrUncover(long long node, int before, int after, const vector<Sphere>& newSpheres, bool impulses,
+                             vector<Wrench>& impulse) {
+    // Eq. 15: a node swallowed by a sphere gives it its momentum rho u (lever arm x - R); a node
+    // the sphere leaves is filled with f^eq(rho_new, U_b(x)) and the sphere pays rho_new U_b(x),
+    // rho_new being the mean density of the neighbouring fluid nodes. couple() hands both to the
+    // sphere. Without impulses (placement) a node the spheres leave gets the fluid at rest.
+    int x[3];
+    grid.coordinates(node, x);
+    if (after >= 0) {
+        // covered
+        if (!impulses)
+            return;
+        double rho, u[3], r[3], momentum[3], torque[3];
+        nodeMoments(node, rho, u);
+        for (int d = 0; d < 3; d++) {
+            momentum[d] = rho*u[d];
+            r[d] = solid.separation(d, x[d], newSpheres[after].centre[d]);
+        }
+        cross(r, momentum, torque);
+        for (int d = 0; d < 3; d++) {
+            impulse[after].w[d] += momentum[d];
+            impulse[after].w[3+d] += torque[d];
+        }
+        return;
+    }
+    // uncovered
+    double rhoNew = 1.0, ub[3] = {0, 0, 0}, r[3];
+    const Sphere& s = newSpheres[before];
+    for (int d = 0; d < 3; d++)
+        r[d] = solid.separation(d, x[d], s.centre[d]);
+    if (impulses) {
+        double rhoSum = 0;
+        int count = 0;
+        for (int q = 1; q < lattice::Q; q++) {
+            if (grid.crossesWall(node, q))
+                continue;
+            const long long next = grid.neighbour(x[0], x[1], x[2], q, +1);
+            if (solid.ownerOf(next) < 0 && solid.proposedOwner(next) < 0) {
+                rhoSum += nodeDensity(next);
+                count++;
+            }
+        }
+        if (count > 0)
+            rhoNew = rhoSum/count;
+        rigidVelocity(s, r, ub);
+    }
+    double ueq[3];
+    for (int d = 0; d < 3; d++)
+        ueq[d] = ub[d] - 0.5*params.acceleration[d]; // so that the node's velocity u = j/rho + a/2 is U_b
+    setNodeEquilibrium(node, rhoNew, ueq);
+    if (!impulses)
+        return;
+    double momentum[3], torque[3];
+    for (int d = 0; d < 3; d++)
+        momentum[d] = rhoNew*ub[d];
+    if (isSinglePrecision()) {
+        // the sphere pays what the node holds after rounding
+        double rho, u[3];
+        nodeMoments(node, rho, u);
+        for (int d = 0; d < 3; d++)
+            momentum[d] = rho*u[d];
+    }
+    cross(r, momentum, torque);
+    for (int d = 0; d < 3; d++) {
+        impulse[before].w[d] -= momentum[d];
+        impulse[before].w[3+d] -= torque[d];
+    }
+}
