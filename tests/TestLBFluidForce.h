@@ -112,7 +112,7 @@ static void checkCollisionMoments(double tau, const double a[3]) {
             for (int e = 0; e < 3; e++)
                 ASSERT_ABS_TOL((d == e ? drho*lattice::cs2 : 0.0) + (Quadratic ? j[d]*j[e]/rho : 0.0), stress[d][e], 1e-15);
     }
-    // a vector of nodes gives each lane what the node alone gives, to the bit, in both summations
+    // a vector of nodes gives each lane what the node alone gives, to the bit
     typedef double Vector4 __attribute__((vector_size(32)));
     Vector4 lanes[lattice::Q], rhoLanes, mmLanes;
     for (int q = 0; q < lattice::Q; q++)
@@ -123,12 +123,6 @@ static void checkCollisionMoments(double tau, const double a[3]) {
         ASSERT_EQUAL(after[q], lanes[q][0]);
     ASSERT_EQUAL(rho, rhoLanes[0]);
     ASSERT_EQUAL(mm, mmLanes[0]);
-    double pairwise[lattice::Q], rhoPairwise, mmPairwise;
-    for (int q = 0; q < lattice::Q; q++)
-        pairwise[q] = g[q];
-    lattice::collide<double, double, Quadratic, Force, true>(pairwise, k, rhoPairwise, mmPairwise);
-    for (int q = 0; q < lattice::Q; q++)
-        ASSERT_ABS_TOL(after[q], pairwise[q], 1e-16);
 }
 
 void testCollisionMoments() {

@@ -17,6 +17,9 @@
  * Every formula below is the textbook one with f = w rho0 + g substituted.
  */
 
+// The formulas are inlined into the sweeps' loops, whatever their size.
+#define OPENMMLB_LATTICE_INLINE inline __attribute__((always_inline))
+
 namespace OpenMMLB {
 namespace D3Q15 {
 
@@ -48,18 +51,23 @@ constexpr int opposite(int q) {
  * velocities each other's negatives to the bit, which the CPU sweep uses to compute one per pair.
  */
 
+/** sum + sign v, or sign v for the first term (sign = c_q,d: 0 adds nothing). */
+template <class T>
+OPENMMLB_LATTICE_INLINE void addSigned(T& sum, bool& first, int sign, const T& v) {
+    if (sign == 0)
+        return;
+    sum = (first ? (sign > 0 ? v : -v) : (sign > 0 ? sum + v : sum - v));
+    first = false;
+}
+
 /** c_q . (x, y, z): the non-zero terms with their signs, in the order x, y, z. */
 template <class T>
-inline T cdot(int q, const T& x, const T& y, const T& z) {
-    const T* v[3] = {&x, &y, &z};
+OPENMMLB_LATTICE_INLINE T cdot(int q, const T& x, const T& y, const T& z) {
     T sum{};
-    bool empty = true;
-    for (int d = 0; d < 3; d++) {
-        if (c[q][d] == 0)
-            continue;
-        sum = (empty ? (c[q][d] > 0 ? *v[d] : -*v[d]) : (c[q][d] > 0 ? sum + *v[d] : sum - *v[d]));
-        empty = false;
-    }
+    bool first = true;
+    addSigned(sum, first, c[q][0], x);
+    addSigned(sum, first, c[q][1], y);
+    addSigned(sum, first, c[q][2], z);
     return sum;
 }
 
@@ -69,26 +77,11 @@ inline double cdot(int q, const double v[3]) {
 
 /**
  * The moments of a node's zero-centred populations: drho = rho - 1 = sum g_q and j = sum g_q c_q,
- * summed in the order of q (each j_d: its axis pair, then the eight diagonals).
+ * summed pairwise (a tree of additions, not a chain): its depth is 4 additions instead of 14, so
+ * the sweeps do not wait on a chain of dependent additions, and its rounding error is smaller.
  */
 template <class T>
-inline void moments(const T g[Q], T& drho, T j[3]) {
-    drho = g[0];
-    for (int q = 1; q < Q; q++)
-        drho += g[q];
-    for (int d = 0; d < 3; d++) {
-        j[d] = g[2*d+1] - g[2*d+2];
-        for (int q = 7; q < Q; q++)
-            j[d] = (c[q][d] > 0 ? j[d] + g[q] : j[d] - g[q]);
-    }
-}
-
-/**
- * The same moments summed pairwise (a tree of additions instead of a chain): the CPU platform's
- * single-precision vectors use it, where it keeps the rounding error of the sums small.
- */
-template <class T>
-inline void momentsPairwise(const T g[Q], T& drho, T j[3]) {
+OPENMMLB_LATTICE_INLINE void moments(const T g[Q], T& drho, T j[3]) {
     const T d7 = g[7] - g[8], d9 = g[9] - g[10], d11 = g[11] - g[12], d13 = g[13] - g[14];
     drho = g[0] + ((g[1] + g[2]) + (g[3] + g[4]) + (g[5] + g[6])) + (((g[7] + g[8]) + (g[9] + g[10])) + ((g[11] + g[12]) + (g[13] + g[14])));
     j[0] = (g[1] - g[2]) + ((d7 + d9) + (d11 - d13));
@@ -101,7 +94,7 @@ inline void momentsPairwise(const T g[Q], T& drho, T j[3]) {
  *   g_q^eq = f_q^eq - w_q = w_q [drho + rho (3 c.u + (9/2)(c.u)^2 - (3/2) u.u)].
  */
 template <class R, class T>
-inline T equilibriumQuadratic(R w, const T& drho, const T& rho, const T& cu, const T& uu) {
+OPENMMLB_LATTICE_INLINE T equilibriumQuadratic(R w, const T& drho, const T& rho, const T& cu, const T& uu) {
     return w*(drho + rho*((R(3)*cu + (R(4.5)*cu)*cu) - R(1.5)*uu));
 }
 
@@ -110,7 +103,7 @@ inline T equilibriumQuadratic(R w, const T& drho, const T& rho, const T& cu, con
  * cm = c_q.m: the equilibrium of the Stokes (R = 0) runs.
  */
 template <class R, class T>
-inline T equilibriumLinear(R w, const T& drho, const T& cm) {
+OPENMMLB_LATTICE_INLINE T equilibriumLinear(R w, const T& drho, const T& cm) {
     return w*(drho + R(3)*cm);
 }
 
@@ -120,7 +113,7 @@ inline T equilibriumLinear(R w, const T& drho, const T& cm) {
  *   S_q = (1 - 1/(2 tau)) w_q [3 (c_q - u) + 9 (c_q.u) c_q] . F
  */
 template <class R, class T>
-inline T guoForcingQuadratic(R prefactor, const T& cu, const T& cF, const T& uF) {
+OPENMMLB_LATTICE_INLINE T guoForcingQuadratic(R prefactor, const T& cu, const T& cF, const T& uF) {
     return prefactor*(R(3)*(cF - uF) + (R(9)*cu)*cF);
 }
 
@@ -129,13 +122,13 @@ inline T guoForcingQuadratic(R prefactor, const T& cu, const T& cF, const T& uF)
  * consistent with an equilibrium stress that has no u u term.
  */
 template <class R, class T>
-inline T guoForcingLinear(R prefactor, const T& cF) {
+OPENMMLB_LATTICE_INLINE T guoForcingLinear(R prefactor, const T& cF) {
     return prefactor*(R(3)*cF);
 }
 
 /** BGK collision, eq. 7 (right-hand side), omega = 1/tau: g* = g - omega (g - g^eq) (the shift w rho0 cancels). */
 template <class R, class T>
-inline T bgkCollision(const T& g, const T& geq, R omega) {
+OPENMMLB_LATTICE_INLINE T bgkCollision(const T& g, const T& geq, R omega) {
     return g - omega*(g - geq);
 }
 
@@ -158,78 +151,101 @@ struct Collision {
     }
 };
 
+/** What the collision of a node needs besides its populations: its moments and velocity terms. */
+template <class T>
+struct NodeMoments {
+    T drho;        // rho - 1
+    T rho;
+    T m[3];        // rho u = j + rho a/2 (Guo's half-force momentum)
+    T u[3], uu;    // u = j/rho + a/2 and u.u (quadratic equilibrium)
+    T F[3], uF;    // the force density rho a and u.F (with a force)
+};
+
 /**
- * The lattice BGK step at one node (T = R) or a vector of nodes, in place on its 15 zero-centred
- * populations (eqs. 7-8 with Guo's forcing): the moments, Guo's half-force velocity
- * u = j/rho + a/2 (one reciprocal of rho), then each opposite pair q, q+1 from one c.u (c_{q+1} = -c_q,
- * exact, see cdot). Pairwise chooses the summation of the moments. Returns rho and |rho u|^2 for
- * the stability check.
+ * The first half of the collision: the moments of a node's populations, Guo's half-force velocity u = j/rho + a/2 with one reciprocal of rho; returns rho
+ * and |rho u|^2 for the stability check.
  */
-template <class R, class T, bool Quadratic, bool Force, bool Pairwise = false>
-inline __attribute__((always_inline)) void collide(T g[Q], const Collision<R>& k, T& rho, T& mm) {
-    T drho, j[3];
-    if (Pairwise)
-        momentsPairwise(g, drho, j);
-    else
-        moments(g, drho, j);
-    rho = R(1) + drho;
-    // m = rho u = j + rho a/2
-    T m[3] = {j[0], j[1], j[2]};
-    if (Force)
-        for (int d = 0; d < 3; d++)
-            m[d] = j[d] + rho*k.halfA[d];
-    mm = m[0]*m[0] + m[1]*m[1] + m[2]*m[2];
-    T u[3], uu, F[3], uF;
+template <class R, class T, bool Quadratic, bool Force>
+OPENMMLB_LATTICE_INLINE void prepare(const T g[Q], const Collision<R>& k, NodeMoments<T>& s, T& mm) {
+    T j[3];
+    moments(g, s.drho, j);
+    s.rho = R(1) + s.drho;
+    for (int d = 0; d < 3; d++)
+        s.m[d] = (Force ? j[d] + s.rho*k.halfA[d] : j[d]);
+    mm = s.m[0]*s.m[0] + s.m[1]*s.m[1] + s.m[2]*s.m[2];
     if (Quadratic) {
-        const T rhoInverse = R(1)/rho;
+        const T rhoInverse = R(1)/s.rho;
         for (int d = 0; d < 3; d++)
-            u[d] = (Force ? j[d]*rhoInverse + k.halfA[d] : j[d]*rhoInverse);
-        uu = u[0]*u[0] + u[1]*u[1] + u[2]*u[2];
+            s.u[d] = (Force ? j[d]*rhoInverse + k.halfA[d] : j[d]*rhoInverse);
+        s.uu = s.u[0]*s.u[0] + s.u[1]*s.u[1] + s.u[2]*s.u[2];
     }
     if (Force) {
         for (int d = 0; d < 3; d++)
-            F[d] = rho*k.a[d];
+            s.F[d] = s.rho*k.a[d];
         if (Quadratic)
-            uF = u[0]*F[0] + u[1]*F[1] + u[2]*F[2];
+            s.uF = s.u[0]*s.F[0] + s.u[1]*s.F[1] + s.u[2]*s.F[2];
     }
-    // the rest population (c_0 = 0)
+}
+
+/** The second half for the rest population (c_0 = 0): eq. 7 with eq. 8 and Guo's term. */
+template <class R, class T, bool Quadratic, bool Force>
+OPENMMLB_LATTICE_INLINE T relaxRest(const T& g0, const NodeMoments<T>& s, const Collision<R>& k) {
     const T zero{};
-    g[0] = bgkCollision(g[0], (Quadratic ? equilibriumQuadratic(R(w[0]), drho, rho, zero, uu) : equilibriumLinear(R(w[0]), drho, zero)), k.omega);
+    T post = bgkCollision(g0, (Quadratic ? equilibriumQuadratic(R(w[0]), s.drho, s.rho, zero, s.uu)
+                                         : equilibriumLinear(R(w[0]), s.drho, zero)), k.omega);
     if (Force && Quadratic)
-        g[0] = g[0] + guoForcingQuadratic(k.prefactor[0], zero, zero, uF);
-#pragma GCC unroll 7
-    for (int q = 1; q < Q; q += 2) {
-        const int p = q + 1; // opposite(q)
-        const R weight = R(w[q]), prefactor = k.prefactor[q < 7 ? 1 : 2];
-        T plus, minus;
-        if (Quadratic) {
-            const T cu = cdot(q, u[0], u[1], u[2]);
-            plus = bgkCollision(g[q], equilibriumQuadratic(weight, drho, rho, cu, uu), k.omega);
-            minus = bgkCollision(g[p], equilibriumQuadratic(weight, drho, rho, -cu, uu), k.omega);
-            if (Force) {
-                const T cF = cdot(q, F[0], F[1], F[2]);
-                plus = plus + guoForcingQuadratic(prefactor, cu, cF, uF);
-                minus = minus + guoForcingQuadratic(prefactor, -cu, -cF, uF);
-            }
+        post = post + guoForcingQuadratic(k.prefactor[0], zero, zero, s.uF);
+    return post;
+}
+
+/**
+ * The second half for an opposite pair q, q+1 (odd q): both from one c_q.u, since c_{q+1} = -c_q
+ * and the signed sums of cdot make c_{q+1}.v = -(c_q.v) to the bit.
+ */
+template <class R, class T, bool Quadratic, bool Force>
+OPENMMLB_LATTICE_INLINE void relaxPair(int q, T& plus, T& minus, const NodeMoments<T>& s, const Collision<R>& k) {
+    const R weight = R(w[q]), prefactor = k.prefactor[q < 7 ? 1 : 2];
+    if (Quadratic) {
+        const T cu = cdot(q, s.u[0], s.u[1], s.u[2]);
+        plus = bgkCollision(plus, equilibriumQuadratic(weight, s.drho, s.rho, cu, s.uu), k.omega);
+        minus = bgkCollision(minus, equilibriumQuadratic(weight, s.drho, s.rho, -cu, s.uu), k.omega);
+        if (Force) {
+            const T cF = cdot(q, s.F[0], s.F[1], s.F[2]);
+            plus = plus + guoForcingQuadratic(prefactor, cu, cF, s.uF);
+            minus = minus + guoForcingQuadratic(prefactor, -cu, -cF, s.uF);
         }
-        else {
-            const T cm = cdot(q, m[0], m[1], m[2]);
-            plus = bgkCollision(g[q], equilibriumLinear(weight, drho, cm), k.omega);
-            minus = bgkCollision(g[p], equilibriumLinear(weight, drho, -cm), k.omega);
-            if (Force) {
-                const T cF = cdot(q, F[0], F[1], F[2]);
-                plus = plus + guoForcingLinear(prefactor, cF);
-                minus = minus + guoForcingLinear(prefactor, -cF);
-            }
-        }
-        g[q] = plus;
-        g[p] = minus;
     }
+    else {
+        const T cm = cdot(q, s.m[0], s.m[1], s.m[2]);
+        plus = bgkCollision(plus, equilibriumLinear(weight, s.drho, cm), k.omega);
+        minus = bgkCollision(minus, equilibriumLinear(weight, s.drho, -cm), k.omega);
+        if (Force) {
+            const T cF = cdot(q, s.F[0], s.F[1], s.F[2]);
+            plus = plus + guoForcingLinear(prefactor, cF);
+            minus = minus + guoForcingLinear(prefactor, -cF);
+        }
+    }
+}
+
+/**
+ * The lattice BGK step at one node (T = R) or a vector of nodes, in place on its 15 zero-centred
+ * populations (eqs. 7-8 with Guo's forcing): prepare(), then the rest population and each
+ * opposite pair. Returns rho and |rho u|^2 for the stability check.
+ */
+template <class R, class T, bool Quadratic, bool Force>
+OPENMMLB_LATTICE_INLINE void collide(T g[Q], const Collision<R>& k, T& rho, T& mm) {
+    NodeMoments<T> s;
+    prepare<R, T, Quadratic, Force>(g, k, s, mm);
+    rho = s.rho;
+    g[0] = relaxRest<R, T, Quadratic, Force>(g[0], s, k);
+#pragma GCC unroll 7
+    for (int q = 1; q < Q; q += 2)
+        relaxPair<R, T, Quadratic, Force>(q, g[q], g[q+1], s, k);
 }
 
 /** The same for the flags of a scene given at run time (the Reference platform). */
 template <class R, class T>
-inline void collide(T g[Q], const Collision<R>& k, bool quadratic, bool force, T& rho, T& mm) {
+OPENMMLB_LATTICE_INLINE void collide(T g[Q], const Collision<R>& k, bool quadratic, bool force, T& rho, T& mm) {
     if (quadratic && force)
         collide<R, T, true, true>(g, k, rho, mm);
     else if (quadratic)
@@ -242,7 +258,7 @@ inline void collide(T g[Q], const Collision<R>& k, bool quadratic, bool force, T
 
 /** Whether a node's moments are inside the lattice's range: rho > 0 and |rho u| < c_s rho (false for NaN). */
 template <class R, class T>
-inline auto stable(const T& rho, const T& mm) {
+OPENMMLB_LATTICE_INLINE auto stable(const T& rho, const T& mm) {
     return (rho > R(0)) & (mm < (R(cs2)*rho)*rho);
 }
 

@@ -18,6 +18,11 @@
 #if !defined(OPENMMLB_SHIFT_BY_PERMUTE)
 #define OPENMMLB_SHIFT_BY_PERMUTE (OPENMMLB_VECTOR_BYTES == 64)
 #endif
+// The collision in two passes over the populations (moments, then the pairs reloaded from L1) where
+// the registers cannot hold a node's 15 vectors and its moments at once (16 on AVX2 and SSE2).
+#if !defined(OPENMMLB_TWO_PASS)
+#define OPENMMLB_TWO_PASS (OPENMMLB_VECTOR_BYTES < 64)
+#endif
 #if !defined(OPENMMLB_VECTOR_BYTES) || !defined(OPENMMLB_SWEEP_TABLE)
 #error "CpuSweep.cpp is compiled with -DOPENMMLB_VECTOR_BYTES=... -DOPENMMLB_SWEEP_TABLE=... (see CMakeLists.txt)"
 #endif
@@ -147,6 +152,13 @@ inline auto lastLane(const V& v) -> decltype(v[0]) {
 }
 #endif
 
+/** p, as a value the compiler cannot see through: a load from it is a new load, not the last one reused. */
+template <class P>
+inline P* reloaded(P* p) {
+    asm("" : "+r"(p));
+    return p;
+}
+
 /** The double-precision counterpart of a float or a vector of floats (of double and its vectors: themselves). */
 template <class T>
 struct Wide {
@@ -172,11 +184,11 @@ using lattice::Collision;
 /**
  * The collision of one node (T = Real) or of a vector of nodes (T = Vector<Real>::type): D3Q15::collide,
  * the function the Reference platform calls, so that in double precision both platforms agree to the
- * last bit. In single precision the moments are summed pairwise, which keeps their rounding small.
+ * last bit.
  */
 template <class Real, class T, bool Quadratic, bool Force>
 inline __attribute__((always_inline)) void collideNode(T f[lattice::Q], const Collision<Real>& k, T& rho, T& mm) {
-    lattice::collide<Real, T, Quadratic, Force, sizeof(Real) != sizeof(double)>(f, k, rho, mm);
+    lattice::collide<Real, T, Quadratic, Force>(f, k, rho, mm);
 }
 
 /**
@@ -235,6 +247,10 @@ struct Row {
      */
     template <int Edge, bool Full>
     inline __attribute__((always_inline)) void vector(int z0, unsigned lanes) {
+        if (OPENMMLB_TWO_PASS && Full && Edge == 0 && !Wider) {
+            twoPass(z0);
+            return;
+        }
         const unsigned fluid = (Full ? all : fluidLanes(z0, lanes));
         V f[lattice::Q];
 #pragma GCC unroll 15
@@ -290,6 +306,32 @@ struct Row {
                 store(p, f[q]);
             else
                 storeMasked(p, f[q], lanes);
+        }
+    }
+    /**
+     * A full vector of fluid nodes with nothing wrapping, in two passes: the moments from the 15
+     * populations, then each pair loaded again (from L1) and collided. The same functions as
+     * collide() in the same order, so the same bits; only fewer registers live at once.
+     */
+    inline __attribute__((always_inline)) void twoPass(int z0) {
+        V f[lattice::Q], mm;
+#pragma GCC unroll 15
+        for (int q = 0; q < lattice::Q; q++)
+            f[q] = load<V>(in[q] + z0 - shift(q));
+        lattice::NodeMoments<V> s;
+        lattice::prepare<Real, V, Quadratic, Force>(f, *k, s, mm);
+        bad |= (Mask) ~lattice::stable<Real>(s.rho, mm);
+        store(rhoRow + z0, s.rho);
+        store(mmRow + z0, mm);
+        // a pair's two outputs go where its two inputs were read (the AA layout), so each pair is
+        // read again before it is written and after the pairs before it are
+        store(out[0] + z0, lattice::relaxRest<Real, V, Quadratic, Force>(load<V>(reloaded(in[0] + z0)), s, *k));
+#pragma GCC unroll 7
+        for (int q = 1; q < lattice::Q; q += 2) {
+            V plus = load<V>(reloaded(in[q] + z0 - shift(q))), minus = load<V>(reloaded(in[q+1] + z0 - shift(q+1)));
+            lattice::relaxPair<Real, V, Quadratic, Force>(q, plus, minus, s, *k);
+            store(out[q] + z0 + shift(q), plus);
+            store(out[q+1] + z0 + shift(q+1), minus);
         }
     }
     /**
