@@ -170,6 +170,25 @@ public:
             self->getVelocityField(context, v);
             return PyBytes_FromStringAndSize((const char*) v.data(), (Py_ssize_t) (v.size()*sizeof(OpenMM::Vec3)));
         }
+        PyObject* _wallForceBytes(OpenMM::Context& context) const {
+            std::vector<OpenMM::Vec3> f;
+            self->getWallForces(context, f);
+            return PyBytes_FromStringAndSize((const char*) f.data(), (Py_ssize_t) (f.size()*sizeof(OpenMM::Vec3)));
+        }
+        PyObject* _stressletBytes(OpenMM::Context& context) const {
+            // per sphere: the 9 stresslet components, then the 3 of its link force
+            std::vector<double> S;
+            std::vector<OpenMM::Vec3> F;
+            self->getParticleStresslets(context, S, F);
+            std::vector<double> out(12*F.size());
+            for (size_t s = 0; s < F.size(); s++) {
+                for (int k = 0; k < 9; k++)
+                    out[12*s+k] = S[9*s+k];
+                for (int d = 0; d < 3; d++)
+                    out[12*s+9+d] = F[s][d];
+            }
+            return PyBytes_FromStringAndSize((const char*) out.data(), (Py_ssize_t) (out.size()*sizeof(double)));
+        }
         PyObject* _densityFieldBytes(OpenMM::Context& context) const {
             std::vector<double> rho;
             self->getDensityField(context, rho);
@@ -209,6 +228,24 @@ public:
                 import numpy
                 nx, ny, nz = self.getGridSize()
                 return numpy.frombuffer(self._velocityFieldBytes(context), dtype=numpy.float64).reshape(nx, ny, nz, 3).copy()
+
+            def getWallForces(self, context):
+                """The force the fluid exerted on each wall in the last step, kJ/mol/nm, from the momentum
+                exchanged through the wall's links, as a numpy array of shape (3, 2, 3): [axis, side, component],
+                side 0 the wall at the low end of the axis, 1 the one at the high end; zeros on periodic axes.
+                The normal component is the part beyond the fluid's reference pressure (rho c_s^2, the
+                pressure of the fluid at rest). A link through an edge or a corner of the box gives each
+                wall it crosses an equal share."""
+                import numpy
+                return numpy.frombuffer(self._wallForceBytes(context), dtype=numpy.float64).reshape(3, 2, 3).copy()
+
+            def getParticleStresslets(self, context):
+                """The stresslet of every sphere in the last step, kJ/mol, as a numpy array of shape
+                (n_spheres, 3, 3): the symmetric, traceless first moment of the forces of its links about its
+                centre (Batchelor 1970), S_ij = sum (r_i F_j + r_j F_i)/2 - (1/3) delta_ij r.F over the links.
+                openmmlb.analysis.fibreStresslet and particleStress build on it."""
+                import numpy
+                return numpy.frombuffer(self._stressletBytes(context), dtype=numpy.float64).reshape(-1, 12)[:, :9].reshape(-1, 3, 3).copy()
 
             def getDensityField(self, context):
                 """Fluid density at every node, amu/nm^3, as a numpy array of shape (nx, ny, nz)."""

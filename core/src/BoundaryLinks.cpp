@@ -30,10 +30,12 @@ void BoundaryLinks::buildWalls(const LBGrid& grid, const double wallVelocity[3][
                 for (int q = 1; q < lattice::Q; q++) {
                     double U[3] = {0, 0, 0};
                     int count[3] = {0, 0, 0}, crossed = 0;
+                    unsigned char walls = 0;
                     for (int d = 0; d < 3; d++) {
                         const int y = x[d] + lattice::c[q][d];
                         if (grid.walls[d] && (y < 0 || y >= grid.n[d])) {
                             const int side = (y < 0 ? 0 : 1);
+                            walls |= (unsigned char) (1 << (2*d + side));
                             for (int t = 0; t < 3; t++)
                                 if (t != d) {
                                     U[t] += wallVelocity[d][side][t];
@@ -52,6 +54,8 @@ void BoundaryLinks::buildWalls(const LBGrid& grid, const double wallVelocity[3][
                     link.slot[0] = even.post(q, node, i, j, k);
                     link.slot[1] = even.bounced(q, node, i, j, k);
                     link.shift = lattice::movingWallShift(q, lattice::cdot(q, U)); // eq. 13: g_opp = g* - 6 w c.U
+                    link.q = q;
+                    link.walls = walls;
                     wall.push_back(link);
                 }
             }

@@ -335,6 +335,32 @@ void CoreCalcLBFluidForceKernel::getSphereTorques(ContextImpl& context, vector<V
         torques[s] = Vec3(applied[s].w[3], applied[s].w[4], applied[s].w[5])*(units.force()*units.spacing());
 }
 
+void CoreCalcLBFluidForceKernel::getWallForces(ContextImpl& context, vector<Vec3>& forces) {
+    lock_guard<recursive_mutex> guard(lock);
+    double f[3][2][3];
+    fluid->wallForces(f);
+    forces.resize(6);
+    for (int axis = 0; axis < 3; axis++)
+        for (int side = 0; side < 2; side++)
+            forces[2*axis+side] = Vec3(f[axis][side][0], f[axis][side][1], f[axis][side][2])*units.force();
+}
+
+void CoreCalcLBFluidForceKernel::getParticleStresslets(ContextImpl& context, vector<double>& stresslets, vector<Vec3>& forces) {
+    lock_guard<recursive_mutex> guard(lock);
+    stresslets.assign(9*sphereParticles.size(), 0.0);
+    forces.assign(sphereParticles.size(), Vec3());
+    if (fluid->getNumSpheres() != (int) sphereParticles.size())
+        return;
+    vector<double> f, S;
+    fluid->sphereLinkMoments(f, S);
+    const double uf = units.force(), dx = units.spacing();
+    for (size_t s = 0; s < sphereParticles.size(); s++) {
+        forces[s] = Vec3(f[3*s], f[3*s+1], f[3*s+2])*uf;
+        for (int k = 0; k < 9; k++)
+            stresslets[9*s+k] = S[9*s+k]*uf*dx;
+    }
+}
+
 void CoreCalcLBFluidForceKernel::setVelocityField(ContextImpl& context, const vector<Vec3>& velocities) {
     lock_guard<recursive_mutex> guard(lock);
     vector<double> u(3*velocities.size());

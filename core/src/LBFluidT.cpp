@@ -188,6 +188,64 @@ void LBFluidT<Real>::setVelocities(const vector<double>& u) {
 }
 
 template <class Real>
+void LBFluidT<Real>::wallForces(double forces[3][2][3]) const {
+    // Each wall link's momentum exchange in the last step, eq. 14: 2 (g*_q - 3 w c.U) c_q = (2 g*_q - s) c_q
+    // with the shift s = 6 w c.U, from the population it bounced back, g_opp = g*_q - s (eq. 13), which
+    // stays in place until the next sweep: (2 g_opp + s) c_q. A link through an edge or a corner gives
+    // each wall it crosses an equal share.
+    for (int a = 0; a < 3; a++)
+        for (int side = 0; side < 2; side++)
+            for (int d = 0; d < 3; d++)
+                forces[a][side][d] = 0.0;
+    if (stepCount == 0)
+        return;
+    const int P = (int) ((stepCount - 1) & 1); // the parity of the last step
+    for (const BoundaryLinks::WallLink& link : links.wall) {
+        if (getOwner(link.node) >= 0)
+            continue; // a node inside a sphere has no fluid
+        const double exchanged = 2.0*g[link.slot[1-P]] + link.shift;
+        const int shares = __builtin_popcount(link.walls);
+        for (int bit = 0; bit < 6; bit++)
+            if ((link.walls >> bit) & 1)
+                for (int d = 0; d < 3; d++)
+                    forces[bit/2][bit%2][d] += exchanged*lattice::c[link.q][d]/shares;
+    }
+}
+
+template <class Real>
+void LBFluidT<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& stresslets) const {
+    // Each link's momentum exchange in the last step, as wallForces: (2 g_opp + s) c_q with the shift
+    // s = 6 w c.U_b of the surface velocity U_b = U + Omega x r it bounced from; the stresslet is
+    // S = sum sym(r dP) - (1/3) tr(...) I over the links, r the lever arm from the centre.
+    forces.assign(3*spheres.size(), 0.0);
+    stresslets.assign(9*spheres.size(), 0.0);
+    if (stepCount == 0)
+        return;
+    const int P = (int) ((stepCount - 1) & 1);
+    for (size_t s = 0; s < spheres.size() && s < links.sphere.size(); s++) {
+        double* F = &forces[3*s];
+        double S[3][3] = {};
+        for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
+            double ub[3];
+            rigidVelocity(spheres[s], link.r, ub);
+            const double exchanged = 2.0*g[link.slot[1-P]] + lattice::movingWallShift(link.q, lattice::cdot(link.q, ub));
+            double dP[3];
+            for (int d = 0; d < 3; d++) {
+                dP[d] = exchanged*lattice::c[link.q][d];
+                F[d] += dP[d];
+            }
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++)
+                    S[i][j] += 0.5*(link.r[i]*dP[j] + link.r[j]*dP[i]);
+        }
+        const double trace = (S[0][0] + S[1][1] + S[2][2])/3.0;
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                stresslets[9*s + 3*i + j] = S[i][j] - (i == j ? trace : 0.0);
+    }
+}
+
+template <class Real>
 void LBFluidT<Real>::totals(double& mass, double momentum[3]) const {
     // Sums per row, then over the rows in order: the same for any number of threads.
     const int rows = grid.n[0]*grid.n[1];

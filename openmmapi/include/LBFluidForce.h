@@ -179,6 +179,24 @@ public:
      */
     void getSphereTorques(OpenMM::Context& context, std::vector<OpenMM::Vec3>& torques) const;
     /**
+     * Get the force the fluid exerted on each wall in the last step, measured in kJ/mol/nm, from the
+     * momentum exchanged through the wall's links: forces[2*axis + side], side 0 the wall at the low
+     * end of the axis, 1 the one at the high end; zero on periodic axes and before the first step.
+     * The normal component is the part beyond the fluid's reference pressure rho c_s^2 (the pressure of
+     * the fluid at rest), which pushes on both walls alike. A link through an edge or a corner of the
+     * box gives each wall it crosses an equal share.
+     */
+    void getWallForces(OpenMM::Context& context, std::vector<OpenMM::Vec3>& forces) const;
+    /**
+     * Get the stresslet of every sphere in the last step, measured in kJ/mol: the symmetric, traceless
+     * first moment of the forces of its links about its centre (Batchelor 1970),
+     * S_ij = sum over links of (r_i F_j + r_j F_i)/2 - (1/3) delta_ij r.F, r the lever arm of a link's
+     * boundary point; 9 values per sphere, row-major, in the order the spheres were added. linkForces
+     * gets the sum of each sphere's link forces (kJ/mol/nm), the force the stresslet goes with (the
+     * sphere's whole hydrodynamic force less the impulses of covering and uncovering nodes).
+     */
+    void getParticleStresslets(OpenMM::Context& context, std::vector<double>& stresslets, std::vector<OpenMM::Vec3>& linkForces) const;
+    /**
      * Get the fluid velocity at every node, measured in nm/ps. Node (i, j, k) is element
      * (i*ny + j)*nz + k. A node inside a sphere reports the sphere's velocity there.
      */

@@ -40,6 +40,10 @@ public:
     virtual void setVelocityField(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& velocities) = 0;
     virtual void getSolidField(OpenMM::ContextImpl& context, std::vector<int>& owners) = 0;
     virtual void getSphereTorques(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& torques) = 0;
+    /** The force of the last step on each wall, forces[2*axis + side]. */
+    virtual void getWallForces(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces) = 0;
+    /** Per sphere, the stresslet of its links in the last step (9 values, row-major) and their force. */
+    virtual void getParticleStresslets(OpenMM::ContextImpl& context, std::vector<double>& stresslets, std::vector<OpenMM::Vec3>& forces) = 0;
     /** Total fluid mass (amu) and momentum (amu nm/ps). */
     virtual void getTotals(OpenMM::ContextImpl& context, double& mass, OpenMM::Vec3& momentum) = 0;
     /** Which kernel variant a step runs, in words. */

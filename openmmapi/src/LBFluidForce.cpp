@@ -230,6 +230,14 @@ void LBFluidForce::getSphereTorques(Context& context, vector<Vec3>& torques) con
     fluidKernel(context).getSphereTorques(getContextImpl(context), torques);
 }
 
+void LBFluidForce::getWallForces(Context& context, vector<Vec3>& forces) const {
+    fluidKernel(context).getWallForces(getContextImpl(context), forces);
+}
+
+void LBFluidForce::getParticleStresslets(Context& context, vector<double>& stresslets, vector<Vec3>& linkForces) const {
+    fluidKernel(context).getParticleStresslets(getContextImpl(context), stresslets, linkForces);
+}
+
 string LBFluidForce::getKernelVariant(Context& context) const {
     return fluidKernel(context).getKernelVariant(getContextImpl(context));
 }

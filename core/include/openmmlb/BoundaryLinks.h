@@ -20,6 +20,8 @@ public:
         long long node;
         long long slot[2];   // where the post-collision population is after an even sweep, and where it goes
         double shift;
+        int q;
+        unsigned char walls; // the walls it crosses: bit 2 axis + side (side 0 low, 1 high)
     };
     /**
      * A link from a fluid node x into a sphere, with its boundary point b = x + c/2 (in the sphere's

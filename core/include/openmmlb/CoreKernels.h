@@ -33,6 +33,8 @@ public:
     void setVelocityField(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& velocities);
     void getSolidField(OpenMM::ContextImpl& context, std::vector<int>& owners);
     void getSphereTorques(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& torques);
+    void getWallForces(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces);
+    void getParticleStresslets(OpenMM::ContextImpl& context, std::vector<double>& stresslets, std::vector<OpenMM::Vec3>& forces);
     void getTotals(OpenMM::ContextImpl& context, double& mass, OpenMM::Vec3& momentum);
     std::string getKernelVariant(OpenMM::ContextImpl& context);
     void copyParametersToContext(OpenMM::ContextImpl& context, const LBFluidForce& force, double tau);

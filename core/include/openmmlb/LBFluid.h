@@ -128,6 +128,17 @@ public:
     virtual void setVelocities(const std::vector<double>& u) = 0;
     /** Mass and momentum of the fluid nodes. */
     virtual void totals(double& mass, double momentum[3]) const = 0;
+    /**
+     * The momentum the fluid gave each wall in the last step (lattice units), forces[axis][side][component]
+     * (side 0 the low wall, 1 the high one; zero on periodic axes and before the first step).
+     */
+    virtual void wallForces(double forces[3][2][3]) const = 0;
+    /**
+     * Per sphere, the force of its links in the last step (3 values) and their stresslet (9, row-major):
+     * the symmetric, traceless first moment of the link forces about its centre (Batchelor 1970),
+     * lattice units; zero before the first step.
+     */
+    virtual void sphereLinkMoments(std::vector<double>& forces, std::vector<double>& stresslets) const = 0;
     void writeState(std::ostream& stream) const;
     void readState(std::istream& stream);
 protected:
@@ -192,6 +203,8 @@ public:
     void nodeMoments(long long node, double& rho, double u[3]) const;
     void setVelocities(const std::vector<double>& u);
     void totals(double& mass, double momentum[3]) const;
+    void wallForces(double forces[3][2][3]) const;
+    void sphereLinkMoments(std::vector<double>& forces, std::vector<double>& stresslets) const;
 protected:
     void setNodeEquilibrium(long long node, double rho, const double u[3]);
     void writePopulations(std::ostream& stream) const;
