@@ -232,7 +232,8 @@ public:
             def getWallForces(self, context):
                 """The force the fluid exerted on each wall in the last step, kJ/mol/nm, from the momentum
                 exchanged through the wall's links, as a numpy array of shape (3, 2, 3): [axis, side, component],
-                side 0 the wall at the low end of the axis, 1 the one at the high end; zeros on periodic axes.
+                side 0 the wall at the low end of the axis, 1 the one at the high end; zeros on periodic axes,
+                and before the first step and after setVelocityField or setPositions until the next step.
                 The normal component is the part beyond the fluid's reference pressure (rho c_s^2, the
                 pressure of the fluid at rest). A link through an edge or a corner of the box gives each
                 wall it crosses an equal share."""

@@ -130,6 +130,7 @@ void LBFluid::readState(istream& stream) {
         throw OpenMM::OpenMMException(msg.str());
     }
     readChecked(stream, &stepCount, sizeof(stepCount), "the step count");
+    bouncedInPlace = (stepCount > 0); // checkpoints are written between steps
     readPopulations(stream);
     const long long N = grid.numNodes();
     vector<int> owners;
@@ -138,6 +139,7 @@ void LBFluid::readState(istream& stream) {
     readVector(stream, pending, spheres.size(), "the pending impulses");
     readVector(stream, applied, spheres.size(), "the applied wrenches");
     solid.assign(owners, spheres.size());
+    bounceVelocities = spheres; // as the fluid holds them: the last bounce-back's unless changed since
     links.buildSpheres(grid, solid, spheres, stride);
 }
 

@@ -9,6 +9,7 @@ using namespace std;
 namespace lattice = OpenMMLB::D3Q15;
 
 void LBFluid::placeSpheres(const vector<Sphere>& newSpheres) {
+    bouncedInPlace = false; // the links are rebuilt and nodes refilled: the last step's exchange is gone
     pending.assign(newSpheres.size(), Wrench());
     applied.assign(newSpheres.size(), Wrench());
     updateSpheres(newSpheres, false);

@@ -118,6 +118,7 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
     // Spheres: bounce back from the moving surface (eq. 13); the momentum given to the sphere
     // (eq. 14) and its torque r x dP (eqs. 16-17).
     setSphereVelocities(movingSpheres);
+    bounceVelocities = spheres; // what sphereLinkMoments recomputes the exchange with
     const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
@@ -152,6 +153,7 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
         }
     }, grain);
     stepCount++;
+    bouncedInPlace = true;
 }
 
 template <class Real>
@@ -176,6 +178,7 @@ void LBFluidT<Real>::setNodeEquilibrium(long long node, double rho, const double
 
 template <class Real>
 void LBFluidT<Real>::setVelocities(const vector<double>& u) {
+    bouncedInPlace = false;
     // The populations get the moments rho = 1 and j = u - F/2, so that nodeMoments() returns u.
     forRanges(grid.numNodes(), [&](long long begin, long long end) {
         for (long long node = begin; node < end; node++) {
@@ -197,7 +200,7 @@ void LBFluidT<Real>::wallForces(double forces[3][2][3]) const {
         for (int side = 0; side < 2; side++)
             for (int d = 0; d < 3; d++)
                 forces[a][side][d] = 0.0;
-    if (stepCount == 0)
+    if (!bouncedInPlace)
         return;
     const int P = (int) ((stepCount - 1) & 1); // the parity of the last step
     for (const BoundaryLinks::WallLink& link : links.wall) {
@@ -219,15 +222,15 @@ void LBFluidT<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& s
     // S = sum sym(r dP) - (1/3) tr(...) I over the links, r the lever arm from the centre.
     forces.assign(3*spheres.size(), 0.0);
     stresslets.assign(9*spheres.size(), 0.0);
-    if (stepCount == 0)
+    if (!bouncedInPlace)
         return;
     const int P = (int) ((stepCount - 1) & 1);
-    for (size_t s = 0; s < spheres.size() && s < links.sphere.size(); s++) {
+    for (size_t s = 0; s < spheres.size() && s < links.sphere.size() && s < bounceVelocities.size(); s++) {
         double* F = &forces[3*s];
         double S[3][3] = {};
         for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
             double ub[3];
-            rigidVelocity(spheres[s], link.r, ub);
+            rigidVelocity(bounceVelocities[s], link.r, ub);
             const double exchanged = 2.0*g[link.slot[1-P]] + lattice::movingWallShift(link.q, lattice::cdot(link.q, ub));
             double dP[3];
             for (int d = 0; d < 3; d++) {

@@ -181,7 +181,9 @@ public:
     /**
      * Get the force the fluid exerted on each wall in the last step, measured in kJ/mol/nm, from the
      * momentum exchanged through the wall's links: forces[2*axis + side], side 0 the wall at the low
-     * end of the axis, 1 the one at the high end; zero on periodic axes and before the first step.
+     * end of the axis, 1 the one at the high end; zero on periodic axes, and before the first step
+     * and after the fluid or the spheres were set from outside (setVelocityField, setPositions) until
+     * the next step.
      * The normal component is the part beyond the fluid's reference pressure rho c_s^2 (the pressure of
      * the fluid at rest), which pushes on both walls alike. A link through an edge or a corner of the
      * box gives each wall it crosses an equal share.

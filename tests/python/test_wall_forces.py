@@ -35,6 +35,11 @@ def test_couette_wall_forces_are_the_shear_stress_times_the_area(platform, tau, 
     # no normal force beyond the reference pressure (the density stays 1), nothing along z
     assert np.max(np.abs(forces[0][:, [0, 2]])) < 1e-9 * stress
     assert np.all(forces[1:] == 0)  # periodic axes have no walls
+    # populations set from outside are not a step's: no force until the next step
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, U))
+    assert np.all(fluid.getWallForces(context) == 0)
+    integrator.step(1)
+    assert fluid.getWallForces(context)[0, 0, 1] > 0
 
 
 def test_driven_duct_walls_carry_the_body_force(platform):

@@ -130,13 +130,14 @@ public:
     virtual void totals(double& mass, double momentum[3]) const = 0;
     /**
      * The momentum the fluid gave each wall in the last step (lattice units), forces[axis][side][component]
-     * (side 0 the low wall, 1 the high one; zero on periodic axes and before the first step).
+     * (side 0 the low wall, 1 the high one; zero on periodic axes, and until a step has bounced back
+     * since the populations or spheres were last set from outside).
      */
     virtual void wallForces(double forces[3][2][3]) const = 0;
     /**
      * Per sphere, the force of its links in the last step (3 values) and their stresslet (9, row-major):
      * the symmetric, traceless first moment of the link forces about its centre (Batchelor 1970),
-     * lattice units; zero before the first step.
+     * lattice units; zero when wallForces is.
      */
     virtual void sphereLinkMoments(std::vector<double>& forces, std::vector<double>& stresslets) const = 0;
     void writeState(std::ostream& stream) const;
@@ -175,6 +176,11 @@ protected:
     SolidMap solid;                       // which nodes the spheres cover
     BoundaryLinks links;                  // the wall and sphere links
     std::vector<Wrench> pending, applied;
+    /** Whether every link's bounced population of the last step is still in place (wallForces and
+     *  sphereLinkMoments read them): set by bounceBack, cleared by anything that rewrites populations
+     *  or links from outside (setVelocities, placeSpheres). */
+    bool bouncedInPlace = false;
+    std::vector<Sphere> bounceVelocities; // the spheres as the last bounce-back saw them
 private:
     /** The spheres at new positions: the solid map, eq. 15 at the nodes that change (with impulses
      *  unless placing) and the links. */
