@@ -14,7 +14,7 @@ from . import _deprecated, analysis, scenes, units
 from . import core as _core
 from .core import FibreForces, FibreIntegrator, LBFluidForce
 from .fibres import Fibre, FibreBuilder
-from .reporters import FibreReporter, FlowFieldReporter, readVti, writePdb, writeVti
+from .reporters import FibreReporter, FlowFieldReporter, SuspensionStressReporter, readVti, writePdb, writeVti
 from .reporters import read_vti, write_pdb, write_vti  # noqa: F401 (deprecated)
 from .scenes import couetteCell, couetteCellSize, couetteProfile, fluidBox, tumblingHalfPeriods, tumblingPeriod
 from .scenes import couette_profile, fluid_box, tumbling_half_periods, tumbling_period  # noqa: F401 (deprecated)
@@ -22,7 +22,7 @@ from .scenes import couette_profile, fluid_box, tumbling_half_periods, tumbling_
 __version__ = "0.1.0"
 __all__ = ["LBFluidForce", "FibreIntegrator", "FibreForces", "FibreBuilder", "Fibre", "fluidBox", "couetteProfile",
            "couetteCell", "couetteCellSize", "tumblingPeriod", "tumblingHalfPeriods", "pluginDirectory", "maxThreads",
-           "checkThreadsProperty", "analysis", "scenes", "units", "FibreReporter", "FlowFieldReporter", "writeVti", "readVti",
+           "checkThreadsProperty", "analysis", "scenes", "units", "FibreReporter", "FlowFieldReporter", "SuspensionStressReporter", "writeVti", "readVti",
            "writePdb"]
 
 

@@ -203,3 +203,85 @@ _deprecated.functions(globals(), ("cox_aspect_ratio", "jeffery_period", "aspect_
                                    "hasimoto_factor", "hydrodynamic_radius", "flow_gradient_angle", "end_to_end_ratio",
                                    "curvature_signs", "period_from_displacement", "jeffery_cdf", "orientation_cdf_deviation",
                                    "orbit_class", "power_law"))
+
+
+# ---- suspension stress ------------------------------------------------------------------------
+#
+# The stress a suspension adds to the fluid (Batchelor 1970): sigma = -p I + 2 mu E + (1/V) sum S_b over
+# its bodies b, S_b the stresslet of body b, the symmetric, traceless first moment of the forces the
+# fluid puts on its surface. A body of several spheres (a fibre) has S_b = sum over its spheres s of
+# [S_s + sym((R_s - R_b) F_s)] - trace/3, R_b the body's centre, F_s the force on sphere s.
+
+def _traceless(S):
+    return S - np.trace(S) / 3.0 * np.eye(3)
+
+
+def _sphere_particles(fluid):
+    return [fluid.getSphereParameters(i)[0] for i in range(fluid.getNumSpheres())]
+
+
+def bodyStresslet(fluid, context, particles, positions=None):
+    """The stresslet (kJ/mol, 3 x 3) of a body made of the spheres of the given particles (a fibre's
+    ``Fibre.particles``, or one free sphere's particle): its spheres' stresslets plus the moments of their
+    link forces about the body's centre (the mean of the sphere centres), symmetric and traceless.
+    positions: the particles' positions (nm, array of shape (n_particles, 3)); default the Context's."""
+    order = {p: i for i, p in enumerate(_sphere_particles(fluid))}
+    missing = [p for p in particles if p not in order]
+    if missing:
+        raise ValueError("bodyStresslet: particles %r are not spheres of this LBFluidForce" % (missing,))
+    data = np.frombuffer(fluid._stressletBytes(context), dtype=np.float64).reshape(-1, 12)
+    if positions is None:
+        positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(_nm_unit())
+    centres = np.array([positions[p] for p in particles], dtype=float)
+    centre = centres.mean(axis=0)
+    S = np.zeros((3, 3))
+    for p, R in zip(particles, centres):
+        row = data[order[p]]
+        F = row[9:]
+        arm = R - centre
+        S += row[:9].reshape(3, 3) + 0.5 * (np.outer(arm, F) + np.outer(F, arm))
+    return _traceless(S)
+
+
+def particleStress(fluid, context, bodies=None):
+    """The particle stress of the suspension, (1/V) sum of the bodies' stresslets (kJ/mol/nm^3, 3 x 3),
+    V the fluid's box. bodies: lists of particles, one per body (e.g. ``[f.particles for f in
+    builder.fibres]`` plus ``[[p]]`` for each free sphere); default: every sphere its own body."""
+    if bodies is None:
+        bodies = [[p] for p in _sphere_particles(fluid)]
+    positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(_nm_unit())
+    nx, ny, nz = fluid.getGridSize()
+    volume = nx * ny * nz * fluid.getSpacing() ** 3
+    total = np.zeros((3, 3))
+    for particles in bodies:
+        total += bodyStresslet(fluid, context, particles, positions)
+    return total / volume
+
+
+def wallShear(fluid, context):
+    """The shear of a Couette cell between its walls: returns (wall shear stress, shear rate, viscosity):
+    the stress (kJ/mol/nm^3) from the force of the fluid on the two walls along the walls' relative
+    velocity, (F_low - F_high)/(2 A) along it; the shear rate lambda = |U_high - U_low|/H (1/ps); the
+    fluid's dynamic viscosity mu = rho nu (amu/(nm ps)). The walls are the one axis that has them."""
+    axes = [a for a in range(3) if fluid.hasWalls(a)]
+    if len(axes) != 1:
+        raise ValueError("wallShear: a Couette cell has walls on one axis; this fluid has them on %r" % (axes,))
+    axis = axes[0]
+    low, high = fluid.getWallVelocities(axis)
+    relative = np.array(high, dtype=float) - np.array(low, dtype=float)
+    speed = np.linalg.norm(relative)
+    if not speed > 0:
+        raise ValueError("wallShear: the walls do not move relative to each other")
+    t = relative / speed
+    n = np.array(fluid.getGridSize())
+    dx = fluid.getSpacing()
+    area = np.prod(np.delete(n, axis)) * dx * dx
+    height = n[axis] * dx
+    forces = fluid.getWallForces(context)[axis]
+    stress = (forces[0] @ t - forces[1] @ t) / (2 * area)
+    return stress, speed / height, fluid.getDensity() * fluid.getViscosity()
+
+
+def _nm_unit():
+    from openmm import unit
+    return unit.nanometer

@@ -201,6 +201,62 @@ class FibreBuilder:
         self._update_repulsion(None)
         return particle
 
+    def addRandomFibres(self, count, n_spheres, diameter, density, young_modulus, seed, shear_modulus=None,
+                        rigid=False, gap=None, region=None, direction=None, attempts=10000):
+        """Add `count` straight fibres at random places, none overlapping another body or a wall; returns
+        the list of :class:`Fibre`.
+
+        The fibres go one at a time (random sequential addition): a centre uniform in the region, an
+        axis uniform on the sphere (isotropic) unless `direction` is given, kept when every sphere is at
+        least `gap` from every sphere already placed (the builder's, minimum image on periodic axes)
+        and from the walls; a fibre that cannot be placed in `attempts` tries is an error that names the
+        volume fraction asked for and the one reached.
+
+        n_spheres, diameter, density, young_modulus, shear_modulus, rigid: as :meth:`addFibre`.
+        seed : int: the random sequence (the same seed places the same fibres).
+        gap : nm, the least surface-to-surface distance; default one lattice spacing of the fluid
+            (so a fluid node lies between any two surfaces).
+        region : ((x0, x1), (y0, y1), (z0, z1)) in nm or None (the whole box): the bodies lie wholly inside.
+        direction : Vec3 or sequence or None: every fibre along it (None: isotropic).
+        """
+        diameter = _units.strip(diameter, _units.NANOMETER, "addRandomFibres: diameter")
+        if n_spheres != int(n_spheres) or n_spheres < 2:
+            raise ValueError("addRandomFibres: n_spheres = %r is not allowed: a fibre needs a whole number of "
+                             "spheres, at least 2" % (n_spheres,))
+        if not diameter > 0:
+            raise ValueError("addRandomFibres: diameter = %r must be positive" % (diameter,))
+        n_spheres = int(n_spheres)
+        if direction is not None:
+            direction = np.asarray(_nm(direction, "addRandomFibres: direction"), dtype=float)
+            if not np.linalg.norm(direction) > 0:
+                raise ValueError("addRandomFibres: direction = %r has no length" % (direction,))
+            direction = direction / np.linalg.norm(direction)
+        offsets = (np.arange(n_spheres) - 0.5 * (n_spheres - 1)) * diameter
+
+        def shape(rng):
+            axis = direction if direction is not None else _isotropic(rng)
+            return offsets[:, None] * axis[None, :]
+
+        placed = self._place_randomly("addRandomFibres", count, seed, gap, region, 0.5 * diameter, shape,
+                                      n_spheres * math.pi * diameter ** 3 / 6, attempts)
+        fibres = []
+        for centres in placed:
+            axis = centres[-1] - centres[0]
+            fibres.append(self.addFibre(n_spheres, diameter, centres[0], axis, density, young_modulus,
+                                        shear_modulus=shear_modulus, rigid=rigid))
+        return fibres
+
+    def addRandomSpheres(self, count, diameter, density, seed, gap=None, region=None, attempts=10000):
+        """Add `count` free spheres at random places, none overlapping another body or a wall; returns their
+        particle indices. seed, gap, region and attempts as :meth:`addRandomFibres`; diameter (nm) and
+        density (amu/nm^3) as :meth:`addSphere`."""
+        diameter = _units.strip(diameter, _units.NANOMETER, "addRandomSpheres: diameter")
+        if not diameter > 0:
+            raise ValueError("addRandomSpheres: diameter = %r must be positive" % (diameter,))
+        placed = self._place_randomly("addRandomSpheres", count, seed, gap, region, 0.5 * diameter,
+                                      lambda rng: np.zeros((1, 3)), math.pi * diameter ** 3 / 6, attempts)
+        return [self.addSphere(centres[0], diameter, density) for centres in placed]
+
     def getPositions(self):
         """Positions of every particle of the System the builder knows, as a Quantity (nm)."""
         return [mm.Vec3(*p) for p in self.positions] * unit.nanometer
@@ -221,6 +277,61 @@ class FibreBuilder:
             if force is not None and not isinstance(force, mm.CustomBondForce):
                 self._add_repulsion_particle(force, particle)
         return particle
+
+    def _place_randomly(self, where, count, seed, gap, region, radius, shape, body_volume, attempts):
+        """Random sequential addition of `count` bodies of spheres of one radius: shape(rng) gives a body's
+        sphere offsets from its centre; returns the bodies' sphere centres (nm), each body's array (n, 3)."""
+        if count != int(count) or count < 0:
+            raise ValueError("%s: count = %r is not allowed: give a whole number, 0 or more" % (where, count))
+        if self.fluid is None:
+            raise ValueError("%s: placing bodies needs the builder's fluid (its box and walls)" % where)
+        dx = self.fluid.getSpacing()
+        gap = dx if gap is None else _units.strip(gap, _units.NANOMETER, where + ": gap")
+        if not gap >= 0:
+            raise ValueError("%s: gap = %r must be 0 or more (nm)" % (where, gap))
+        box = np.array(self.fluid.getGridSize(), dtype=float) * dx
+        walls = np.array([self.fluid.hasWalls(axis) for axis in range(3)])
+        lo, hi = np.zeros(3), box.copy()
+        if region is not None:
+            region = np.asarray([[_units.strip(v, _units.NANOMETER, where + ": region") for v in pair] for pair in region], dtype=float)
+            if region.shape != (3, 2) or not np.all(region[:, 1] > region[:, 0]):
+                raise ValueError("%s: region = %r is not allowed: give ((x0, x1), (y0, y1), (z0, z1)) in nm with "
+                                 "x0 < x1, y0 < y1, z0 < z1" % (where, region.tolist()))
+            lo, hi = region[:, 0], region[:, 1]
+        # every sphere inside the region (radius from its faces; none on a periodic axis without a region)
+        # and at least radius + gap from a wall
+        inner_lo = lo + (radius if region is not None else np.where(walls, radius, 0.0))
+        inner_hi = hi - (radius if region is not None else np.where(walls, radius, 0.0))
+        inner_lo = np.where(walls, np.maximum(inner_lo, radius + gap), inner_lo)
+        inner_hi = np.where(walls, np.minimum(inner_hi, box - radius - gap), inner_hi)
+        volume = float(np.prod(hi - lo))
+        existing = [(np.asarray(self.positions[p], dtype=float), r) for p, r in self._radius.items()]
+        centres = np.array([c for c, _ in existing]).reshape(-1, 3)
+        radii = np.array([r for _, r in existing], dtype=float)
+        rng = np.random.default_rng(seed)
+        bodies = []
+        for placed in range(int(count)):
+            for _ in range(int(attempts)):
+                spheres = rng.uniform(lo, hi) + shape(rng)
+                if np.any(spheres < inner_lo) or np.any(spheres > inner_hi):
+                    continue
+                if len(radii):
+                    d = spheres[:, None, :] - centres[None, :, :]
+                    d = np.where(walls, d, d - box * np.round(d / box))  # minimum image on periodic axes
+                    if np.any(np.linalg.norm(d, axis=2) < radius + radii[None, :] + gap):
+                        continue
+                break
+            else:
+                raise ValueError(
+                    "%s: could not place body %d of %d in %d attempts: the volume fraction asked for is %.4f, "
+                    "reached %.4f (bodies of %.4g nm^3 in a region of %.4g nm^3, %.4g nm apart). Use fewer or "
+                    "smaller bodies, a larger region or box, or a smaller gap"
+                    % (where, placed + 1, count, attempts, count * body_volume / volume, placed * body_volume / volume,
+                       body_volume, volume, gap))
+            bodies.append(spheres)
+            centres = np.vstack([centres, spheres])
+            radii = np.concatenate([radii, np.full(len(spheres), radius)])
+        return bodies
 
     def _atom(self, particle):
         return self._atoms[particle]
@@ -386,6 +497,15 @@ def _rest_shape(start, axis, diameter, rest_angles, bend_toward):
                 raise ValueError("addFibre: with these rest angles spheres %d and %d overlap (centres %.4g nm apart, "
                                  "diameter %.4g nm); the rest angles turn the fibre back onto itself" % (i, j, gap, diameter))
     return centres
+
+
+def _isotropic(rng):
+    """A direction uniform on the unit sphere (a normalised Gaussian vector)."""
+    while True:
+        v = rng.standard_normal(3)
+        norm = np.linalg.norm(v)
+        if norm > 1e-12:
+            return v / norm
 
 
 def _nm(value, where):

@@ -187,6 +187,66 @@ class FlowFieldReporter:
             f.write("  </Collection>\n</VTKFile>\n")
 
 
+class SuspensionStressReporter:
+    """Writes the stress of a sheared suspension every reportInterval steps as CSV rows: the time (ps),
+    the wall shear stress tau_wall (kJ/mol/nm^3: the walls' force along their relative velocity over
+    their area, from the momentum their links exchanged in the step), the particle shear stress (the
+    gradient-flow component of (1/V) sum of the bodies' stresslets), the relative viscosity
+    tau_wall/(mu lambda) with mu = rho nu and lambda = |U_high - U_low|/H, and the six components of the
+    particle stress. The fluid is a Couette cell: walls on one axis.
+
+    fluid: the LBFluidForce; bodies: lists of particles, one per body (default: a FibreBuilder's fibres
+    and free spheres if `builder` is given, else every sphere its own body)."""
+
+    COLUMNS = ("time_ps", "wall_shear_stress", "particle_shear_stress", "relative_viscosity",
+               "particle_xx", "particle_yy", "particle_zz", "particle_xy", "particle_xz", "particle_yz")
+
+    def __init__(self, file, reportInterval, fluid, builder=None, bodies=None):
+        from . import analysis
+        self._analysis = analysis
+        self._interval = _interval("SuspensionStressReporter", reportInterval)
+        self._fluid = LBFluidForce.cast(fluid) if not isinstance(fluid, LBFluidForce) else fluid
+        axes = [a for a in range(3) if self._fluid.hasWalls(a)]
+        if len(axes) != 1:
+            raise ValueError("SuspensionStressReporter: the fluid must be a Couette cell, walls on one axis; it has "
+                             "them on %r" % (axes,))
+        self._gradient = axes[0]
+        low, high = self._fluid.getWallVelocities(self._gradient)
+        relative = np.array(high, dtype=float) - np.array(low, dtype=float)
+        if not np.linalg.norm(relative) > 0:
+            raise ValueError("SuspensionStressReporter: the walls do not move relative to each other")
+        self._flow = relative / np.linalg.norm(relative)
+        if bodies is None and builder is not None:
+            fibre_particles = {p for f in builder.fibres for p in f.particles}
+            bodies = [list(f.particles) for f in builder.fibres]
+            bodies += [[p] for p in builder._radius if p not in fibre_particles]
+        self._bodies = bodies
+        self._own = isinstance(file, str)
+        self._out = open(file, "w") if self._own else file
+        self._out.write(",".join(self.COLUMNS) + "\n")
+
+    def describeNextReport(self, simulation):
+        steps = self._interval - simulation.currentStep % self._interval
+        return {"steps": steps, "periodic": False, "include": []}
+
+    def report(self, simulation, state):
+        context = simulation.context
+        tau, rate, mu = self._analysis.wallShear(self._fluid, context)
+        P = (self._analysis.particleStress(self._fluid, context, self._bodies) if self._fluid.getNumSpheres()
+             else np.zeros((3, 3)))
+        n = np.zeros(3)
+        n[self._gradient] = 1.0
+        shear = float(n @ P @ self._flow)
+        time = state.getTime().value_in_unit(unit.picosecond)
+        values = [time, tau, shear, tau / (mu * rate), P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2]]
+        self._out.write(",".join("%.8g" % v for v in values) + "\n")
+        self._out.flush()
+
+    def __del__(self):
+        if getattr(self, "_own", False):
+            self._out.close()
+
+
 def writePdb(path, builder, positions=None):
     """A PDB file of the builder's topology whose B-factor column holds each sphere's radius in
     angstrom (0 for particles that are not spheres), so that molecular viewers draw the spheres at
