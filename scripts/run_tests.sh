@@ -7,5 +7,16 @@ python3 -m venv .venv
 .venv/bin/pip install -q "openmm==8.6.1" "swig==4.5.1" "scikit-build-core>=0.10" ninja numpy pytest matplotlib mdtraj scipy
 # Build and install the package; the same build folder holds the C++ test programs.
 .venv/bin/pip install -q --no-build-isolation -Cbuild-dir=build/tests -Ccmake.define.OPENMMLB_BUILD_TESTS=ON ".[test]"
-ctest --test-dir build/tests --output-on-failure -j2
-.venv/bin/python -m pytest -q tests/python
+# The C++ tests run beside the Python tests (the longest C++ test, the Reference integrator's, would
+# otherwise hold one core alone for five minutes); their output follows pytest's.
+ctest --test-dir build/tests --output-on-failure -j2 > build/tests/ctest.log 2>&1 &
+ctest_job=$!
+pytest_status=0
+.venv/bin/python -m pytest -q tests/python || pytest_status=$?
+ctest_status=0
+wait $ctest_job || ctest_status=$?
+cat build/tests/ctest.log
+if [ $ctest_status -ne 0 ] || [ $pytest_status -ne 0 ]; then
+  echo "tests failed: ctest status $ctest_status, pytest status $pytest_status" >&2
+  exit 1
+fi

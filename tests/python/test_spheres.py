@@ -162,17 +162,18 @@ def steady_array_drag(platform, box, a=4.0):
 
 
 def test_fixed_sphere_drag_matches_hasimoto(platform):
-    # Case c1: a = 4 (D = 8) in periodic boxes L = 28 and 32, tau = 1, run to a steady drag; F the
+    # Case c1: a = 4 (D = 8) in periodic boxes L = 24 and 28, tau = 1, run to a steady drag; F the
     # force per cell and U the superficial velocity, as Hasimoto's series has them (docs/method.md).
     # a_h belongs to the sphere, so the series must take the box out of it: the two boxes agree within
-    # 0.002 (measured 4e-5; with the drag itself for F they differ by 0.009, with the drag and the
-    # fluid-node mean by 0.018). Measured a_h = 4.0165 in both (a staircase sphere at tau = 1 is
-    # 0.4% larger than its nominal radius).
+    # 0.002 (measured 1e-4; with the drag itself for F they differ by 0.015, with the drag and the
+    # fluid-node mean by 0.029). Measured a_h = 4.0164 and 4.0165 (a staircase sphere at tau = 1 is
+    # 0.4% larger than its nominal radius). (Boxes 24 and 28, not larger: on the Reference platform
+    # 28 and 32 took 5 minutes of the suite.)
     a = 4.0
-    radii = {box: steady_array_drag(platform, box, a)[0] for box in (28, 32)}
+    radii = {box: steady_array_drag(platform, box, a)[0] for box in (24, 28)}
     for box, a_h in radii.items():
         assert abs(a_h - a) <= 0.03, (box, a_h)
-    assert abs(radii[28] - radii[32]) <= 0.002
+    assert abs(radii[24] - radii[28]) <= 0.002
 
 
 def test_sphere_moving_with_the_fluid_feels_no_mean_force(platform):
