@@ -213,6 +213,13 @@ struct Row {
     Mask bad;           // lanes that met an unstable node (all bits set)
     bool aligned;       // whether the rows start on 64-byte boundaries
 
+    /**
+     * Where a vector of nodes sits in its row, which decides how its shifted streams are loaded and
+     * stored: Inside (nothing wraps; unaligned loads), RowStart (an odd sweep's first vector: reads
+     * and writes at z - 1 wrap to the row's end), RowEnd (its last: z + 1 wraps to the start),
+     * AlignedInside (inside, rows 64-byte aligned: shifted loads from two aligned ones and a permutation).
+     */
+    enum Edge {Inside = 0, RowStart = 1, RowEnd = 2, AlignedInside = 3};
     static constexpr int shift(int q) {
         return Parity == 0 ? 0 : lattice::c[q][2];
     }
@@ -241,13 +248,12 @@ struct Row {
         return fluid;
     }
     /**
-     * The nodes z0 .. z0+W-1 in the lanes given. Edge 1 is the row's first vector of an odd sweep,
-     * whose reads from z - 1 and writes to z - 1 wrap to the row's end; Edge 2 its last, whose reads
-     * and writes at z + 1 wrap to the start. Full: all lanes, all fluid (plain loads and stores).
+     * Collide the nodes z0 .. z0+W-1 in the lanes given, at the place Edge in the row. Full: all
+     * lanes, all fluid (plain loads and stores).
      */
     template <int Edge, bool Full>
-    inline __attribute__((always_inline)) void vector(int z0, unsigned lanes) {
-        if (OPENMMLB_TWO_PASS && Full && Edge == 0 && !Wider) {
+    inline __attribute__((always_inline)) void collideVector(int z0, unsigned lanes) {
+        if (OPENMMLB_TWO_PASS && Full && Edge == Inside && !Wider) {
             twoPass(z0);
             return;
         }
@@ -256,20 +262,20 @@ struct Row {
 #pragma GCC unroll 15
         for (int q = 0; q < lattice::Q; q++) {
             const Real* p = in[q] + z0 - shift(q);
-            if (Edge == 3 && shift(q) != 0) {
+            if (Edge == AlignedInside && shift(q) != 0) {
                 // aligned loads of the two vectors the shifted one straddles, then one permutation
                 f[q] = shifted(in[q] + z0, shift(q));
             }
-            else if (Full && Edge == 1 && shift(q) == 1)
+            else if (Full && Edge == RowStart && shift(q) == 1)
                 f[q] = __builtin_shuffle(load<V>(in[q] + nz - W), load<V>(in[q]), Lanes<Real>::previous()); // (z = nz-1, 0, .. W-2)
-            else if (Full && Edge == 2 && shift(q) == -1)
+            else if (Full && Edge == RowEnd && shift(q) == -1)
                 f[q] = __builtin_shuffle(load<V>(in[q] + nz - W), load<V>(in[q]), Lanes<Real>::next());     // (nz-W+1, .. nz-1, 0)
-            else if (Edge == 1 && shift(q) == 1) {
+            else if (Edge == RowStart && shift(q) == 1) {
                 f[q] = loadMasked(p, fluid & ~1u);
                 if (fluid & 1)
                     f[q][0] = in[q][nz-1];
             }
-            else if (Edge == 2 && shift(q) == -1) {
+            else if (Edge == RowEnd && shift(q) == -1) {
                 f[q] = loadMasked(p, fluid & ~(1u << (W-1)));
                 if ((fluid >> (W-1)) & 1)
                     f[q][W-1] = in[q][0];
@@ -283,7 +289,7 @@ struct Row {
         collide(f, rho, mm);
         // NaN included (inactive lanes hold the fluid at rest)
         bad |= (Mask) ~lattice::stable<Real>(rho, mm);
-        if (Full && Edge == 0) {
+        if (Full && Edge == Inside) {
             store(rhoRow + z0, rho);
             store(mmRow + z0, mm);
         }
@@ -294,11 +300,11 @@ struct Row {
 #pragma GCC unroll 15
         for (int q = 0; q < lattice::Q; q++) {
             Real* p = out[q] + z0 + shift(q);
-            if (Edge == 1 && shift(q) == -1) {
+            if (Edge == RowStart && shift(q) == -1) {
                 storeMasked(p, f[q], lanes & ~1u);
                 out[q][nz-1] = firstLane(f[q]);
             }
-            else if (Edge == 2 && shift(q) == 1) {
+            else if (Edge == RowEnd && shift(q) == 1) {
                 storeMasked(p, f[q], lanes & ~(1u << (W-1)));
                 out[q][0] = lastLane(f[q]);
             }
@@ -367,27 +373,27 @@ struct Row {
         int z = zBegin;
         if (owner == NULL && aligned)
             for (; z+W <= zEnd; z += W)
-                vector<3, true>(z, all);
+                collideVector<AlignedInside, true>(z, all);
         if (owner != NULL && aligned)
             for (; z+W <= zEnd; z += W) {
                 // a row with solid nodes: most of its vectors are still all fluid
                 if (fluidLanes(z, all) == all)
-                    vector<3, true>(z, all);
+                    collideVector<AlignedInside, true>(z, all);
                 else
-                    vector<0, false>(z, all);
+                    collideVector<Inside, false>(z, all);
             }
         if (owner == NULL)
             for (; z+W <= zEnd; z += W)
-                vector<0, true>(z, all);
+                collideVector<Inside, true>(z, all);
         for (; z+W <= zEnd; z += W) {
             // a row with solid nodes: most of its vectors are still all fluid
             if (fluidLanes(z, all) == all)
-                vector<0, true>(z, all);
+                collideVector<Inside, true>(z, all);
             else
-                vector<0, false>(z, all);
+                collideVector<Inside, false>(z, all);
         }
         if (z < zEnd)
-            vector<0, false>(z, (1u << (zEnd-z)) - 1);
+            collideVector<Inside, false>(z, (1u << (zEnd-z)) - 1);
     }
     /** One node (rows too short for vectors). */
     void node(int z) {
@@ -411,14 +417,14 @@ struct Row {
             inside(0, nz);
         else if (nz >= 2*W) {
             if (fluidLanes(0, all) == all)
-                vector<1, true>(0, all);
+                collideVector<RowStart, true>(0, all);
             else
-                vector<1, false>(0, all);
+                collideVector<RowStart, false>(0, all);
             inside(W, nz-W);
             if (fluidLanes(nz-W, all) == all)
-                vector<2, true>(nz-W, all);
+                collideVector<RowEnd, true>(nz-W, all);
             else
-                vector<2, false>(nz-W, all);
+                collideVector<RowEnd, false>(nz-W, all);
         }
         else
             for (int z = 0; z < nz; z++)
