@@ -13,6 +13,8 @@ fluid:    a periodic box of size^3 nodes (linear equilibrium, no body force: the
           a[i] = s a[i] + t over 1 GiB measured just before, on as many threads.
           --isa runs the fluid part with each named build of the CPU sweep (OPENMMLB_CPU_ISA; default:
           the widest this host runs), so an AVX-512 host also measures its AVX2 build.
+suspension: a 128^3 Couette cell with 100 flexible 5-sphere fibres of D = 4 placed at random
+          (addRandomFibres) against the same cell with the fluid only (not run by default).
 coupling: the fluid-only step of the e1 Couette cell (60 x 84 x 84) against the same cell with one
           5-sphere fibre of D = 8 (rigid, and flexible with E = 37.5), and a 96^3 Couette cell with
           20 flexible 5-sphere fibres of D = 4; the overhead is the ratio of step times minus 1, the
@@ -110,6 +112,18 @@ def couette_scene(shape, fibres):
     for n, D, centre, direction, rigid in fibres:
         direction = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
         builder.addFibre(n, D, np.asarray(centre) - 0.5 * (n - 1) * D * direction, direction, 1.0, 37.5, rigid=rigid)
+    return system, fluid, integrator, builder.getPositions()
+
+
+def suspension_scene(shape, count):
+    """A Couette cell (as couette_scene) with `count` flexible 5-sphere fibres of D = 4 placed at random
+    (FibreBuilder.addRandomFibres, isotropic, seed 1); count 0: the fluid only."""
+    system, fluid, integrator = openmmlb.fluidBox(shape, tau=1.0, wall_speed=0.05)
+    if count == 0:
+        system.addParticle(0.0)
+        return system, fluid, integrator, [mm.Vec3(0, 0, 0)]
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.addRandomFibres(count, 5, 4.0, 1.0, 37.5, seed=1)
     return system, fluid, integrator, builder.getPositions()
 
 
@@ -220,6 +234,24 @@ def coupling_part(args, platform, results):
             del scenes
 
 
+def suspension_part(args, platform, results):
+    shape = (128, 128, 128)
+    print(f"{'threads':>7} {'scene':>34} {'MLUPS':>8} {'min..max':>15} {'overhead':>9}")
+    for threads in args.threads:
+        scenes = [make_scene(lambda count=count: suspension_scene(shape, count), platform, threads, couette=0.05)
+                  for count in (0, 100)]
+        measured = interleaved(scenes, args.repeats)
+        base = measured[0][0]
+        for count, scene, (median, rates) in zip((0, 100), scenes, measured):
+            label = "Couette 128^3, fluid only" if count == 0 else "  + 100 flexible fibres D = 4"
+            overhead = base / median - 1 if count else None
+            print(f"{threads:>7} {label:>34} {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
+                  f"{'' if overhead is None else f'{overhead:.1%}':>9}", flush=True)
+            results.append(dict(part="suspension", threads=threads, scene=label.strip(), grid=list(shape), mlups=median,
+                                mlups_repeats=rates, overhead=overhead, variant=scene["variant"]))
+        del scenes
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--platform", default="CPU")
@@ -227,7 +259,7 @@ def main():
     parser.add_argument("--precisions", nargs="+", choices=["double", "single"], default=["double", "single"])
     parser.add_argument("--size", type=int, default=128)
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--parts", nargs="+", choices=["fluid", "coupling"], default=["fluid", "coupling"])
+    parser.add_argument("--parts", nargs="+", choices=["fluid", "coupling", "suspension"], default=["fluid", "coupling"])
     parser.add_argument("--isa", nargs="+", choices=["avx512", "avx2", "x86-64"], help="builds of the CPU sweep to run")
     parser.add_argument("--lbmpy", help="a Python with lbmpy 2.0: time its kernel on the same box next to each fluid measurement")
     parser.add_argument("--json", help="write the results here")
@@ -241,6 +273,8 @@ def main():
         fluid_part(args, platform, probe, results)
     if "coupling" in args.parts:
         coupling_part(args, platform, results)
+    if "suspension" in args.parts:
+        suspension_part(args, platform, results)
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(results, handle, indent=1)

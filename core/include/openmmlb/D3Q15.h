@@ -162,8 +162,8 @@ struct NodeMoments {
 };
 
 /**
- * The first half of the collision: the moments of a node's populations, Guo's half-force velocity u = j/rho + a/2 with one reciprocal of rho; returns rho
- * and |rho u|^2 for the stability check.
+ * The first half of the collision: the moments of a node's populations and Guo's half-force
+ * velocity u = j/rho + a/2 (one reciprocal of rho); returns |rho u|^2 for the stability check.
  */
 template <class R, class T, bool Quadratic, bool Force>
 OPENMMLB_LATTICE_INLINE void prepare(const T g[Q], const Collision<R>& k, NodeMoments<T>& s, T& mm) {
