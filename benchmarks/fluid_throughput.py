@@ -218,38 +218,32 @@ def coupling_part(args, platform, results):
     groups = [[("e1 cell 60x84x84, fluid only", e1, []), ("  + rigid fibre D = 8", e1, [(5, 8.0, centre, axis, True)]),
                ("  + flexible fibre D = 8", e1, [(5, 8.0, centre, axis, False)])],
               [("cell 96^3, fluid only", (96, 96, 96), []), ("  + 20 flexible fibres D = 4", (96, 96, 96), many)]]
-    print(f"{'threads':>7} {'scene':>30} {'MLUPS':>8} {'min..max':>15} {'overhead':>9}")
     for threads in args.threads:
         for group in groups:
-            scenes = [make_scene(lambda shape=shape, fibres=fibres: couette_scene(shape, fibres), platform, threads, couette=0.05)
-                      for _, shape, fibres in group]
-            measured = interleaved(scenes, args.repeats)
-            base = measured[0][0]
-            for (label, shape, fibres), scene, (median, rates) in zip(group, scenes, measured):
-                overhead = base / median - 1 if fibres else None
-                print(f"{threads:>7} {label:>30} {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
-                      f"{'' if overhead is None else f'{overhead:.1%}':>9}", flush=True)
-                results.append(dict(part="coupling", threads=threads, scene=label.strip(), grid=list(shape), mlups=median,
-                                    mlups_repeats=rates, overhead=overhead, variant=scene["variant"]))
-            del scenes
+            overheads("coupling", [(label, lambda shape=shape, fibres=fibres: couette_scene(shape, fibres), shape)
+                                   for label, shape, fibres in group], platform, threads, args.repeats, results)
+
+
+def overheads(part, group, platform, threads, repeats, results):
+    """Time the scenes of a group, (label, build, shape) each, in turn; the first is the baseline the
+    others' overhead (ratio of step times minus 1) is taken against."""
+    scenes = [make_scene(build, platform, threads, couette=0.05) for _, build, _ in group]
+    measured = interleaved(scenes, repeats)
+    base = measured[0][0]
+    for index, ((label, _, shape), scene, (median, rates)) in enumerate(zip(group, scenes, measured)):
+        overhead = base / median - 1 if index else None
+        print(f"{threads:>7} {label:>34} {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
+              f"{'' if overhead is None else f'{overhead:.1%}':>9}", flush=True)
+        results.append(dict(part=part, threads=threads, scene=label.strip(), grid=list(shape), mlups=median,
+                            mlups_repeats=rates, overhead=overhead, variant=scene["variant"]))
 
 
 def suspension_part(args, platform, results):
     shape = (128, 128, 128)
-    print(f"{'threads':>7} {'scene':>34} {'MLUPS':>8} {'min..max':>15} {'overhead':>9}")
+    group = [("Couette 128^3, fluid only", lambda: suspension_scene(shape, 0), shape),
+             ("  + 100 flexible fibres D = 4", lambda: suspension_scene(shape, 100), shape)]
     for threads in args.threads:
-        scenes = [make_scene(lambda count=count: suspension_scene(shape, count), platform, threads, couette=0.05)
-                  for count in (0, 100)]
-        measured = interleaved(scenes, args.repeats)
-        base = measured[0][0]
-        for count, scene, (median, rates) in zip((0, 100), scenes, measured):
-            label = "Couette 128^3, fluid only" if count == 0 else "  + 100 flexible fibres D = 4"
-            overhead = base / median - 1 if count else None
-            print(f"{threads:>7} {label:>34} {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
-                  f"{'' if overhead is None else f'{overhead:.1%}':>9}", flush=True)
-            results.append(dict(part="suspension", threads=threads, scene=label.strip(), grid=list(shape), mlups=median,
-                                mlups_repeats=rates, overhead=overhead, variant=scene["variant"]))
-        del scenes
+        overheads("suspension", group, platform, threads, args.repeats, results)
 
 
 def main():
@@ -271,10 +265,10 @@ def main():
     results = []
     if "fluid" in args.parts:
         fluid_part(args, platform, probe, results)
-    if "coupling" in args.parts:
-        coupling_part(args, platform, results)
-    if "suspension" in args.parts:
-        suspension_part(args, platform, results)
+    for part, run in (("coupling", coupling_part), ("suspension", suspension_part)):
+        if part in args.parts:
+            print(f"{'threads':>7} {'scene':>34} {'MLUPS':>8} {'min..max':>15} {'overhead':>9}")
+            run(args, platform, results)
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(results, handle, indent=1)

@@ -192,10 +192,9 @@ void LBFluidT<Real>::setVelocities(const vector<double>& u) {
 
 template <class Real>
 void LBFluidT<Real>::wallForces(double forces[3][2][3]) const {
-    // Each wall link's momentum exchange in the last step, eq. 14: 2 (g*_q - 3 w c.U) c_q = (2 g*_q - s) c_q
-    // with the shift s = 6 w c.U, from the population it bounced back, g_opp = g*_q - s (eq. 13), which
-    // stays in place until the next sweep: (2 g_opp + s) c_q. A link through an edge or a corner gives
-    // each wall it crosses an equal share.
+    // Each wall link's momentum exchange in the last step (eq. 14), from the population it bounced
+    // back (eq. 13), which stays in place until the next sweep. A link through an edge or a corner
+    // gives each wall it crosses an equal share.
     for (int a = 0; a < 3; a++)
         for (int side = 0; side < 2; side++)
             for (int d = 0; d < 3; d++)
@@ -206,7 +205,7 @@ void LBFluidT<Real>::wallForces(double forces[3][2][3]) const {
     for (const BoundaryLinks::WallLink& link : links.wall) {
         if (getOwner(link.node) >= 0)
             continue; // a node inside a sphere has no fluid
-        const double exchanged = 2.0*g[link.slot[1-P]] + link.shift;
+        const double exchanged = lattice::exchangedMomentumFromBounced(g[link.slot[1-P]], link.shift);
         const int shares = __builtin_popcount(link.walls);
         for (int bit = 0; bit < 6; bit++)
             if ((link.walls >> bit) & 1)
@@ -217,9 +216,9 @@ void LBFluidT<Real>::wallForces(double forces[3][2][3]) const {
 
 template <class Real>
 void LBFluidT<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& stresslets) const {
-    // Each link's momentum exchange in the last step, as wallForces: (2 g_opp + s) c_q with the shift
-    // s = 6 w c.U_b of the surface velocity U_b = U + Omega x r it bounced from; the stresslet is
-    // S = sum sym(r dP) - (1/3) tr(...) I over the links, r the lever arm from the centre.
+    // Each link's momentum exchange in the last step, as wallForces, with the surface velocity
+    // U_b = U + Omega x r it bounced from; the stresslet is S = sum sym(r dP) - (1/3) tr(...) I over
+    // the links, r the lever arm from the centre.
     forces.assign(3*spheres.size(), 0.0);
     stresslets.assign(9*spheres.size(), 0.0);
     if (!bouncedInPlace)
@@ -231,7 +230,8 @@ void LBFluidT<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& s
         for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
             double ub[3];
             rigidVelocity(bounceVelocities[s], link.r, ub);
-            const double exchanged = 2.0*g[link.slot[1-P]] + lattice::movingWallShift(link.q, lattice::cdot(link.q, ub));
+            const double shift = lattice::movingWallShift(link.q, lattice::cdot(link.q, ub));
+            const double exchanged = lattice::exchangedMomentumFromBounced(g[link.slot[1-P]], shift);
             double dP[3];
             for (int d = 0; d < 3; d++) {
                 dP[d] = exchanged*lattice::c[link.q][d];

@@ -11,6 +11,8 @@ Cox (1971) gives the equivalent aspect ratio of a slender cylinder, r_e = 1.24 r
 import math
 
 import numpy as np
+from openmm import unit
+
 from . import _deprecated
 
 
@@ -231,7 +233,7 @@ def bodyStresslet(fluid, context, particles, positions=None):
         raise ValueError("bodyStresslet: particles %r are not spheres of this LBFluidForce" % (missing,))
     data = np.frombuffer(fluid._stressletBytes(context), dtype=np.float64).reshape(-1, 12)
     if positions is None:
-        positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(_nm_unit())
+        positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     centres = np.array([positions[p] for p in particles], dtype=float)
     centre = centres.mean(axis=0)
     S = np.zeros((3, 3))
@@ -249,7 +251,7 @@ def particleStress(fluid, context, bodies=None):
     builder.fibres]`` plus ``[[p]]`` for each free sphere); default: every sphere its own body."""
     if bodies is None:
         bodies = [[p] for p in _sphere_particles(fluid)]
-    positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(_nm_unit())
+    positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     nx, ny, nz = fluid.getGridSize()
     volume = nx * ny * nz * fluid.getSpacing() ** 3
     total = np.zeros((3, 3))
@@ -258,30 +260,32 @@ def particleStress(fluid, context, bodies=None):
     return total / volume
 
 
-def wallShear(fluid, context):
-    """The shear of a Couette cell between its walls: returns (wall shear stress, shear rate, viscosity):
-    the stress (kJ/mol/nm^3) from the force of the fluid on the two walls along the walls' relative
-    velocity, (F_low - F_high)/(2 A) along it; the shear rate lambda = |U_high - U_low|/H (1/ps); the
-    fluid's dynamic viscosity mu = rho nu (amu/(nm ps)). The walls are the one axis that has them."""
+def couetteGeometry(fluid):
+    """The shear geometry of a Couette cell (walls on one axis): returns (axis, t, area, height), the
+    walls' axis (the gradient direction), the unit vector t along the walls' relative velocity
+    U_high - U_low (the flow direction), the area of a wall (nm^2) and the gap (nm)."""
     axes = [a for a in range(3) if fluid.hasWalls(a)]
     if len(axes) != 1:
-        raise ValueError("wallShear: a Couette cell has walls on one axis; this fluid has them on %r" % (axes,))
+        raise ValueError("a Couette cell has walls on one axis; this fluid has them on %r" % (axes,))
     axis = axes[0]
     low, high = fluid.getWallVelocities(axis)
     relative = np.array(high, dtype=float) - np.array(low, dtype=float)
     speed = np.linalg.norm(relative)
     if not speed > 0:
-        raise ValueError("wallShear: the walls do not move relative to each other")
-    t = relative / speed
+        raise ValueError("the walls of this Couette cell do not move relative to each other")
     n = np.array(fluid.getGridSize())
     dx = fluid.getSpacing()
-    area = np.prod(np.delete(n, axis)) * dx * dx
-    height = n[axis] * dx
+    return axis, relative / speed, float(np.prod(np.delete(n, axis))) * dx * dx, n[axis] * dx
+
+
+def wallShear(fluid, context):
+    """The shear of a Couette cell between its walls: returns (wall shear stress, shear rate, viscosity):
+    the stress (kJ/mol/nm^3) from the force of the fluid on the two walls along the walls' relative
+    velocity t, (F_low - F_high).t/(2 A); the shear rate lambda = |U_high - U_low|/H (1/ps); the
+    fluid's dynamic viscosity mu = rho nu (amu/(nm ps))."""
+    axis, t, area, height = couetteGeometry(fluid)
+    low, high = fluid.getWallVelocities(axis)
+    speed = np.linalg.norm(np.array(high, dtype=float) - np.array(low, dtype=float))
     forces = fluid.getWallForces(context)[axis]
     stress = (forces[0] @ t - forces[1] @ t) / (2 * area)
     return stress, speed / height, fluid.getDensity() * fluid.getViscosity()
-
-
-def _nm_unit():
-    from openmm import unit
-    return unit.nanometer

@@ -206,16 +206,10 @@ class SuspensionStressReporter:
         self._analysis = analysis
         self._interval = _interval("SuspensionStressReporter", reportInterval)
         self._fluid = LBFluidForce.cast(fluid) if not isinstance(fluid, LBFluidForce) else fluid
-        axes = [a for a in range(3) if self._fluid.hasWalls(a)]
-        if len(axes) != 1:
-            raise ValueError("SuspensionStressReporter: the fluid must be a Couette cell, walls on one axis; it has "
-                             "them on %r" % (axes,))
-        self._gradient = axes[0]
-        low, high = self._fluid.getWallVelocities(self._gradient)
-        relative = np.array(high, dtype=float) - np.array(low, dtype=float)
-        if not np.linalg.norm(relative) > 0:
-            raise ValueError("SuspensionStressReporter: the walls do not move relative to each other")
-        self._flow = relative / np.linalg.norm(relative)
+        try:
+            self._gradient, self._flow, _, _ = analysis.couetteGeometry(self._fluid)
+        except ValueError as error:
+            raise ValueError("SuspensionStressReporter: %s" % error) from None
         if bodies is None and builder is not None:
             fibre_particles = {p for f in builder.fibres for p in f.particles}
             bodies = [list(f.particles) for f in builder.fibres]

@@ -303,6 +303,14 @@ inline double exchangedMomentum(int q, double gPost, double cU) {
     return 2.0*(gPost - 3.0*w[q]*cU);
 }
 
+/**
+ * The same from the population the link bounced back, g_opp = g*_q - s with the shift
+ * s = movingWallShift (eq. 13): 2 (g*_q - s/2) = 2 g_opp + s (for the forces of a step already taken).
+ */
+inline double exchangedMomentumFromBounced(double gBounced, double shift) {
+    return 2.0*gBounced + shift;
+}
+
 /** Relaxation time from the kinematic viscosity, eq. 12: nu = (tau - 1/2)/3. */
 inline double tauFromViscosity(double nu) {
     return 0.5 + 3.0*nu;

@@ -181,15 +181,6 @@ struct Wide<Vector<float>::type> {
 
 using lattice::Collision;
 
-/**
- * The collision of one node (T = Real) or of a vector of nodes (T = Vector<Real>::type): D3Q15::collide,
- * the function the Reference platform calls, so that in double precision both platforms agree to the
- * last bit.
- */
-template <class Real, class T, bool Quadratic, bool Force>
-inline __attribute__((always_inline)) void collideNode(T f[lattice::Q], const Collision<Real>& k, T& rho, T& mm) {
-    lattice::collide<Real, T, Quadratic, Force>(f, k, rho, mm);
-}
 
 /**
  * One row of the grid (fixed i, j; z = 0 .. nz-1) for one parity: the row's 15 input and output
@@ -348,14 +339,14 @@ struct Row {
     template <class T>
     inline __attribute__((always_inline)) void collide(T f[lattice::Q], T& rho, T& mm) {
         if (!Wider) {
-            collideNode<Real, T, Quadratic, Force>(f, *k, rho, mm);
+            lattice::collide<Real, T, Quadratic, Force>(f, *k, rho, mm); // the Reference platform's function
             return;
         }
         typedef Wide<T> W;
         typename W::type wide[lattice::Q], rhoWide, mmWide;
         for (int q = 0; q < lattice::Q; q++)
             wide[q] = W::of(f[q]);
-        collideNode<double, typename W::type, Quadratic, Force>(wide, *kDouble, rhoWide, mmWide);
+        lattice::collide<double, typename W::type, Quadratic, Force>(wide, *kDouble, rhoWide, mmWide);
         for (int q = 0; q < lattice::Q; q++)
             f[q] = W::back(wide[q]);
         rho = W::back(rhoWide);
