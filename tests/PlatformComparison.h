@@ -68,8 +68,12 @@ inline double relative(const vector<double>& a, const vector<double>& b) {
     return scale == 0 ? difference : difference/scale;
 }
 
-/** Assert two outcomes agree to a relative tolerance (0: bit for bit); names what differs. */
-inline void assertSame(const string& what, const Outcome& a, const Outcome& b, double tolerance) {
+/**
+ * Assert two outcomes agree to a relative tolerance (0: bit for bit); names what differs. The forces
+ * are State's, which OpenMM's own kernels compute (not the ones the integrator used): forceTolerance,
+ * if given, applies to them.
+ */
+inline void assertSame(const string& what, const Outcome& a, const Outcome& b, double tolerance, double forceTolerance = -1) {
     ASSERT(a.positions.size() == b.positions.size() && a.velocityField.size() == b.velocityField.size());
     ASSERT(a.solidField == b.solidField);
     const pair<string, double> errors[] = {
@@ -77,9 +81,10 @@ inline void assertSame(const string& what, const Outcome& a, const Outcome& b, d
         {"positions", relative(a.positions, b.positions)}, {"velocities", relative(a.velocities, b.velocities)},
         {"forces", relative(a.forces, b.forces)}, {"angular velocities", relative(a.spins, b.spins)}};
     for (const auto& error : errors)
-        if (!(error.second <= tolerance)) {
+        if (!(error.second <= (error.first == "forces" && forceTolerance >= 0 ? forceTolerance : tolerance))) {
             stringstream msg;
-            msg << what << ": the " << error.first << " differ by " << error.second << " relative (allowed " << tolerance << ")";
+            msg << what << ": the " << error.first << " differ by " << error.second << " relative (allowed "
+                << (error.first == "forces" && forceTolerance >= 0 ? forceTolerance : tolerance) << ")";
             OpenMM::throwException(__FILE__, __LINE__, msg.str());
         }
 }

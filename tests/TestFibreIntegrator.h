@@ -8,6 +8,7 @@
  */
 
 #include "TestHarness.h"
+#include "TestPairRepulsion.h"
 #include "FibreScenes.h"
 #include <algorithm>
 #include <cmath>
@@ -617,6 +618,7 @@ void testMomentumOfFluidAndMovingFibre(Platform& platform) {
 }
 
 void runTests(Platform& platform) {
+    testPairRepulsionIsOpenMMs();
     testStraightFibreStaysStraight(platform);
     testBendingFibreKeepsBondsAndContacts(platform);
     testDryFlexibleFibreConservesAsLeapFrogAllows(platform);

@@ -9,6 +9,7 @@
 #include "openmm/CustomBondForce.h"
 #include "openmm/CustomCompoundBondForce.h"
 #include "openmm/CustomExternalForce.h"
+#include "openmm/CustomNonbondedForce.h"
 #include "openmm/HarmonicBondForce.h"
 #include <algorithm>
 #include <cmath>
@@ -162,11 +163,11 @@ void CoreIntegrateFibreStepKernel::initialize(ContextImpl& context, const System
     }
 }
 
-const vector<ForceImpl*>* CoreIntegrateFibreStepKernel::directForces(ContextImpl& context, int groups) {
+const CoreIntegrateFibreStepKernel::DirectForces* CoreIntegrateFibreStepKernel::directForces(ContextImpl& context, int groups) {
     auto known = direct.find(groups);
     if (known != direct.end())
         return known->second.first ? &known->second.second : NULL;
-    pair<bool, vector<ForceImpl*> >& entry = direct[groups];
+    pair<bool, DirectForces>& entry = direct[groups];
     entry.first = false;
     for (ForceImpl* impl : context.getForceImpls()) {
         const Force& force = impl->getOwner();
@@ -175,20 +176,24 @@ const vector<ForceImpl*>* CoreIntegrateFibreStepKernel::directForces(ContextImpl
         const CustomCompoundBondForce* compound = dynamic_cast<const CustomCompoundBondForce*>(&force);
         const CustomBondForce* bond = dynamic_cast<const CustomBondForce*>(&force);
         const CustomExternalForce* external = dynamic_cast<const CustomExternalForce*>(&force);
+        const CustomNonbondedForce* nonbonded = dynamic_cast<const CustomNonbondedForce*>(&force);
         if ((compound != NULL && compound->getNumEnergyParameterDerivatives() == 0) ||
                 (bond != NULL && bond->getNumEnergyParameterDerivatives() == 0) ||
                 external != NULL || dynamic_cast<const HarmonicBondForce*>(&force) != NULL)
-            entry.second.push_back(impl);
+            entry.second.impls.push_back(impl);
+        else if (nonbonded != NULL && PairRepulsion::matches(*nonbonded))
+            entry.second.repulsions.push_back(make_shared<PairRepulsion>(*nonbonded));
         else {
-            entry.second.clear();
+            entry.second = DirectForces();
             return NULL;
         }
     }
     // virtual sites would need the platform's force distribution
     const System& system = context.getSystem();
-    for (int i = 0; i < system.getNumParticles() && !entry.second.empty(); i++)
+    const bool any = !entry.second.impls.empty() || !entry.second.repulsions.empty();
+    for (int i = 0; i < system.getNumParticles() && any; i++)
         if (system.isVirtualSite(i)) {
-            entry.second.clear();
+            entry.second = DirectForces();
             return NULL;
         }
     entry.first = true;
@@ -221,17 +226,28 @@ void CoreIntegrateFibreStepKernel::findBendingConstants(const System& system, in
 }
 
 void CoreIntegrateFibreStepKernel::computeForces(ContextImpl& context, int groups) {
-    const vector<ForceImpl*>* inPlace = seam->directForces() ? directForces(context, groups) : NULL;
+    const DirectForces* inPlace = seam->directForces() ? directForces(context, groups) : NULL;
     if (inPlace != NULL) {
         // What ContextImpl::calcForcesAndEnergy does for these forces on the Reference and CPU platforms: clear
         // the forces, let each add its own. With none (only the fluid acts: its forces come from
         // collide()) there is nothing more to do.
-        vector<Vec3>& forces = *seam->particles(context).forces;
+        const ParticleArrays particles = seam->particles(context);
+        vector<Vec3>& forces = *particles.forces;
         fill(forces.begin(), forces.end(), Vec3());
-        if (!inPlace->empty())
+        if (!inPlace->impls.empty() || !inPlace->repulsions.empty())
             context.updateContextState();
-        for (ForceImpl* impl : *inPlace)
+        for (ForceImpl* impl : inPlace->impls)
             impl->calcForcesAndEnergy(context, true, false, groups);
+        if (!inPlace->repulsions.empty()) {
+            Vec3 a, b, c;
+            context.getPeriodicBoxVectors(a, b, c);
+            if (a[1] != 0 || a[2] != 0 || b[0] != 0 || b[2] != 0 || c[0] != 0 || c[1] != 0)
+                throw OpenMMException("FibreIntegrator: the pair repulsion (eq. 18) needs a rectangular periodic box; this "
+                                      "Context's box vectors have off-diagonal components");
+            const double K = context.getParameter("lb_repulsion_K"), H = context.getParameter("lb_repulsion_H");
+            for (const shared_ptr<PairRepulsion>& repulsion : inPlace->repulsions)
+                repulsion->addForces(K, H, Vec3(a[0], b[1], c[2]), *particles.positions, forces);
+        }
         return;
     }
     context.updateContextState();

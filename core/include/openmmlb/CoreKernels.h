@@ -11,6 +11,7 @@
 #include "openmmlb/FibreDynamics.h"
 #include "openmmlb/LBFluid.h"
 #include "openmmlb/LatticeUnits.h"
+#include "openmmlb/PairRepulsion.h"
 #include "openmmlb/PlatformSeam.h"
 #include "openmm/Kernel.h"
 #include <functional>
@@ -157,16 +158,22 @@ private:
      * positions, into the platform's force array (zero if no Force is in the groups).
      */
     void computeForces(OpenMM::ContextImpl& context, int groups);
+    /** What computeForces evaluates itself: the bond kernels it calls and the repulsions it computes. */
+    struct DirectForces {
+        std::vector<OpenMM::ForceImpl*> impls;
+        std::vector<std::shared_ptr<PairRepulsion> > repulsions;
+    };
     /**
-     * The ForceImpls of these groups but the fluid's (empty if it is alone) if each is a custom bond or
-     * compound bond force without energy-parameter derivatives, a CustomExternalForce or a
-     * HarmonicBondForce, and (when there are any) the System has no virtual sites:
-     * on the Reference and CPU platforms their kernels add straight into the platform's force array,
-     * so computeForces calls them itself and skips the platform's force-pass set-up (on the CPU
-     * platform two wake-ups of its thread pool, which cost more than a fibre's bending forces).
+     * The Forces of these groups but the fluid's (none if it is alone) if each is a custom bond or
+     * compound bond force without energy-parameter derivatives, a CustomExternalForce, a
+     * HarmonicBondForce or the repulsion of eq. 18 (PairRepulsion), and (when there are any) the
+     * System has no virtual sites: on the Reference and CPU platforms the bond kernels add straight
+     * into the platform's force array, so computeForces calls them itself and skips the platform's
+     * force-pass set-up (on the CPU platform two wake-ups of its thread pool, which cost more than a
+     * fibre's bending forces), and evaluates the repulsion itself, in a fixed order.
      * NULL otherwise: the whole pass. Cached per group mask.
      */
-    const std::vector<OpenMM::ForceImpl*>* directForces(OpenMM::ContextImpl& context, int groups);
+    const DirectForces* directForces(OpenMM::ContextImpl& context, int groups);
     /** The largest bending constant kb of each fibre's joints, from the System's FibreForces bending forces. */
     void findBendingConstants(const OpenMM::System& system, int groups);
     /**
@@ -196,7 +203,7 @@ private:
     double tolerance;
     const LBFluidForce* fluidForce = NULL;
     int substeps = 1;                    // per LB step, the largest of the flexible fibres'
-    std::map<int, std::pair<bool, std::vector<OpenMM::ForceImpl*> > > direct; // see directForces
+    std::map<int, std::pair<bool, DirectForces> > direct; // see directForces
     std::vector<OpenMM::Vec3> firstForces, heldForces, meanForces; // with substeps: the forces at x(t) (all, held groups), their mean
     std::recursive_mutex lock;            // held by the step and by every query (see the fluid's)
 };

@@ -29,9 +29,8 @@ static void movingSpheres(Scene& scene, Platform& platform) {
 
 /**
  * A flexible fibre (bending, torsion, wall repulsion; with or without the pair repulsion) in a Couette
- * cell. OpenMM's CPU platform computes a CustomNonbondedForce, the pair repulsion, in single precision
- * (measured: 1e-6 relative on the repulsion, 4e-11 absolute), so that scene agrees to 1e-8 only
- * (measured 5e-9); without it the platforms agree to the last bit.
+ * cell. The integrator evaluates the pair repulsion itself on both platforms (PairRepulsion; OpenMM's
+ * CPU kernel for it is single precision and its sums change from run to run on 2 threads).
  */
 template <bool Repulsion>
 static void flexibleFibre(Scene& scene, Platform& platform) {
@@ -53,7 +52,10 @@ static void rigidFibre(Scene& scene, Platform& platform) {
     setCouette(scene, 0.05);
 }
 
-/** Forty free spheres in a 48^3 box: enough links that the link passes run on the threads too. */
+/**
+ * Forty free spheres in a 48^3 box: enough links that the link passes run on the threads too; the pair
+ * repulsion between them with a periodic cut-off (a cell list of 3 cells a side), close pairs included.
+ */
 static void manySpheres(Scene& scene, Platform& platform) {
     makeBox(scene, 48, 48, 48, 0.8, 0.02, LBFluidForce::Quadratic);
     scene.fluid->setBodyAcceleration(Vec3(1e-5, 0, 0));
@@ -67,24 +69,31 @@ static void manySpheres(Scene& scene, Platform& platform) {
         scene.radii.push_back(0.5*D);
         velocities.push_back(Vec3(normal(0.01), normal(0.01), normal(0.01)));
     }
+    addRepulsion(scene);
+    scene.repulsion->setNonbondedMethod(CustomNonbondedForce::CutoffPeriodic);
+    scene.repulsion->setCutoffDistance(15.0);
     Context& context = makeContext(scene, platform);
     context.setVelocities(velocities);
 }
 
 void runPlatformTests(Platform& platform) {
     Platform& reference = Platform::getPlatformByName("Reference");
+    // The dynamics agree to the bit. State's forces with the pair repulsion are OpenMM's CPU kernel's
+    // (single precision: measured 4e-9 and 1.4e-7 relative), not the integrator's.
     const tuple<const char*, void (*)(Scene&, Platform&), double> cases[] = {
         {"moving spheres with walls and a body force", movingSpheres, 0.0}, {"flexible fibre", flexibleFibre<false>, 0.0},
         {"rigid fibre", rigidFibre, 0.0}, {"flexible fibre with pair repulsion", flexibleFibre<true>, 1e-8}};
     for (const auto& c : cases) {
         const Outcome expected = comparison::run(get<1>(c), reference, 200);
         const Outcome found = comparison::run(get<1>(c), platform, 200);
-        comparison::assertSame(string("CPU against Reference, ") + get<0>(c), found, expected, get<2>(c));
+        comparison::assertSame(string("CPU against Reference, ") + get<0>(c), found, expected, 0.0, get<2>(c));
     }
     // The same results on 1 and 2 threads, bit for bit (each node, link and fibre is one thread's work).
     const Outcome one = comparison::run(manySpheres, platform, 100, {{"Threads", "1"}});
     const Outcome two = comparison::run(manySpheres, platform, 100, {{"Threads", "2"}});
-    comparison::assertSame("CPU on 1 and 2 threads", two, one, 0.0);
+    comparison::assertSame("CPU on 1 and 2 threads", two, one, 0.0, 1e-6);
+    // and on 2 threads a run repeats to the bit (OpenMM's kernel for the repulsion would not)
+    comparison::assertSame("CPU on 2 threads, twice", comparison::run(manySpheres, platform, 100, {{"Threads", "2"}}), two, 0.0, 1e-6);
     const Outcome expected = comparison::run(manySpheres, reference, 100);
-    comparison::assertSame("CPU against Reference, 40 spheres", two, expected, 0.0);
+    comparison::assertSame("CPU against Reference, 40 spheres", two, expected, 0.0, 1e-6);
 }
