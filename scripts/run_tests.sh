@@ -4,9 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m venv .venv
-.venv/bin/pip install -q "openmm==8.6.1" "swig==4.5.1" "scikit-build-core>=0.10" ninja numpy pytest matplotlib mdtraj scipy
+.venv/bin/pip install -q "openmm==8.6.1" "swig==4.5.1" "scikit-build-core>=0.10" ninja numpy pytest matplotlib mdtraj scipy "dask[distributed]"
 # Build and install the package; the same build folder holds the C++ test programs.
-.venv/bin/pip install -q --no-build-isolation -Cbuild-dir=build/tests -Ccmake.define.OPENMMLB_BUILD_TESTS=ON ".[test]"
+.venv/bin/pip install -q --no-build-isolation -Cbuild-dir=build/tests -Ccmake.define.OPENMMLB_BUILD_TESTS=ON ".[test,cluster]"
 # The C++ tests run beside the Python tests (the longest C++ test, the Reference integrator's, would
 # otherwise hold one core alone for five minutes); their output follows pytest's.
 ctest --test-dir build/tests --output-on-failure -j2 > build/tests/ctest.log 2>&1 &

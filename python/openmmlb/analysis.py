@@ -260,6 +260,29 @@ def particleStress(fluid, context, bodies=None):
     return total / volume
 
 
+def forceMoments(fluid, context, bodies=None, positions=None):
+    """sum over the bodies of (R_b - C) F_b, M_ij = sum (R_b - C)_i F_b,j (kJ/mol, 3 x 3): F_b the net
+    force of the fluid on body b (the sum of its spheres' link forces), R_b its centre (the mean of its
+    sphere centres), C the centre of the fluid's box. Force-free bodies give zero; bodies held by the
+    repulsion between them (eq. 18) and from the walls carry these moments, the interparticle-force
+    part of the bulk stress. In a Couette cell (walls on x, flow along y) the walls feel it with the
+    stresslets: in the time average, wall shear stress = mu lambda + (sum S_xy + M_xy)/V. Only the
+    rows of axes with walls are independent of where a periodic box is cut. bodies and positions as
+    :func:`particleStress` and :func:`bodyStresslet`."""
+    if bodies is None:
+        bodies = [[p] for p in _sphere_particles(fluid)]
+    order = {p: i for i, p in enumerate(_sphere_particles(fluid))}
+    data = np.frombuffer(fluid._stressletBytes(context), dtype=np.float64).reshape(-1, 12)
+    if positions is None:
+        positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    centre = 0.5 * np.array(fluid.getGridSize(), dtype=float) * fluid.getSpacing()
+    M = np.zeros((3, 3))
+    for particles in bodies:
+        F = sum(data[order[p], 9:] for p in particles)
+        M += np.outer(np.mean([positions[p] for p in particles], axis=0) - centre, F)
+    return M
+
+
 def couetteGeometry(fluid):
     """The shear geometry of a Couette cell (walls on one axis): returns (axis, t, area, height), the
     walls' axis (the gradient direction), the unit vector t along the walls' relative velocity

@@ -87,3 +87,49 @@ def test_a_fibres_stresslet_adds_the_moments_of_its_sphere_forces(platform):
     assert np.allclose(S, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
     # the end spheres are pulled apart along the extensional axis of the shear: S_xy > 0
     assert S[0, 1] > 0 and abs(np.trace(S)) < 1e-9 * abs(S[0, 1])
+
+
+def test_a_rigid_fibres_stresslet_over_its_orbit_follows_slender_body_theory():
+    """The paper's r = 9 fibre (9 spheres, D = 4), rigid, turning in a Couette cell from 20 degrees off
+    the gradient towards the flow. Slender-body theory (Batchelor 1970, leading order in 1/ln 2r): the
+    fibre's ends are pulled along its axis p by the strain, S = C (p.E.p)(pp - I/3), so S_xy = C lambda
+    p_x^2 p_y^2 with C = pi mu L^3/(6 ln 2r). Its form is checked, the orientation dependence over the
+    turn; its size at r = 9 is outside the theory's reach (its corrections go as 1/ln 2r = 0.35): the
+    coefficient lies between the leading order and the free-draining chain, which drags every sphere
+    by Stokes' law without the others' shielding, 6 pi mu a (p.E.p) sum s_k^2 = 360 pi mu a D^2 (p.E.p)
+    (4.3 C). Measured: 3.4 C (docs/suspensions.md). CPU only: the platforms agree to the bit elsewhere."""
+    D, rate = 4.0, 2e-3
+    H, W = openmmlb.couetteCellSize(9, D)
+    U = rate * H / 2
+    system, fluid, integrator = openmmlb.fluidBox((H, W, W), tau=1.0, wall_speed=U, equilibrium=openmmlb.LBFluidForce.Linear)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    angle = np.radians(20.0)
+    d = np.array([np.cos(angle), np.sin(angle), 0.0])
+    fibre = builder.addFibre(9, D, np.array([H / 2, W / 2, W / 2]) - 4 * D * d, d, 1.0, 37.5, rigid=True)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName("CPU"))
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, U))
+    mu = fluid.getDensity() * fluid.getViscosity()
+    from openmmlb.cases.viscosity import slender_body_coefficient
+    C = slender_body_coefficient(mu, 9 * D, 9.0)
+    integrator.step(int(0.5 / rate))  # past the start-up of the flow around the fibre
+    ratios, angles = [], []
+    for _ in range(20):  # strain 0.125 per sample, to 3
+        integrator.step(int(0.125 / rate))
+        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value[fibre.particles]
+        p = (x[-1] - x[0]) / np.linalg.norm(x[-1] - x[0])
+        S = analysis.bodyStresslet(fluid, context, fibre.particles)
+        if p[0] * p[1] >= 0.3:  # 35 to 72 degrees: where the fibre's strain is large
+            ratios.append(S[0, 1] / (C * rate * (p[0] * p[1]) ** 2))
+            angles.append(np.degrees(np.arctan2(p[1], p[0])))
+    assert len(ratios) >= 10 and max(angles) - min(angles) > 25  # the fibre turned through the window
+    ratios = np.array(ratios)
+    # the form p_x^2 p_y^2: the ratio is the same early and late in the turn (S_xy itself falls by half)
+    # and scatters only by the staircase's noise as spheres cross nodes (measured: 6%)
+    half = len(ratios) // 2
+    assert abs(ratios[:half].mean() / ratios[half:].mean() - 1) < 0.08
+    assert ratios.std() < 0.1 * ratios.mean()
+    free_draining = 6 * np.pi * mu * (D / 2) * D ** 2 * sum(k * k for k in range(-4, 5)) / C
+    assert 1.0 < ratios.mean() < free_draining
+    print("S_xy / slender-body theory over %.0f-%.0f degrees: %.3f early, %.3f late, scatter %.3f" % (
+        min(angles), max(angles), ratios[:half].mean(), ratios[half:].mean(), ratios.std() / ratios.mean()))

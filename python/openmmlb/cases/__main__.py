@@ -1,11 +1,13 @@
-"""python -m openmmlb.cases NAME [--diameter D] [--platform CPU] [--threads N] [--out DIR] [--set key=value ...] [--list]"""
+"""python -m openmmlb.cases NAME [--diameter D] [--platform CPU] [--threads N] [--workers N | --scheduler ADDRESS]
+                             [--out DIR] [--set key=value ...] [--list]"""
 
 import argparse
 import ast
 import dataclasses
 import sys
 
-from . import CASES, parameters, run
+from . import CASES, parameters, run, series
+from ._sweep import local_threads
 from ._common import write_summary
 
 
@@ -29,6 +31,8 @@ def main(argv=None):
     parser.add_argument("--diameter", type=float, help="sphere diameter in lattice spacings (scales the case)")
     parser.add_argument("--platform", default="CPU")
     parser.add_argument("--threads", type=int)
+    parser.add_argument("--workers", type=int, help="run a series' points on a local Dask cluster of N worker processes")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="run a series' points on the running Dask cluster at ADDRESS")
     parser.add_argument("--out", help="output folder (default out/NAME)")
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="override a parameter")
     parser.add_argument("--quiet", action="store_true")
@@ -50,9 +54,21 @@ def main(argv=None):
             changed = "" if value == default else "  (default %r)" % (default,)
             print("  %s = %r%s" % (field.name, value, changed))
         return
+    if args.workers is not None or args.scheduler is not None:
+        if args.name not in series():
+            parser.error("%s is one run, not a series: --workers and --scheduler spread the points of a series (%s)"
+                         % (args.name, ", ".join(series())))
+        if args.workers is not None and args.scheduler is not None:
+            parser.error("give --workers (a local cluster) or --scheduler (a running one), not both")
+        if args.workers is not None:
+            try:
+                local_threads(args.workers, args.threads)
+            except ValueError as error:
+                parser.error(str(error))
     out = args.out or "out/%s" % args.name
     print("%s: %s" % (args.name, params), flush=True)
-    summary = run(args.name, params, args.platform, args.threads, out, quiet=args.quiet)
+    summary = run(args.name, params, args.platform, args.threads, out, quiet=args.quiet, workers=args.workers,
+                  scheduler=args.scheduler)
     sys.stdout.write(write_summary(out, summary))
     print("wrote", out)
 

@@ -48,15 +48,24 @@ def scene(p, rigid):
                                  angle=p.angle)
 
 
-def run(name, p, platform_name, threads, out, quiet=False):
-    import os
+def points(name, p):
+    for kind in p.kinds:
+        if kind not in ("rigid", "flexible"):
+            raise ValueError("%s: kinds = %r: each kind is 'rigid' or 'flexible'" % (name, p.kinds))
+    return [(kind, kind) for kind in p.kinds]
+
+
+def run_point(name, p, kind, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
-    measured, wall = {}, 0.0
+    return _common.run_tumbling(scene(p, kind == "rigid"), p.periods, 35.0, out, platform, properties,
+                                "%s %s" % (name, kind), quiet=quiet)
+
+
+def summarize(name, p, results, platform_name):
+    measured = {}
     notes = ["the flexible/rigid gap is this model's result (gear modes of the rolling spheres), not a target"]
     for kind in p.kinds:
-        result = _common.run_tumbling(scene(p, kind == "rigid"), p.periods, 35.0, os.path.join(out, kind), platform,
-                                      properties, "%s %s" % (name, kind), quiet=quiet)
-        wall += result["wall_s"]
+        result = results[kind]
         for key in ("period", "r_e", "steps", "substeps", "orbit", "l_min", "R"):
             if key in result:
                 measured["%s_%s" % (key, kind)] = result[key]
@@ -65,4 +74,4 @@ def run(name, p, platform_name, threads, out, quiet=False):
     if "period_rigid" in measured and "period_flexible" in measured:
         measured["gap"] = measured["period_flexible"] / measured["period_rigid"] - 1
     return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
-                wall_s=wall, notes=notes)
+                wall_s=sum(r["wall_s"] for r in results.values()), notes=notes)

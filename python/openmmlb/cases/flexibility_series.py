@@ -13,7 +13,6 @@ about the cell's centre, which rules out the C-shaped buckling mode for the whol
 """
 
 import dataclasses
-import os
 
 from . import _common
 from ..scenes import couetteCellSize
@@ -58,24 +57,34 @@ def period_falls(periods):
 PAPER = {"f1": {"trend": "T lambda falls as E falls; orbits rigid, springy, snake/S-turn, complex"}}
 
 
-def run(name, p, platform_name, threads, out, quiet=False):
-    platform, properties = _common.platform_and_properties(platform_name, threads)
-    H, W = couetteCellSize(9, p.diameter)
+def points(name, p):
     if not p.shear_ratio >= 0:
         raise ValueError("f1: shear_ratio = %r must be >= 0 (G/E; 0: no torsion)" % (p.shear_ratio,))
-    measured, wall = {}, 0.0
+    return [("E%g" % E, E) for E in p.moduli]
+
+
+def run_point(name, p, E, platform_name, threads, out, quiet=False):
+    platform, properties = _common.platform_and_properties(platform_name, threads)
+    H, W = couetteCellSize(9, p.diameter)
+    scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=p.shear * H / 2,
+                                  quadratic=False, young_modulus=E, shear_modulus=E * p.shear_ratio, rigid=False, angle=p.angle,
+                                  bow=p.bow)
+    return _common.run_tumbling(scene, p.periods, 45.0, out, platform, properties, "%s E = %g" % (name, E), quiet=quiet)
+
+
+def summarize(name, p, results, platform_name):
+    measured = {}
     for E in p.moduli:
-        scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=p.tau, wall_speed=p.shear * H / 2,
-                                      quadratic=False, young_modulus=E, shear_modulus=E * p.shear_ratio, rigid=False, angle=p.angle,
-                                      bow=p.bow)
-        result = _common.run_tumbling(scene, p.periods, 45.0, os.path.join(out, "E%g" % E), platform, properties,
-                                      "%s E = %g" % (name, E), quiet=quiet)
-        wall += result["wall_s"]
+        result = results["E%g" % E]
         measured["E=%g" % E] = {k: result[k] for k in ("period", "orbit", "l_min", "substeps") if k in result}
     measured["period_falls_with_E"] = period_falls([measured["E=%g" % E].get("period") for E in p.moduli])
-    _draw_series(out, p.moduli, measured)
     return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
-                wall_s=wall, notes=["periods in units of 1/lambda; a fibre whose orbit never repeats has none"])
+                wall_s=sum(r["wall_s"] for r in results.values()),
+                notes=["periods in units of 1/lambda; a fibre whose orbit never repeats has none"])
+
+
+def draw(out, p, summary):
+    _draw_series(out, p.moduli, summary["measured"])
 
 
 def _draw_series(out, moduli, measured):

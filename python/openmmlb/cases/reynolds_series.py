@@ -10,7 +10,6 @@ runs at D = 4 (L = 36, eta lambda = 3.2e-4, E = 0.2: the bending ratio of the pa
 
 import dataclasses
 import math
-import os
 
 from . import _common
 from ..units import relaxationTime
@@ -42,26 +41,32 @@ def scaled(p, diameter):
 PAPER = {"f2": {"trend": "T lambda rises with R"}}
 
 
-def run(name, p, platform_name, threads, out, quiet=False):
+def points(name, p):
+    return [("R%g" % R, R) for R in p.reynolds]
+
+
+def run_point(name, p, R, platform_name, threads, out, quiet=False):
     platform, properties = _common.platform_and_properties(platform_name, threads)
     L = 9 * p.diameter
     H, W = couetteCellSize(9, p.diameter)
-    measured, wall = {}, 0.0
+    effective = R if R > 0 else 10.0
+    shear = math.sqrt(effective * p.eta_lambda) / L
+    nu = p.eta_lambda / shear
+    tau = relaxationTime(nu)
+    scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=tau, wall_speed=shear * H / 2,
+                                  quadratic=R > 0, young_modulus=p.young_modulus, shear_modulus=p.young_modulus / 2.6,
+                                  rigid=False, angle=p.angle, bow=p.bow)
+    result = _common.run_tumbling(scene, p.periods, 45.0, out, platform, properties, "%s R = %g" % (name, R), quiet=quiet)
+    return dict(result, tau=tau, wall_speed=shear * H / 2)
+
+
+def summarize(name, p, results, platform_name):
+    measured = {}
     for R in p.reynolds:
-        effective = R if R > 0 else 10.0
-        shear = math.sqrt(effective * p.eta_lambda) / L
-        nu = p.eta_lambda / shear
-        tau = relaxationTime(nu)
-        scene = _common.TumblingScene(spheres=9, diameter=p.diameter, H=H, W=W, tau=tau, wall_speed=shear * H / 2,
-                                      quadratic=R > 0, young_modulus=p.young_modulus, shear_modulus=p.young_modulus / 2.6,
-                                      rigid=False, angle=p.angle, bow=p.bow)
-        result = _common.run_tumbling(scene, p.periods, 45.0, os.path.join(out, "R%g" % R), platform, properties,
-                                      "%s R = %g" % (name, R), quiet=quiet)
-        wall += result["wall_s"]
-        measured["R=%g" % R] = dict({k: result[k] for k in ("period", "orbit", "l_min") if k in result}, tau=tau,
-                                    wall_speed=shear * H / 2)
+        result = results["R%g" % R]
+        measured["R=%g" % R] = {k: result[k] for k in ("period", "orbit", "l_min", "tau", "wall_speed") if k in result}
     periods = [measured["R=%g" % R].get("period") for R in p.reynolds]
     known = [t for t in periods if t is not None]
     measured["period_rises_with_R"] = all(a <= b for a, b in zip(known[:-1], known[1:])) if len(known) > 1 else None
     return dict(case=name, params=dataclasses.asdict(p), measured=measured, paper=PAPER[name], platform=platform_name,
-                wall_s=wall, notes=["R = 0 is the linear equilibrium at the R = 10 parameters"])
+                wall_s=sum(r["wall_s"] for r in results.values()), notes=["R = 0 is the linear equilibrium at the R = 10 parameters"])
