@@ -16,7 +16,10 @@ from openmmlb import analysis, cases
 
 def test_every_case_has_paper_defaults_and_a_runner():
     assert sorted(cases.CASES) == sorted(["couette", "shear_wave", "sphere_in_shear", "sphere_array", "d1", "d3", "e1", "e2",
-                                          "e3", "f1", "f2"])
+                                          "e3", "f1", "f2", "viscosity_spheres", "viscosity_fibres"])
+    # the studies' references: Einstein (1906), Batchelor & Green (1972), slender-body theory's coefficient
+    assert cases.viscosity.EINSTEIN == 2.5 and cases.viscosity.BATCHELOR_GREEN == 5.2
+    assert cases.viscosity.slender_body_coefficient(1.0, 36.0, 9.0) == pytest.approx(math.pi * 36 ** 3 / (6 * math.log(18)))
     # the paper's numbers, not ones this code printed
     d1, d3 = cases.parameters("d1"), cases.parameters("d3")
     assert (d1.diameter, d1.shear, d1.young_modulus) == (8.0, 1e-3, 3.75)
