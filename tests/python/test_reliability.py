@@ -453,7 +453,10 @@ def test_a_query_or_step_before_set_positions_says_so(platform):
         with pytest.raises(mm.OpenMMException, match=r"LBFluidForce: every particle is at \(0, 0, 0\): the positions were not "
                                                      r"set; call context.setPositions\(\)"):
             query(context)
-    with pytest.raises(mm.OpenMMException, match=r"Particle positions have not been set"):  # OpenMM's own check
+    # the step's own check (OpenMM's force pass, which would say "Particle positions have not been
+    # set", is skipped when the integrator evaluates every force itself)
+    with pytest.raises(mm.OpenMMException, match=r"every particle is at \(0, 0, 0\): the positions were not set; call "
+                                                 r"context.setPositions\(\).*The Context is as it was before this step"):
         integrator.step(1)
     context.setPositions(builder.getPositions())
     integrator.step(1)  # and then it runs
@@ -599,6 +602,8 @@ def test_the_package_depends_on_what_it_imports():
     third_party = {m for m in imported if m not in sys.stdlib_module_names and m != "openmmlb"}
     with open(os.path.join(root, "pyproject.toml")) as f:
         declared = re.search(r"^dependencies = \[(.*?)\]", f.read(), re.M | re.S).group(1)
-    names = {re.split(r"[<>=!~ ]", d.strip().strip('"'))[0] for d in declared.split(",") if d.strip()}
-    assert third_party <= names, third_party - names
+    names = {re.split(r"[<>=!~ \[]", d.strip().strip('"'))[0] for d in declared.split(",") if d.strip()}
+    # Dask is the cluster extra's: only --workers and --scheduler import it (test_sweeps.py checks that
+    # the cases run without it and that those flags then name the extra)
+    assert third_party - {"distributed"} <= names, third_party - names
     assert {"matplotlib", "scipy"} <= third_party  # the check sees the imports it is about

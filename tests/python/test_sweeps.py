@@ -112,6 +112,28 @@ def test_threads_per_worker_never_oversubscribe_a_node():
         _sweep.local_threads(0, None, cores=2)
 
 
+def test_without_dask_the_cases_run_and_the_flags_name_the_extra():
+    import subprocess
+    code = """
+import sys
+sys.modules["distributed"] = None  # as if dask were not installed
+from openmmlb import cases
+p = cases.parameters("viscosity_spheres", diameter=4.0, box=16, volume_fractions=(0.05,), seeds=(1,), warmup=0.1,
+                     strain=0.1, samples=2)
+summary = cases.run("viscosity_spheres", p, "CPU", out=sys.argv[1], quiet=True)
+assert summary["measured"]["sphere_phi0.05"]["eta"] > 1
+try:
+    cases.run("viscosity_spheres", p, "CPU", out=sys.argv[1], quiet=True, workers=1)
+except ImportError as error:
+    print(error)
+"""
+    import tempfile
+    with tempfile.TemporaryDirectory() as out:
+        result = subprocess.run([sys.executable, "-c", code, out], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert 'pip install "openmmlb[cluster]"' in result.stdout
+
+
 def test_the_flags_are_refused_where_they_do_not_apply(capsys):
     from openmmlb.cases.__main__ import main
     with pytest.raises(SystemExit):
