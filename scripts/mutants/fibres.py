@@ -1,4 +1,5 @@
-"""Mutants of the fibre mechanics: torsion on a bent chain, held forces over substeps, the far wall."""
+"""Mutants of the fibre mechanics: torsion on a bent chain, held forces over substeps, the far wall,
+the pair repulsion the integrator evaluates (its law and its cell list)."""
 
 FILE = "test_fibre_mechanics.py::"  # relative to tests/python
 
@@ -21,4 +22,13 @@ MUTANTS = {
         "why": "eq. 18 at walls: the term of the wall at x = nx dx dropped",
         "edits": [("openmmapi/src/FibreForces.cpp", "<< \"on*(e1 + e2);\"", "<< \"on*(e1 + 0*e2);\"")],
         "first": [FILE + "test_wall_repulsion_follows_eq_18_at_both_walls"]},
+    "pair repulsion decays half as fast": {
+        "why": "eq. 18 between spheres, as the integrator evaluates it: exp(-H g/(2D)) for exp(-H g/D)",
+        "edits": [("core/src/PairRepulsion.cpp", "K*exp(-H*g/D)", "K*exp(-H*g/(2*D))")],
+        "first": ["ctest:TestReferenceFibreIntegrator"]},
+    "pair repulsion cell list without a neighbour": {
+        "why": "the cell list's half shell without its (1, 1, 1) cell: pairs across a cell corner missed",
+        "edits": [("core/src/PairRepulsion.cpp", "{1, 0, -1}, {1, 0, 0}, {1, 0, 1}, {1, 1, -1}, {1, 1, 0}, {1, 1, 1}};",
+                   "{1, 0, -1}, {1, 0, 0}, {1, 0, 1}, {1, 1, -1}, {1, 1, 0}, {1, 1, 0}};")],
+        "first": ["ctest:TestCpuFibreIntegrator"]},
 }
