@@ -13,7 +13,8 @@
 
 Each module has a Params dataclass whose defaults are the paper's values (and, where the paper is
 silent, the choices in docs/cases.md), and run(name, params, platform, threads, out) returning a
-summary with the measured values next to the paper's. From the command line:
+summary with the measured values next to the paper's, or, for a series, points(name, params),
+run_point(...) and summarize(...) (openmmlb/cases/_sweep.py). From the command line:
 
     python -m openmmlb.cases e1 [--diameter 4] [--platform CPU] [--threads 2] [--out out/e1] [--set periods=2.5]
 
