@@ -351,6 +351,11 @@ void CoreIntegrateFibreStepKernel::stateChanged(ContextImpl& context) {
     }
 }
 
+void CoreIntegrateFibreStepKernel::forcesChanged(ContextImpl& context) {
+    lock_guard<recursive_mutex> guard(lock);
+    direct.clear(); // the pair repulsion's radii and exclusions are read again at the next step
+}
+
 void CoreIntegrateFibreStepKernel::getFibreTwists(ContextImpl& context, int fibre, vector<double>& twists) {
     lock_guard<recursive_mutex> guard(lock);
     twists = fibres[fibre].twist;

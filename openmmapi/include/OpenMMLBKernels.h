@@ -85,6 +85,9 @@ public:
     virtual double getFibreModeFrequency(OpenMM::ContextImpl& context, int fibre) = 0;
     /** Velocities or positions were set from outside: rigid bodies re-derive their angular momentum. */
     virtual void stateChanged(OpenMM::ContextImpl& context) = 0;
+    /** A Force's parameters were updated in the Context (updateParametersInContext): drop what was read from the Forces. */
+    virtual void forcesChanged(OpenMM::ContextImpl& context) {
+    }
     virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) = 0;
     virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
     /**

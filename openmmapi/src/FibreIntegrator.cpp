@@ -341,6 +341,8 @@ void FibreIntegrator::stateChanged(State::DataType changed) {
     outsideChanges++;
     if (context != NULL && (changed == State::Positions || changed == State::Velocities))
         kernel.getAs<IntegrateFibreStepKernel>().stateChanged(*context);
+    if (context != NULL && changed == State::Energy) // ContextImpl::systemChanged: a Force's parameters were updated
+        kernel.getAs<IntegrateFibreStepKernel>().forcesChanged(*context);
 }
 
 void FibreIntegrator::createCheckpoint(ostream& stream) const {

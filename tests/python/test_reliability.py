@@ -607,3 +607,30 @@ def test_the_package_depends_on_what_it_imports():
     # the cases run without it and that those flags then name the extra)
     assert third_party - {"distributed"} <= names, third_party - names
     assert {"matplotlib", "scipy"} <= third_party  # the check sees the imports it is about
+
+
+def test_the_pair_repulsion_follows_update_parameters_in_context(platform):
+    # the integrator evaluates the pair repulsion itself from the Force's parameters; switching the
+    # spheres off with updateParametersInContext after a step must act as K = 0 does
+    def run(mode):
+        system, fluid, integrator = openmmlb.fluidBox((24, 24, 24), tau=1.0)
+        builder = openmmlb.FibreBuilder(system, integrator, fluid)
+        builder.addSphere((10, 12, 12), 6.0, 1.0)
+        builder.addSphere((16.6, 12, 12), 6.0, 1.0)  # 0.6 nm apart: the repulsion pushes them
+        context = mm.Context(system, integrator, platform)
+        context.setPositions(builder.getPositions())
+        integrator.step(2)
+        if mode == "off by update":
+            force = next(system.getForce(i) for i in range(system.getNumForces()) if system.getForce(i).getName() == "FibreRepulsion")
+            for p in range(2):
+                radius, _ = force.getParticleParameters(p)
+                force.setParticleParameters(p, [radius, 0.0])
+            force.updateParametersInContext(context)
+        elif mode == "K = 0":
+            context.setParameter("lb_repulsion_K", 0.0)
+        integrator.step(30)
+        return context.getState(getPositions=True).getPositions(asNumpy=True)._value
+
+    on, updated, zero = run("on"), run("off by update"), run("K = 0")
+    assert np.array_equal(updated, zero)
+    assert np.abs(on - zero).max() > 1e-3

@@ -126,6 +126,7 @@ public:
     void createSnapshot(OpenMM::ContextImpl& context, std::ostream& stream);
     void loadSnapshot(OpenMM::ContextImpl& context, std::istream& stream);
     void stateChanged(OpenMM::ContextImpl& context);
+    void forcesChanged(OpenMM::ContextImpl& context);
     long long getFluidChanges(OpenMM::ContextImpl& context) {
         return fluid == NULL ? 0 : fluid->getOutsideChanges();
     }
