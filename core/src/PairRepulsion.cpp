@@ -68,6 +68,13 @@ void PairRepulsion::addPair(int a, int b, const Vec3& d, double K, double H, vec
 void PairRepulsion::addForces(double K, double H, const Vec3& box, const vector<Vec3>& positions, vector<Vec3>& forces) {
     const int count = spheres.size();
     const bool periodic = method == CustomNonbondedForce::CutoffPeriodic;
+    auto separation = [&](int i, int j) { // x_i - x_j, the nearest image with a periodic cut-off
+        Vec3 d = positions[spheres[i]] - positions[spheres[j]];
+        if (periodic)
+            for (int k = 0; k < 3; k++)
+                d[k] -= box[k]*floor(d[k]/box[k] + 0.5);
+        return d;
+    };
     int cells[3] = {1, 1, 1};
     if (periodic)
         for (int k = 0; k < 3; k++)
@@ -75,13 +82,8 @@ void PairRepulsion::addForces(double K, double H, const Vec3& box, const vector<
     if (!periodic || cells[0] < 3 || cells[1] < 3 || cells[2] < 3) {
         // every pair once, in index order (a cell list of fewer than 3 cells a side would meet a pair twice)
         for (int i = 0; i < count; i++)
-            for (int j = i + 1; j < count; j++) {
-                Vec3 d = positions[spheres[i]] - positions[spheres[j]];
-                if (periodic)
-                    for (int k = 0; k < 3; k++)
-                        d[k] -= box[k]*floor(d[k]/box[k] + 0.5);
-                addPair(spheres[i], spheres[j], d, K, H, forces);
-            }
+            for (int j = i + 1; j < count; j++)
+                addPair(spheres[i], spheres[j], separation(i, j), K, H, forces);
         return;
     }
     // the cell list: each sphere in the cell of its wrapped position; the lists in index order
@@ -106,23 +108,18 @@ void PairRepulsion::addForces(double K, double H, const Vec3& box, const vector<
     // each pair once: within a cell, and with the 13 neighbours of the upper half shell
     static const int shell[13][3] = {{0, 0, 1}, {0, 1, -1}, {0, 1, 0}, {0, 1, 1}, {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
                                      {1, 0, -1}, {1, 0, 0}, {1, 0, 1}, {1, 1, -1}, {1, 1, 0}, {1, 1, 1}};
-    auto minimumImage = [&](Vec3 d) {
-        for (int k = 0; k < 3; k++)
-            d[k] -= box[k]*floor(d[k]/box[k] + 0.5);
-        return d;
-    };
     for (int cx = 0; cx < cells[0]; cx++)
         for (int cy = 0; cy < cells[1]; cy++)
             for (int cz = 0; cz < cells[2]; cz++) {
                 const int cell = (cx*cells[1] + cy)*cells[2] + cz;
                 for (int i = cellStart[cell]; i >= 0; i = cellNext[i]) {
                     for (int j = cellNext[i]; j >= 0; j = cellNext[j])
-                        addPair(spheres[i], spheres[j], minimumImage(positions[spheres[i]] - positions[spheres[j]]), K, H, forces);
+                        addPair(spheres[i], spheres[j], separation(i, j), K, H, forces);
                     for (const int* s : shell) {
                         const int nx = (cx + s[0] + cells[0]) % cells[0], ny = (cy + s[1] + cells[1]) % cells[1],
                                   nz = (cz + s[2] + cells[2]) % cells[2];
                         for (int j = cellStart[(nx*cells[1] + ny)*cells[2] + nz]; j >= 0; j = cellNext[j])
-                            addPair(spheres[i], spheres[j], minimumImage(positions[spheres[i]] - positions[spheres[j]]), K, H, forces);
+                            addPair(spheres[i], spheres[j], separation(i, j), K, H, forces);
                     }
                 }
             }

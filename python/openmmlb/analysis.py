@@ -227,22 +227,30 @@ def bodyStresslet(fluid, context, particles, positions=None):
     ``Fibre.particles``, or one free sphere's particle): its spheres' stresslets plus the moments of their
     link forces about the body's centre (the mean of the sphere centres), symmetric and traceless.
     positions: the particles' positions (nm, array of shape (n_particles, 3)); default the Context's."""
+    return bodyStresslets(fluid, context, [particles], positions)[0]
+
+
+def bodyStresslets(fluid, context, bodies, positions=None):
+    """:func:`bodyStresslet` of each body (lists of particles), from one evaluation of the spheres' stresslets."""
     order = {p: i for i, p in enumerate(_sphere_particles(fluid))}
-    missing = [p for p in particles if p not in order]
+    missing = [p for particles in bodies for p in particles if p not in order]
     if missing:
         raise ValueError("bodyStresslet: particles %r are not spheres of this LBFluidForce" % (missing,))
     data = np.frombuffer(fluid._stressletBytes(context), dtype=np.float64).reshape(-1, 12)
     if positions is None:
         positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
-    centres = np.array([positions[p] for p in particles], dtype=float)
-    centre = centres.mean(axis=0)
-    S = np.zeros((3, 3))
-    for p, R in zip(particles, centres):
-        row = data[order[p]]
-        F = row[9:]
-        arm = R - centre
-        S += row[:9].reshape(3, 3) + 0.5 * (np.outer(arm, F) + np.outer(F, arm))
-    return _traceless(S)
+    stresslets = []
+    for particles in bodies:
+        centres = np.array([positions[p] for p in particles], dtype=float)
+        centre = centres.mean(axis=0)
+        S = np.zeros((3, 3))
+        for p, R in zip(particles, centres):
+            row = data[order[p]]
+            F = row[9:]
+            arm = R - centre
+            S += row[:9].reshape(3, 3) + 0.5 * (np.outer(arm, F) + np.outer(F, arm))
+        stresslets.append(_traceless(S))
+    return stresslets
 
 
 def particleStress(fluid, context, bodies=None):
@@ -251,13 +259,9 @@ def particleStress(fluid, context, bodies=None):
     builder.fibres]`` plus ``[[p]]`` for each free sphere); default: every sphere its own body."""
     if bodies is None:
         bodies = [[p] for p in _sphere_particles(fluid)]
-    positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     nx, ny, nz = fluid.getGridSize()
     volume = nx * ny * nz * fluid.getSpacing() ** 3
-    total = np.zeros((3, 3))
-    for particles in bodies:
-        total += bodyStresslet(fluid, context, particles, positions)
-    return total / volume
+    return sum(bodyStresslets(fluid, context, bodies), np.zeros((3, 3))) / volume
 
 
 def forceMoments(fluid, context, bodies=None, positions=None):

@@ -115,7 +115,7 @@ def run_point(name, p, point, platform_name, threads, out, quiet=False):
         done += interval
         tau_wall, rate, _ = analysis.wallShear(fluid, context)
         positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
-        stresslets = [analysis.bodyStresslet(fluid, context, body, positions)[0, 1] for body in bodies]
+        stresslets = [S[0, 1] for S in analysis.bodyStresslets(fluid, context, bodies, positions)]
         # the moments (x - H/2) F_y of the bodies' net fluid forces, which balance the repulsion (eq. 18)
         # between them and from the walls: the interparticle-force part of the bulk stress
         dipoles = analysis.forceMoments(fluid, context, bodies, positions)[0, 1]
