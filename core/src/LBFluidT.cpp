@@ -49,6 +49,18 @@ LBFluidT<Real>::~LBFluidT() {
     free(g);
 }
 
+namespace {
+/**
+ * One node's collision (D3Q15::collide) for the flags of a scene, built twice and chosen when the library
+ * loads: with the host's FMA instruction, and for any x86-64, where each fused multiply-add is glibc's
+ * fma(). Both are correctly rounded, so both give the same bits; the first is the faster.
+ */
+__attribute__((target_clones("fma", "default")))
+void collideNode(double f[lattice::Q], const lattice::Collision<double>& k, bool quadratic, bool force, double& rho, double& mm) {
+    lattice::collide(f, k, quadratic, force, rho, mm); // eqs. 7-8 with Guo's forcing
+}
+}
+
 template <class Real>
 void LBFluidT<Real>::sweep() {
     // The readable sweep: one node at a time, every population where PopulationLayout says it is.
@@ -64,7 +76,7 @@ void LBFluidT<Real>::sweep() {
                 double f[lattice::Q], rho, mm;
                 for (int q = 0; q < lattice::Q; q++)
                     f[q] = g[layout.pre(q, x, i, j, z)];
-                lattice::collide(f, k, quadratic, force, rho, mm); // eqs. 7-8 with Guo's forcing
+                collideNode(f, k, quadratic, force, rho, mm); // eqs. 7-8 with Guo's forcing
                 if (!lattice::stable<double>(rho, mm))
                     stopUnstable(x, rho, sqrt(mm)/fabs(rho));
                 for (int q = 0; q < lattice::Q; q++)

@@ -14,8 +14,11 @@ MUTANTS = {
     "Guo velocity-dependent terms dropped (both platforms)": {
         "why": "Guo's source without its u-dependent part 3(-u.F) + 9(c.u)(c.F), on the Reference and CPU platforms at once",
         "edits": [("core/include/openmmlb/D3Q15.h",
-                   "return prefactor*(R(3)*(cF - uF) + (R(9)*cu)*cF);",
-                   "return prefactor*(R(3)*cF) + R(0)*(uF*cu);")],
+                   "const T sourceEven = k.prefactor[c]*mulAdd(R(9)*cu, cF, s.uF3);",
+                   "const T sourceEven = T{};"),
+                  ("core/include/openmmlb/D3Q15.h",
+                   "return mulAdd(k.prefactor[0], s.uF3, post); // (1 - 1/(2 tau)) w_0 (-3 u.F)",
+                   "return post;")],
         "first": [F3D + "test_guo_forcing_advects_a_shear_wave_with_the_accelerating_stream"]},
     "wall edge velocity summed, not averaged": {
         "why": "links through an edge or corner of the walls see the sum of the walls' velocities, not their mean",

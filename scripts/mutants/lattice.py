@@ -2,9 +2,12 @@
 
 GUO = ("core/include/openmmlb/D3Q15.h", "const double forcing = 1.0 - 0.5/tau;",
        "const double forcing = 1.1*(1.0 - 0.5/tau);")
-QUADRATIC = ("core/include/openmmlb/D3Q15.h",
-             "return w*(drho + rho*((R(3)*cu + (R(4.5)*cu)*cu) - R(1.5)*uu));",
-             "return w*(drho + rho*(R(3)*cu + R(1.02)*((R(4.5)*cu)*cu - R(1.5)*uu)));")
+QUADRATIC = [("core/include/openmmlb/D3Q15.h",
+              "s.isotropic = R(-1.5)*mulAdd(",
+              "s.isotropic = R(-1.5*1.02)*mulAdd("),
+             ("core/include/openmmlb/D3Q15.h",
+              "even = mulAdd(s.wr[c], mulAdd(R(4.5)*cu, cu, s.isotropic), even);",
+              "even = mulAdd(s.wr[c], mulAdd(R(4.5*1.02)*cu, cu, s.isotropic), even);")]
 
 CHANNEL = "test_fluid_flows.py::test_channel_is_parabola_plus_tau_dependent_slip"
 ADVECTS = "test_fluid_flows.py::test_quadratic_equilibrium_advects"
@@ -24,6 +27,6 @@ MUTANTS = {
         "why": "Guo's prefactor 1 - 1/(2 tau) scaled by 1.1 (D3Q15::Collision, both platforms)",
         "edits": [GUO], "first": [CHANNEL]},
     "quadratic term x1.02": {
-        "why": "the quadratic part of the equilibrium (eq. 8) scaled by 1.02 (D3Q15::equilibriumQuadratic, both platforms)",
-        "edits": [QUADRATIC], "first": [ADVECTS]},
+        "why": "the quadratic part of the equilibrium (eq. 8) scaled by 1.02 in the collision (D3Q15::prepare and relaxPair, both platforms)",
+        "edits": QUADRATIC, "first": [ADVECTS]},
 }

@@ -17,6 +17,9 @@
  * Every formula below is the textbook one with f = w rho0 + g substituted.
  */
 
+#include <cmath>
+#include <type_traits>
+
 // The formulas are inlined into the sweeps' loops, whatever their size.
 #define OPENMMLB_LATTICE_INLINE inline __attribute__((always_inline))
 
@@ -108,42 +111,70 @@ OPENMMLB_LATTICE_INLINE T equilibriumLinear(R w, const T& drho, const T& cm) {
 }
 
 /**
- * Guo, Zheng & Shi (2002) forcing term for a force density F (second order in time), with
- * prefactor = (1 - 1/(2 tau)) w_q, cu = c_q.u, cF = c_q.F and uF = u.F:
- *   S_q = (1 - 1/(2 tau)) w_q [3 (c_q - u) + 9 (c_q.u) c_q] . F
+ * a b + c rounded once (IEEE 754 fused multiply-add), on numbers or lane by lane on vectors (a may be
+ * a number, broadcast). Correctly rounded wherever it runs, so every platform and instruction set
+ * gets the same bits: one instruction on FMA hardware, glibc's fma elsewhere (the Reference
+ * platform and the portable CPU build call it; glibc picks the FMA instruction where the host has one).
  */
-template <class R, class T>
-OPENMMLB_LATTICE_INLINE T guoForcingQuadratic(R prefactor, const T& cu, const T& cF, const T& uF) {
-    return prefactor*(R(3)*(cF - uF) + (R(9)*cu)*cF);
+template <class T>
+struct FusedMultiplyAdd {
+    // lane by lane; a build with vector FMA instructions specialises this for its vectors (CpuSweep.cpp)
+    static OPENMMLB_LATTICE_INLINE T apply(const T& a, const T& b, const T& c) {
+        T r;
+#pragma GCC unroll 16
+        for (int l = 0; l < (int) (sizeof(T)/sizeof(r[0])); l++)
+            r[l] = std::fma(a[l], b[l], c[l]);
+        return r;
+    }
+};
+template <class A, class T>
+OPENMMLB_LATTICE_INLINE T mulAdd(const A& a, const T& b, const T& c) {
+    if constexpr (std::is_floating_point<T>::value)
+        return std::fma(a, b, c);
+    else
+        return FusedMultiplyAdd<T>::apply(a + T{}, b, c);
+}
+
+/** The class of population q: 0 rest, 1 axis, 2 body diagonal (its weight, Guo's prefactor). */
+constexpr int weightClass(int q) {
+    return q == 0 ? 0 : (q < 7 ? 1 : 2);
 }
 
 /**
- * Guo's term for the linear equilibrium: the u-dependent part dropped, S_q = (1 - 1/(2 tau)) w_q 3 c_q.F,
- * consistent with an equilibrium stress that has no u u term.
+ * The constants of a collision, from tau and the body acceleration a, in the arithmetic type R.
+ *
+ * The collision is eq. 7 with eq. 8 and Guo, Zheng & Shi's (2002) forcing, written with fused
+ * multiply-adds (D3Q15::mulAdd):
+ *   g*_q = g_q - omega (g_q - g_q^eq) + S_q,   omega = 1/tau,
+ *   g_q^eq = w_q drho + w_q rho ((9/2)(c_q.u)^2 - (3/2) u.u) + 3 w_q c_q.m     (m = rho u),
+ *   S_q = (1 - 1/(2 tau)) w_q [3 (c_q - u) + 9 (c_q.u) c_q] . F                 (F = rho a),
+ * the rho-terms of g^eq only with the quadratic equilibrium, and S_q = (1 - 1/(2 tau)) w_q 3 c_q.F with
+ * the linear one (its u-dependent part dropped, consistent with an equilibrium stress without u u).
+ * The factors 3 w_q of c_q.m are taken as t1 = fl(1/3) on the axes and t2 = (1 - 2 t1)/8 (exact) on the
+ * diagonals, so that the equilibrium's momentum sum_q c_q 3 w_q c_q.m = (2 t1 + 8 t2) m is m with no
+ * bias from the rounded constants (with fl(1/9) and fl(1/72) in single precision it was (1 + 3e-8) m,
+ * a drift of a periodic flow's momentum step after step).
  */
-template <class R, class T>
-OPENMMLB_LATTICE_INLINE T guoForcingLinear(R prefactor, const T& cF) {
-    return prefactor*(R(3)*cF);
-}
-
-/** BGK collision, eq. 7 (right-hand side), omega = 1/tau: g* = g - omega (g - g^eq) (the shift w rho0 cancels). */
-template <class R, class T>
-OPENMMLB_LATTICE_INLINE T bgkCollision(const T& g, const T& geq, R omega) {
-    return g - omega*(g - geq);
-}
-
-/** The constants of a collision, from tau and the body acceleration a, in the arithmetic type R. */
 template <class R>
 struct Collision {
-    R omega;               // 1/tau
-    R prefactor[3];        // Guo's (1 - 1/(2 tau)) w_q for the rest, axis and diagonal populations
+    R minusOmega;          // -1/tau
+    R weight[3];           // w_q of the rest, axis and diagonal populations
+    R three[3];            // 3 w_q (the factor of c_q.m), as above; three[0] is unused (c_0 = 0)
+    R prefactor[3];        // Guo's (1 - 1/(2 tau)) w_q
+    R prefactor3[3];       // 3 (1 - 1/(2 tau)) w_q
     R halfA[3], a[3];      // a/2 and a
     Collision(double tau, const double acceleration[3]) {
         const double forcing = 1.0 - 0.5/tau;
-        omega = R(1.0/tau);
-        prefactor[0] = R(forcing*w[0]);
-        prefactor[1] = R(forcing*w[1]);
-        prefactor[2] = R(forcing*w[7]);
+        minusOmega = R(-1.0/tau);
+        const double weights[3] = {w[0], w[1], w[7]};
+        for (int c = 0; c < 3; c++) {
+            weight[c] = R(weights[c]);
+            prefactor[c] = R(forcing*weights[c]);
+            prefactor3[c] = R(3.0*forcing*weights[c]);
+        }
+        three[0] = R(0);
+        three[1] = R(1)/R(3);
+        three[2] = (R(1) - R(2)*three[1])/R(8); // exact: Sterbenz, then a power of 2
         for (int d = 0; d < 3; d++) {
             a[d] = R(acceleration[d]);
             halfA[d] = R(0.5*acceleration[d]);
@@ -157,8 +188,12 @@ struct NodeMoments {
     T drho;        // rho - 1
     T rho;
     T m[3];        // rho u = j + rho a/2 (Guo's half-force momentum)
-    T u[3], uu;    // u = j/rho + a/2 and u.u (quadratic equilibrium)
-    T F[3], uF;    // the force density rho a and u.F (with a force)
+    T wd[3];       // w_q drho per class
+    T u[3];        // u = j/rho + a/2 (quadratic equilibrium)
+    T wr[3];       // w_q rho per class (quadratic equilibrium)
+    T isotropic;   // -(3/2) u.u (quadratic equilibrium)
+    T F[3];        // the force density rho a (with a force)
+    T uF3;         // -3 u.F (quadratic equilibrium with a force)
 };
 
 /**
@@ -171,58 +206,64 @@ OPENMMLB_LATTICE_INLINE void prepare(const T g[Q], const Collision<R>& k, NodeMo
     moments(g, s.drho, j);
     s.rho = R(1) + s.drho;
     for (int d = 0; d < 3; d++)
-        s.m[d] = (Force ? j[d] + s.rho*k.halfA[d] : j[d]);
-    mm = s.m[0]*s.m[0] + s.m[1]*s.m[1] + s.m[2]*s.m[2];
+        s.m[d] = (Force ? mulAdd(k.halfA[d], s.rho, j[d]) : j[d]);
+    mm = mulAdd(s.m[2], s.m[2], mulAdd(s.m[1], s.m[1], s.m[0]*s.m[0]));
+    for (int c = 0; c < 3; c++)
+        s.wd[c] = k.weight[c]*s.drho;
     if (Quadratic) {
         const T rhoInverse = R(1)/s.rho;
         for (int d = 0; d < 3; d++)
-            s.u[d] = (Force ? j[d]*rhoInverse + k.halfA[d] : j[d]*rhoInverse);
-        s.uu = s.u[0]*s.u[0] + s.u[1]*s.u[1] + s.u[2]*s.u[2];
+            s.u[d] = (Force ? mulAdd(j[d], rhoInverse, k.halfA[d] + T{}) : j[d]*rhoInverse);
+        s.isotropic = R(-1.5)*mulAdd(s.u[2], s.u[2], mulAdd(s.u[1], s.u[1], s.u[0]*s.u[0]));
+        for (int c = 0; c < 3; c++)
+            s.wr[c] = k.weight[c]*s.rho;
     }
     if (Force) {
         for (int d = 0; d < 3; d++)
-            s.F[d] = s.rho*k.a[d];
+            s.F[d] = k.a[d]*s.rho;
         if (Quadratic)
-            s.uF = s.u[0]*s.F[0] + s.u[1]*s.F[1] + s.u[2]*s.F[2];
+            s.uF3 = R(-3)*mulAdd(s.u[2], s.F[2], mulAdd(s.u[1], s.F[1], s.u[0]*s.F[0]));
     }
 }
 
 /** The second half for the rest population (c_0 = 0): eq. 7 with eq. 8 and Guo's term. */
 template <class R, class T, bool Quadratic, bool Force>
 OPENMMLB_LATTICE_INLINE T relaxRest(const T& g0, const NodeMoments<T>& s, const Collision<R>& k) {
-    const T zero{};
-    T post = bgkCollision(g0, (Quadratic ? equilibriumQuadratic(R(w[0]), s.drho, s.rho, zero, s.uu)
-                                         : equilibriumLinear(R(w[0]), s.drho, zero)), k.omega);
+    const T equilibrium = (Quadratic ? mulAdd(s.wr[0], s.isotropic, s.wd[0]) : s.wd[0]);
+    const T post = mulAdd(k.minusOmega, g0 - equilibrium, g0);
     if (Force && Quadratic)
-        post = post + guoForcingQuadratic(k.prefactor[0], zero, zero, s.uF);
+        return mulAdd(k.prefactor[0], s.uF3, post); // (1 - 1/(2 tau)) w_0 (-3 u.F)
     return post;
 }
 
 /**
- * The second half for an opposite pair q, q+1 (odd q): both from one c_q.u, since c_{q+1} = -c_q
- * and the signed sums of cdot make c_{q+1}.v = -(c_q.v) to the bit.
+ * The second half for an opposite pair q, q+1 (odd q): both from one c_q.m (and c_q.u), since
+ * c_{q+1} = -c_q and the signed sums of cdot make c_{q+1}.v = -(c_q.v) to the bit.
  */
 template <class R, class T, bool Quadratic, bool Force>
 OPENMMLB_LATTICE_INLINE void relaxPair(int q, T& plus, T& minus, const NodeMoments<T>& s, const Collision<R>& k) {
-    const R weight = R(w[q]), prefactor = k.prefactor[q < 7 ? 1 : 2];
+    const int c = weightClass(q);
+    const T cm = cdot(q, s.m[0], s.m[1], s.m[2]);
+    T even = s.wd[c]; // the part of g^eq even in c_q
+    T cu;
     if (Quadratic) {
-        const T cu = cdot(q, s.u[0], s.u[1], s.u[2]);
-        plus = bgkCollision(plus, equilibriumQuadratic(weight, s.drho, s.rho, cu, s.uu), k.omega);
-        minus = bgkCollision(minus, equilibriumQuadratic(weight, s.drho, s.rho, -cu, s.uu), k.omega);
-        if (Force) {
-            const T cF = cdot(q, s.F[0], s.F[1], s.F[2]);
-            plus = plus + guoForcingQuadratic(prefactor, cu, cF, s.uF);
-            minus = minus + guoForcingQuadratic(prefactor, -cu, -cF, s.uF);
-        }
+        cu = cdot(q, s.u[0], s.u[1], s.u[2]);
+        even = mulAdd(s.wr[c], mulAdd(R(4.5)*cu, cu, s.isotropic), even);
     }
-    else {
-        const T cm = cdot(q, s.m[0], s.m[1], s.m[2]);
-        plus = bgkCollision(plus, equilibriumLinear(weight, s.drho, cm), k.omega);
-        minus = bgkCollision(minus, equilibriumLinear(weight, s.drho, -cm), k.omega);
-        if (Force) {
-            const T cF = cdot(q, s.F[0], s.F[1], s.F[2]);
-            plus = plus + guoForcingLinear(prefactor, cF);
-            minus = minus + guoForcingLinear(prefactor, -cF);
+    const T eqPlus = mulAdd(k.three[c], cm, even), eqMinus = mulAdd(-k.three[c], cm, even);
+    plus = mulAdd(k.minusOmega, plus - eqPlus, plus);
+    minus = mulAdd(k.minusOmega, minus - eqMinus, minus);
+    if (Force) {
+        const T cF = cdot(q, s.F[0], s.F[1], s.F[2]);
+        if (Quadratic) {
+            // Guo's term, even part (1 - 1/(2 tau)) w_q (9 (c.u)(c.F) - 3 u.F), odd part 3 (1 - 1/(2 tau)) w_q c.F
+            const T sourceEven = k.prefactor[c]*mulAdd(R(9)*cu, cF, s.uF3);
+            plus = plus + mulAdd(k.prefactor3[c], cF, sourceEven);
+            minus = minus + mulAdd(-k.prefactor3[c], cF, sourceEven);
+        }
+        else {
+            plus = mulAdd(k.prefactor3[c], cF, plus);
+            minus = mulAdd(-k.prefactor3[c], cF, minus);
         }
     }
 }
