@@ -23,6 +23,13 @@
 #if !defined(OPENMMLB_TWO_PASS)
 #define OPENMMLB_TWO_PASS (OPENMMLB_VECTOR_BYTES < 64)
 #endif
+// Software prefetch into L1, this many cache lines ahead in each of the 15 streams (0: none): one core's
+// hardware prefetcher keeps too few lines of 15 streams in flight (measured on the development machine,
+// 128^3, 1 thread, medians of 3 runs interleaved, none / 4 / 8 / 16 lines: AVX2 double linear 39 / 44 /
+// 41 / 39 MLUPS, double quadratic 27 / 34 / 30 / 25; AVX-512 double quadratic 33 / 51 / 44 / 48).
+#if !defined(OPENMMLB_PREFETCH_LINES)
+#define OPENMMLB_PREFETCH_LINES 4
+#endif
 #if !defined(OPENMMLB_VECTOR_BYTES) || !defined(OPENMMLB_SWEEP_TABLE)
 #error "CpuSweep.cpp is compiled with -DOPENMMLB_VECTOR_BYTES=... -DOPENMMLB_SWEEP_TABLE=... (see CMakeLists.txt)"
 #endif
@@ -151,6 +158,56 @@ inline auto lastLane(const V& v) -> decltype(v[0]) {
     return v[sizeof(V)/sizeof(v[0])-1];
 }
 #endif
+
+#if defined(__FMA__)
+/** The vector FMA instruction on a native vector (AVX-512: 64 bytes, AVX2: 32). */
+inline Vector<double>::type nativeMulAdd(const Vector<double>::type& a, const Vector<double>::type& b, const Vector<double>::type& c) {
+#if defined(__AVX512F__)
+    return (Vector<double>::type) _mm512_fmadd_pd((__m512d) a, (__m512d) b, (__m512d) c);
+#else
+    return (Vector<double>::type) _mm256_fmadd_pd((__m256d) a, (__m256d) b, (__m256d) c);
+#endif
+}
+inline Vector<float>::type nativeMulAdd(const Vector<float>::type& a, const Vector<float>::type& b, const Vector<float>::type& c) {
+#if defined(__AVX512F__)
+    return (Vector<float>::type) _mm512_fmadd_ps((__m512) a, (__m512) b, (__m512) c);
+#else
+    return (Vector<float>::type) _mm256_fmadd_ps((__m256) a, (__m256) b, (__m256) c);
+#endif
+}
+#endif
+
+} // namespace
+
+#if defined(__FMA__)
+/** D3Q15::mulAdd on this build's vectors and on the double vectors twice their size (Wider): native FMA instructions. */
+template <class V>
+struct FusedMultiplyAddByParts {
+    typedef typename std::remove_reference<decltype(V{}[0])>::type Real;
+    typedef typename Vector<Real>::type Native;
+    static constexpr int parts = sizeof(V)/sizeof(Native);
+    static inline __attribute__((always_inline)) V apply(const V& a, const V& b, const V& c) {
+        Native pa[parts], pb[parts], pc[parts];
+        memcpy(pa, &a, sizeof(V));
+        memcpy(pb, &b, sizeof(V));
+        memcpy(pc, &c, sizeof(V));
+        for (int p = 0; p < parts; p++)
+            pa[p] = nativeMulAdd(pa[p], pb[p], pc[p]);
+        V r;
+        memcpy(&r, pa, sizeof(V));
+        return r;
+    }
+};
+template <>
+struct OpenMMLB::D3Q15::FusedMultiplyAdd<Vector<double>::type> : FusedMultiplyAddByParts<Vector<double>::type> {};
+template <>
+struct OpenMMLB::D3Q15::FusedMultiplyAdd<Vector<float>::type> : FusedMultiplyAddByParts<Vector<float>::type> {};
+typedef double WideOfFloats __attribute__((vector_size(2*sizeof(Vector<float>::type))));
+template <>
+struct OpenMMLB::D3Q15::FusedMultiplyAdd<WideOfFloats> : FusedMultiplyAddByParts<WideOfFloats> {};
+#endif
+
+namespace {
 
 /** p, as a value the compiler cannot see through: a load from it is a new load, not the last one reused. */
 template <class P>
@@ -359,14 +416,26 @@ struct Row {
             return __builtin_shuffle(load<V>(p - W), a, Lanes<Real>::previous());
         return __builtin_shuffle(a, load<V>(p + W), Lanes<Real>::next());
     }
+    /** Where the vector at z0 starts a cache line: the line OPENMMLB_PREFETCH_LINES on in each stream, into L1. */
+    inline __attribute__((always_inline)) void prefetchAhead(int z0) const {
+        constexpr int perLine = 64/sizeof(Real);
+        if (OPENMMLB_PREFETCH_LINES == 0 || (W < perLine && z0 % perLine != 0))
+            return;
+#pragma GCC unroll 15
+        for (int q = 0; q < lattice::Q; q++)
+            __builtin_prefetch(in[q] + z0 + OPENMMLB_PREFETCH_LINES*perLine, 0, 3);
+    }
     /** The nodes zBegin .. zEnd-1, where nothing wraps. */
     void inside(int zBegin, int zEnd) {
         int z = zBegin;
         if (owner == NULL && aligned)
-            for (; z+W <= zEnd; z += W)
+            for (; z+W <= zEnd; z += W) {
+                prefetchAhead(z);
                 collideVector<AlignedInside, true>(z, all);
+            }
         if (owner != NULL && aligned)
             for (; z+W <= zEnd; z += W) {
+                prefetchAhead(z);
                 // a row with solid nodes: most of its vectors are still all fluid
                 if (fluidLanes(z, all) == all)
                     collideVector<AlignedInside, true>(z, all);
@@ -374,9 +443,12 @@ struct Row {
                     collideVector<Inside, false>(z, all);
             }
         if (owner == NULL)
-            for (; z+W <= zEnd; z += W)
+            for (; z+W <= zEnd; z += W) {
+                prefetchAhead(z);
                 collideVector<Inside, true>(z, all);
+            }
         for (; z+W <= zEnd; z += W) {
+            prefetchAhead(z);
             // a row with solid nodes: most of its vectors are still all fluid
             if (fluidLanes(z, all) == all)
                 collideVector<Inside, true>(z, all);
