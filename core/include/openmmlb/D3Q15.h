@@ -152,7 +152,7 @@ constexpr int weightClass(int q) {
  * the linear one (its u-dependent part dropped, consistent with an equilibrium stress without u u).
  * The factors 3 w_q of c_q.m are taken as t1 = fl(1/3) on the axes and t2 = (1 - 2 t1)/8 (exact) on the
  * diagonals, so that the equilibrium's momentum sum_q c_q 3 w_q c_q.m = (2 t1 + 8 t2) m is m with no
- * bias from the rounded constants (with fl(1/9) and fl(1/72) in single precision it was (1 + 3e-8) m,
+ * bias from the rounded constants (with fl(1/9) and fl(1/72) in single precision it was (1 + 7.5e-9) m,
  * a drift of a periodic flow's momentum step after step).
  */
 template <class R>

@@ -97,10 +97,11 @@ void CpuLBFluid<Real>::sweep() {
     const int T = this->numThreads();
     vector<SweepTrouble> trouble(T);
     const bool quadratic = this->params.quadratic, force = this->params.hasForce();
-    // Single precision with spheres collides in double (see Row::collide in CpuSweep.cpp): the float
-    // collision's momentum error, 9.5e-9 of a node's momentum per step from the rounded weights 3 w_q,
-    // adds up when fluid and spheres hold a net momentum (a drift of 1e-4 of it per 1e4 steps). A
-    // fluid without spheres keeps the float collision and its speed.
+    // Single precision with spheres collides in double (see Row::collide in CpuSweep.cpp), as the
+    // Reference platform does, to the bit: the float collision's momentum error (from its rounded
+    // weights 3 w_q until they were chosen to sum exactly, D3Q15::Collision) added up when fluid and
+    // spheres held a net momentum (a drift of 1e-4 of it per 1e4 steps). A fluid without spheres keeps
+    // the float collision and its speed.
     const bool wider = (sizeof(Real) == sizeof(float) && this->solid.isKept());
     const typename SweepKernels<Real>::Rows sweepRows = kernelsOf<Real>(isa).variants[wider][quadratic][force];
     SweepCall<Real> call;
