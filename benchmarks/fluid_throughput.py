@@ -10,7 +10,10 @@ fluid:    a periodic box of size^3 nodes (linear equilibrium, no body force: the
           double and single precision. The in-place streaming of one lattice moves 240 bytes per
           node and step in double (read and write 15 populations of 8 bytes) and 120 in single, so
           the roofline is bandwidth/240 B (or /120 B), with the bandwidth of an in-place update
-          a[i] = s a[i] + t over 1 GiB measured just before, on as many threads.
+          a[i] = s a[i] + t over 1 GiB measured just before, on as many threads: the fastest of one
+          stream, one stream with a software prefetch, and 15 streams side by side as the sweep has
+          them (bandwidth.c; one stream alone reads 40% low on some hosts, whose one-core hardware
+          prefetch keeps too few lines in flight).
           --isa runs the fluid part with each named build of the CPU sweep (OPENMMLB_CPU_ISA; default:
           the widest this host runs), so an AVX-512 host also measures its AVX2 build.
 suspension: a 128^3 Couette cell with 100 flexible 5-sphere fibres of D = 4 placed at random
@@ -60,20 +63,25 @@ def instruction_sets():
     return " ".join(have) or "SSE2 only"
 
 
+PATTERNS = ("one stream", "one stream, prefetched", "15 streams, prefetched")
+
+
 def bandwidth_probe():
     """The in-place bandwidth function of bandwidth.c, compiled for this machine."""
     library = os.path.join(tempfile.mkdtemp(), "bandwidth.so")
     subprocess.run(["cc", "-O3", "-march=native", "-shared", "-fPIC", "-pthread", os.path.join(HERE, "bandwidth.c"),
                     "-o", library], check=True)
-    probe = ctypes.CDLL(library).inPlaceBandwidth
+    probe = ctypes.CDLL(library).inPlaceBandwidthOf
     probe.restype = ctypes.c_double
-    probe.argtypes = [ctypes.c_long, ctypes.c_int, ctypes.c_int]
+    probe.argtypes = [ctypes.c_int, ctypes.c_long, ctypes.c_int, ctypes.c_int]
     return probe
 
 
 def bandwidth(probe, threads, repeats=3):
-    """Median GB/s (bytes read + written) of in-place updates over 1 GiB."""
-    return statistics.median(probe(1 << 30, threads, 1) for _ in range(repeats))
+    """GB/s (bytes read + written) of in-place updates over 1 GiB: for each access pattern the median of
+    repeats, and the fastest pattern, which is the roofline. Returns (GB/s, {pattern: GB/s})."""
+    each = {name: statistics.median(probe(k, 1 << 30, threads, 1) for _ in range(repeats)) for k, name in enumerate(PATTERNS)}
+    return max(each.values()), each
 
 
 def timed(integrator, nodes, repeats, min_seconds=1.0):
@@ -193,7 +201,7 @@ def fluid_part_of(args, platform, probe, results, isa):
             precision = openmmlb.LBFluidForce.Double if name == "double" else openmmlb.LBFluidForce.Single
             bytes_per_node = 240 if name == "double" else 120
             for equilibrium, label in ((openmmlb.LBFluidForce.Linear, "linear"), (openmmlb.LBFluidForce.Quadratic, "quadratic")):
-                bw = bandwidth(probe, threads)
+                bw, patterns = bandwidth(probe, threads)
                 median, rates, variant = run_scene(lambda: periodic_box(args.size, equilibrium, precision), platform, threads,
                                                    args.repeats)
                 roofline = bw * 1e3 / bytes_per_node
@@ -202,7 +210,7 @@ def fluid_part_of(args, platform, probe, results, isa):
                       f"{bw:>6.1f} GB/s {roofline:>9.1f} {median / roofline:>11.1%}"
                       + (f"   lbmpy {peer:.1f} MLUPS, ours {median / peer:.2f}x" if peer else ""), flush=True)
                 results.append(dict(part="fluid", isa=isa, threads=threads, precision=name, equilibrium=label, grid=args.size,
-                                    mlups=median, mlups_repeats=rates, bandwidth_GBs=bw, roofline_mlups=roofline,
+                                    mlups=median, mlups_repeats=rates, bandwidth_GBs=bw, bandwidth_patterns_GBs=patterns, roofline_mlups=roofline,
                                     fraction=median / roofline, variant=variant, lbmpy_mlups=peer))
                 if label == "linear" and threads == args.threads[0]:
                     print(f"        variant: {variant}", flush=True)
