@@ -177,37 +177,6 @@ inline Vector<float>::type nativeMulAdd(const Vector<float>::type& a, const Vect
 }
 #endif
 
-} // namespace
-
-#if defined(__FMA__)
-/** D3Q15::mulAdd on this build's vectors and on the double vectors twice their size (Wider): native FMA instructions. */
-template <class V>
-struct FusedMultiplyAddByParts {
-    typedef typename std::remove_reference<decltype(V{}[0])>::type Real;
-    typedef typename Vector<Real>::type Native;
-    static constexpr int parts = sizeof(V)/sizeof(Native);
-    static inline __attribute__((always_inline)) V apply(const V& a, const V& b, const V& c) {
-        Native pa[parts], pb[parts], pc[parts];
-        memcpy(pa, &a, sizeof(V));
-        memcpy(pb, &b, sizeof(V));
-        memcpy(pc, &c, sizeof(V));
-        for (int p = 0; p < parts; p++)
-            pa[p] = nativeMulAdd(pa[p], pb[p], pc[p]);
-        V r;
-        memcpy(&r, pa, sizeof(V));
-        return r;
-    }
-};
-template <>
-struct OpenMMLB::D3Q15::FusedMultiplyAdd<Vector<double>::type> : FusedMultiplyAddByParts<Vector<double>::type> {};
-template <>
-struct OpenMMLB::D3Q15::FusedMultiplyAdd<Vector<float>::type> : FusedMultiplyAddByParts<Vector<float>::type> {};
-typedef double WideOfFloats __attribute__((vector_size(2*sizeof(Vector<float>::type))));
-template <>
-struct OpenMMLB::D3Q15::FusedMultiplyAdd<WideOfFloats> : FusedMultiplyAddByParts<WideOfFloats> {};
-#endif
-
-namespace {
 
 /** p, as a value the compiler cannot see through: a load from it is a new load, not the last one reused. */
 template <class P>
@@ -235,6 +204,37 @@ struct Wide<Vector<float>::type> {
     static type of(const Vector<float>::type& x) { return __builtin_convertvector(x, type); }
     static Vector<float>::type back(const type& x) { return __builtin_convertvector(x, Vector<float>::type); }
 };
+
+} // namespace
+
+#if defined(__FMA__)
+/** D3Q15::mulAdd on this build's vectors and on the double vectors twice their size (Wider): native FMA instructions. */
+template <class V>
+struct FusedMultiplyAddByParts {
+    typedef typename std::remove_reference<decltype(V{}[0])>::type Real;
+    typedef typename Vector<Real>::type Native;
+    static constexpr int parts = sizeof(V)/sizeof(Native);
+    static inline __attribute__((always_inline)) V apply(const V& a, const V& b, const V& c) {
+        Native pa[parts], pb[parts], pc[parts];
+        memcpy(pa, &a, sizeof(V));
+        memcpy(pb, &b, sizeof(V));
+        memcpy(pc, &c, sizeof(V));
+        for (int p = 0; p < parts; p++)
+            pa[p] = nativeMulAdd(pa[p], pb[p], pc[p]);
+        V r;
+        memcpy(&r, pa, sizeof(V));
+        return r;
+    }
+};
+template <>
+struct OpenMMLB::D3Q15::FusedMultiplyAdd<Vector<double>::type> : FusedMultiplyAddByParts<Vector<double>::type> {};
+template <>
+struct OpenMMLB::D3Q15::FusedMultiplyAdd<Vector<float>::type> : FusedMultiplyAddByParts<Vector<float>::type> {};
+template <>
+struct OpenMMLB::D3Q15::FusedMultiplyAdd<Wide<Vector<float>::type>::type> : FusedMultiplyAddByParts<Wide<Vector<float>::type>::type> {};
+#endif
+
+namespace {
 
 using lattice::Collision;
 
