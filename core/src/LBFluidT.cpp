@@ -12,6 +12,7 @@
 #include <istream>
 #include <ostream>
 #include <sstream>
+#include <sys/mman.h>
 
 using namespace OpenMMLB;
 using namespace std;
@@ -23,15 +24,21 @@ template <class Real>
 LBFluidT<Real>::LBFluidT(const LBGrid& grid, const Parameters& parameters, WorkerPool* threads) :
         LBFluid(grid, parameters, threads, sizeof(Real)) {
     const long long N = grid.numNodes();
+    // On 2 MB boundaries, and in huge pages where the kernel gives them on request: the links'
+    // scattered reads and writes would otherwise each miss the TLB.
+    const size_t huge = 2 << 20;
     size_t bytes = sizeof(Real)*lattice::Q*stride;
-    bytes = (bytes + 63)/64*64;
-    g = static_cast<Real*>(aligned_alloc(64, bytes));
+    bytes = (bytes + huge - 1)/huge*huge;
+    g = static_cast<Real*>(aligned_alloc(huge, bytes));
     if (g == NULL) {
         stringstream msg;
         msg << "LBFluidForce: could not allocate " << bytes/1e9 << " GB for the populations of the " << grid.n[0] << " x "
             << grid.n[1] << " x " << grid.n[2] << " grid";
         throw OpenMM::OpenMMException(msg.str());
     }
+#ifdef MADV_HUGEPAGE
+    madvise(g, bytes, MADV_HUGEPAGE); // advice only: without huge pages it runs as before
+#endif
     // The fluid at rest; each thread first touches the nodes its sweeps will work on.
     double u[3] = {-0.5*params.acceleration[0], -0.5*params.acceleration[1], -0.5*params.acceleration[2]};
     Real rest[lattice::Q];
