@@ -309,6 +309,51 @@ void testCheckpoint(Platform& platform) {
     delete system;
 }
 
+/**
+ * The same with a free sphere moving and spinning through a Couette cell, across nodes: the
+ * restarted run rebuilds the sphere's links from the solid map, the continuous one changed them
+ * node by node as the sphere moved, and both must give the same bits.
+ */
+void testCheckpointWithSphere(Platform& platform) {
+    const int n = 14;
+    LBFluidForce* fluid = new LBFluidForce(n, n, n, 1.0);
+    fluid->setViscosity(lattice::viscosityFromTau(0.8));
+    fluid->setDensity(1.0);
+    fluid->setWalls(0, Vec3(0, -0.03, 0), Vec3(0, 0.03, 0));
+    System* system = new System();
+    system->setDefaultPeriodicBoxVectors(Vec3(n, 0, 0), Vec3(0, n, 0), Vec3(0, 0, n));
+    const double radius = 2.3, mass = 10.0*4.0/3.0*PI*radius*radius*radius;
+    system->addParticle(mass);
+    fluid->addSphere(0, radius);
+    system->addForce(fluid);
+    FibreIntegrator integrator(1.0);
+    Context context(*system, integrator, platform);
+    context.setPositions({Vec3(6.3, 12.9, 8.2)}); // near the periodic edge in y, so that it wraps
+    context.setVelocities({Vec3(0.02, 0.06, -0.04)});
+    integrator.setAngularVelocities({Vec3(0.004, -0.002, 0.006)});
+    integrator.step(15);
+    stringstream checkpoint;
+    context.createCheckpoint(checkpoint);
+    const Vec3 x0 = context.getState(State::Positions).getPositions()[0];
+    integrator.step(50);
+    vector<Vec3> uA;
+    fluid->getVelocityField(context, uA);
+    State sA = context.getState(State::Positions | State::Velocities);
+    const Vec3 moved = sA.getPositions()[0] - x0;
+    ASSERT(sqrt(moved.dot(moved)) > 1.0); // it crossed nodes
+    context.loadCheckpoint(checkpoint);
+    integrator.step(50);
+    vector<Vec3> uB;
+    fluid->getVelocityField(context, uB);
+    State sB = context.getState(State::Positions | State::Velocities);
+    for (size_t i = 0; i < uA.size(); i++)
+        for (int d = 0; d < 3; d++)
+            ASSERT(uA[i][d] == uB[i][d]);
+    ASSERT(sA.getPositions()[0] == sB.getPositions()[0]);
+    ASSERT(sA.getVelocities()[0] == sB.getVelocities()[0]);
+    delete system;
+}
+
 void testSerialization() {
     LBFluidForce fluid(7, 5, 3, 0.4);
     fluid.setViscosity(0.25);
@@ -550,6 +595,7 @@ void runTests(Platform& platform) {
         testClosedBoxKeepsItsMass(platform, LBFluidForce::Linear, allMoving);
     }
     testCheckpoint(platform);
+    testCheckpointWithSphere(platform);
     testSphereMomentumConservation(platform);
     testSerialization();
     testBadInput(platform);

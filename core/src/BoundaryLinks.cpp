@@ -3,6 +3,8 @@
 #include "openmmlb/BoundaryLinks.h"
 #include "openmmlb/D3Q15.h"
 #include "RigidMotion.h"
+#include <algorithm>
+#include <cmath>
 
 using namespace OpenMMLB;
 using namespace std;
@@ -76,22 +78,53 @@ void BoundaryLinks::countSphereLinks() {
         numSphereLinks += links.size();
 }
 
+BoundaryLinks::Image BoundaryLinks::imageOf(const LBGrid& grid, const SolidMap& map, const LBSphere& sphere) {
+    Image image;
+    for (int d = 0; d < 3; d++) {
+        image.centre[d] = map.onGrid(sphere.centre[d], d);
+        image.shift[d] = (grid.walls[d] ? 0.0 : grid.n[d]*floor(sphere.centre[d]/grid.n[d])); // a whole number of boxes
+    }
+    return image;
+}
+
+BoundaryLinks::SphereLink BoundaryLinks::makeLink(const LBGrid& grid, const PopulationLayout& even, const Image& image, const int x[3],
+                                                  long long node, long long inside, int q) {
+    SphereLink link;
+    link.node = node;
+    link.inside = inside;
+    link.q = q;
+    link.slot[0] = even.post(q, node, x[0], x[1], x[2]);
+    link.slot[1] = even.bounced(q, node, x[0], x[1], x[2]);
+    link.post = 0.0;
+    for (int d = 0; d < 3; d++) {
+        // b = x + c/2 in the image nearest the centre: half-integers plus whole boxes, exact
+        double b = x[d] + 0.5*lattice::c[q][d];
+        if (!grid.walls[d]) {
+            const double r = b - image.centre[d];
+            b += (2*r > grid.n[d] ? -grid.n[d] : (2*r < -grid.n[d] ? grid.n[d] : 0));
+        }
+        link.point[d] = b + image.shift[d];
+    }
+    return link;
+}
+
 void BoundaryLinks::buildSphere(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, int s, long long stride) {
     // Every link from a fluid node x into a solid node y = x + c_q (not through a wall) belongs to
-    // the owner of y; the boundary point is half-way along it, lever arm r = x + c_q/2 - R. Found
-    // from the sphere's solid nodes, each looking back along every c_q.
+    // the owner of y; the boundary point is half-way along it. Found from the sphere's solid nodes,
+    // each looking back along every c_q.
     vector<SphereLink>& links = sphere[s];
     links.clear();
     const PopulationLayout even(grid, 0, stride);
-    const LBSphere& body = spheres[s];
+    const Image image = imageOf(grid, map, spheres[s]);
     int lo[3], hi[3];
-    double centre[3]; // on the grid
-    map.reach(body, centre, lo, hi);
+    double centre[3];
+    map.reach(spheres[s], centre, lo, hi);
     for (int iu = lo[0]; iu <= hi[0]; iu++)
         for (int ju = lo[1]; ju <= hi[1]; ju++)
             for (int ku = lo[2]; ku <= hi[2]; ku++) {
                 const int y[3] = {map.wrapInto(iu, 0), map.wrapInto(ju, 1), map.wrapInto(ku, 2)};
-                if (map.ownerOf(grid.index(y[0], y[1], y[2])) != s)
+                const long long inside = grid.index(y[0], y[1], y[2]);
+                if (map.ownerOf(inside) != s)
                     continue;
                 for (int q = 1; q < lattice::Q; q++) {
                     int x[3];
@@ -102,52 +135,116 @@ void BoundaryLinks::buildSphere(const LBGrid& grid, const SolidMap& map, const v
                         x[d] = grid.wrap(x[d], d);
                     }
                     const long long node = grid.index(x[0], x[1], x[2]);
-                    if (beyondWall || map.ownerOf(node) >= 0)
-                        continue;
-                    SphereLink link;
-                    link.node = node;
-                    link.q = q;
-                    link.slot[0] = even.post(q, node, x[0], x[1], x[2]);
-                    link.slot[1] = even.bounced(q, node, x[0], x[1], x[2]);
-                    for (int d = 0; d < 3; d++) {
-                        // the boundary point in the sphere's periodic image, so that r = point - R
-                        double r = (x[d] + 0.5*lattice::c[q][d]) - centre[d];
-                        if (!grid.walls[d])
-                            r = (2*r > grid.n[d] ? r - grid.n[d] : (2*r < -grid.n[d] ? r + grid.n[d] : r));
-                        link.point[d] = body.centre[d] + r;
-                        link.r[d] = link.point[d] - body.centre[d];
-                    }
-                    links.push_back(link);
+                    if (!beyondWall && map.ownerOf(node) < 0)
+                        links.push_back(makeLink(grid, even, image, x, node, inside, q));
                 }
             }
-    // The drag's link sums about the first link's boundary point (independent of when the links
-    // were built, so a checkpoint restart gives the same bits).
+    sort(links.begin(), links.end());
+    sumMoments(s);
+}
+
+void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, int s, long long stride,
+                                 const vector<long long>& changed) {
+    // A link x -> y exists while x is fluid and y is the sphere's: only the links with x or y among
+    // the changed nodes can go or come.
+    vector<SphereLink>& links = sphere[s];
+    auto isChanged = [&](long long node) { return binary_search(changed.begin(), changed.end(), node); };
+    links.erase(remove_if(links.begin(), links.end(), [&](const SphereLink& link) {
+        return isChanged(link.node) || isChanged(link.inside);
+    }), links.end());
+    const size_t kept = links.size();
+    const PopulationLayout even(grid, 0, stride);
+    const Image image = imageOf(grid, map, spheres[s]);
+    for (long long n : changed) {
+        int p[3];
+        grid.coordinates(n, p);
+        const int owner = map.ownerOf(n);
+        if (owner == s) {
+            // n is the sphere's: the links into it from its fluid neighbours
+            for (int q = 1; q < lattice::Q; q++) {
+                int x[3];
+                bool beyondWall = false;
+                for (int d = 0; d < 3; d++) {
+                    x[d] = p[d] - lattice::c[q][d];
+                    beyondWall = beyondWall || (grid.walls[d] && (x[d] < 0 || x[d] >= grid.n[d]));
+                    x[d] = grid.wrap(x[d], d);
+                }
+                const long long node = grid.index(x[0], x[1], x[2]);
+                if (!beyondWall && map.ownerOf(node) < 0)
+                    links.push_back(makeLink(grid, even, image, x, node, n, q));
+            }
+        }
+        else if (owner < 0) {
+            // n is fluid: its links into the sphere's nodes (those that changed too come above)
+            for (int q = 1; q < lattice::Q; q++) {
+                if (grid.crossesWall(p, q))
+                    continue;
+                const long long inside = grid.neighbour(p[0], p[1], p[2], q, +1);
+                if (map.ownerOf(inside) == s && !isChanged(inside))
+                    links.push_back(makeLink(grid, even, image, p, n, inside, q));
+            }
+        }
+    }
+    sort(links.begin() + kept, links.end());
+    inplace_merge(links.begin(), links.begin() + kept, links.end());
+    sumMoments(s);
+}
+
+void BoundaryLinks::sumMoments(int s) {
+    // The links' arms and the drag's link sums about the first link's boundary point. With r0 = b - A half-integers,
+    // the sums n_q, sum r0 and sum r0 r0^T over the links of each speed |c|^2 = 1, 3 are exact; the
+    // moments follow from them per speed (a = r0 x c = -[c]x r0, so sum a a^T = [c]x (sum r0 r0^T) [c]x^T).
+    vector<SphereLink>& links = sphere[s];
     LinkMoments& m = moments[s];
     m = LinkMoments();
     if (links.empty())
         return;
     for (int d = 0; d < 3; d++)
         m.anchor[d] = links[0].point[d];
-    for (const SphereLink& link : links) {
+    double count[lattice::Q] = {}, first[lattice::Q][3] = {}, second[lattice::Q][3][3] = {};
+    for (SphereLink& link : sphere[s]) {
+        double r0[3];
         const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
-        double r0[3], a[3];
         for (int d = 0; d < 3; d++)
             r0[d] = link.point[d] - m.anchor[d];
-        cross(r0, c, a);
-        const double k = 6.0*lattice::w[link.q];
+        cross(r0, c, link.arm);
+        count[link.q] += 1;
+        for (int i = 0; i < 3; i++) {
+            first[link.q][i] += r0[i];
+            for (int j = 0; j < 3; j++)
+                second[link.q][i][j] += r0[i]*r0[j];
+        }
+    }
+    Mat3 M0[2], A1[2], A2[2]; // exact, per speed
+    double k[2] = {0, 0};
+    for (int q = 1; q < lattice::Q; q++) {
+        const int c[3] = {lattice::c[q][0], lattice::c[q][1], lattice::c[q][2]};
+        const int speed = (c[0]*c[0] + c[1]*c[1] + c[2]*c[2] == 1 ? 0 : 1);
+        k[speed] = 6.0*lattice::w[q];
+        const Mat3 C = Mat3::cross(OpenMM::Vec3(c[0], c[1], c[2])); // C v = c x v
+        Mat3 T;
+        const double cq[3] = {(double) c[0], (double) c[1], (double) c[2]};
+        double a[3];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                T.m[i][j] = second[q][i][j];
+        cross(first[q], cq, a); // sum a = (sum r0) x c
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) {
-                m.M0.m[i][j] += k*c[i]*c[j];
-                m.A1.m[i][j] += k*c[i]*a[j];
-                m.A2.m[i][j] += k*a[i]*a[j];
+                M0[speed].m[i][j] += count[q]*c[i]*c[j];
+                A1[speed].m[i][j] += c[i]*a[j];
             }
+        const Mat3 CT = C*(T*C.transpose());
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                A2[speed].m[i][j] += CT.m[i][j];
     }
-}
-
-void BoundaryLinks::updateLeverArms(int s, const LBSphere& at) {
-    for (SphereLink& link : sphere[s])
-        for (int d = 0; d < 3; d++)
-            link.r[d] = link.point[d] - at.centre[d];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            m.M0.m[i][j] = k[0]*M0[0].m[i][j] + k[1]*M0[1].m[i][j];
+            m.A1.m[i][j] = k[0]*A1[0].m[i][j] + k[1]*A1[1].m[i][j];
+            m.A2.m[i][j] = k[0]*A2[0].m[i][j] + k[1]*A2[1].m[i][j];
+        }
 }
 
 void BoundaryLinks::drag(const LinkMoments& m, const double centre[3], double drag[6][6]) {

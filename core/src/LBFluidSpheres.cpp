@@ -3,6 +3,7 @@
 #include "openmmlb/LBFluid.h"
 #include "openmmlb/D3Q15.h"
 #include "RigidMotion.h"
+#include <algorithm>
 
 using namespace OpenMMLB;
 using namespace std;
@@ -48,24 +49,26 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
         return; // no solid map without spheres
     const vector<long long>& candidates = solid.propose(newSpheres);
     vector<Wrench> impulse(newSpheres.size());
-    // The spheres whose links change: those that gain or lose a node, and those next to a node that
-    // turns from fluid to solid or back (its links into them appear or go).
+    // Per sphere, the nodes whose owner changes that can change its links: its own, gained or lost,
+    // and those next to it that turn from fluid to solid or back (their links into it go or come).
     const bool resized = (newSpheres.size() != spheres.size());
-    vector<char> relink(newSpheres.size(), resized);
+    changedNodes.resize(newSpheres.size());
+    for (vector<long long>& nodes : changedNodes)
+        nodes.clear();
     for (long long node : candidates) {
         const int before = solid.ownerOf(node), after = solid.proposedOwner(node);
         if (before == after)
             continue;
-        if (before >= 0 && before < (int) relink.size())
-            relink[before] = true;
+        if (before >= 0 && before < (int) changedNodes.size())
+            changedNodes[before].push_back(node);
         if (after >= 0)
-            relink[after] = true;
+            changedNodes[after].push_back(node);
         if ((before < 0) == (after < 0))
             continue;
         for (int q = 1; q < lattice::Q; q++) {
             const int nearBy = solid.proposedOwner(grid.neighbour(node, q, +1)); // x links into it
             if (nearBy >= 0)
-                relink[nearBy] = true;
+                changedNodes[nearBy].push_back(node);
         }
         coverOrUncover(node, before, after, newSpheres, impulses, impulse);
     }
@@ -76,17 +79,18 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
     for (size_t s = 0; s < spheres.size(); s++)
         for (int a = 0; a < 6; a++)
             pending[s].w[a] += impulse[s].w[a];
-    // The links follow the map; a sphere whose part of it did not change keeps its links, with new lever arms.
+    // The links follow the map: a sphere changes only those at its changed nodes.
     if (resized || links.sphere.size() != spheres.size())
         links.buildSpheres(grid, solid, spheres, stride);
     else {
         const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
         forRanges(spheres.size(), [&](long long begin, long long end) {
             for (long long s = begin; s < end; s++) {
-                if (relink[s])
-                    links.buildSphere(grid, solid, spheres, s, stride);
-                else
-                    links.updateLeverArms(s, spheres[s]);
+                vector<long long>& nodes = changedNodes[s];
+                if (nodes.empty())
+                    continue;
+                nodes.erase(unique(nodes.begin(), nodes.end()), nodes.end()); // ascending: each node's entries are adjacent
+                links.relinkSphere(grid, solid, spheres, s, stride, nodes);
             }
         }, grain);
         links.countSphereLinks();

@@ -95,24 +95,31 @@ template <class Real>
 void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
     // Eq. 14 per link, with U_b = U + Omega x r = J (U, Omega), J = (c, r x c):
     //   dP = 2 c (g* - 3 w c.U_b) = 2 g* c - 6 w c (J . (U, Omega)),
-    // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega).
+    // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega). The torque sum about the centre R
+    // from the links' arms about the anchor A (r x c = arm - (R - A) x c): sum e r x c = T_A - (R - A) x F.
     const int P = parity();
     couplings.resize(spheres.size());
     const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
             Coupling& coupling = couplings[s];
-            for (int a = 0; a < 6; a++)
-                coupling.wrench[a] = pending[s].w[a]; // covering/uncovering impulses of the last move (eq. 15)
+            double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
             for (BoundaryLinks::SphereLink& link : links.sphere[s]) {
-                const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
-                double rxc[3];
-                cross(link.r, c, rxc);
-                const double J[6] = {c[0], c[1], c[2], rxc[0], rxc[1], rxc[2]};
                 link.post = g[link.slot[P]]; // for bounceBack(), which comes before any change to it
                 const double exchanged = lattice::exchangedMomentum(link.q, link.post, 0.0);
-                for (int a = 0; a < 6; a++)
-                    coupling.wrench[a] += exchanged*J[a];
+                for (int d = 0; d < 3; d++) {
+                    F[d] += exchanged*lattice::c[link.q][d];
+                    T[d] += exchanged*link.arm[d];
+                }
+            }
+            double delta[3], torque[3];
+            for (int d = 0; d < 3; d++)
+                delta[d] = spheres[s].centre[d] - links.moments[s].anchor[d];
+            cross(delta, F, torque);
+            for (int d = 0; d < 3; d++) {
+                // with the covering/uncovering impulses of the last move (eq. 15)
+                coupling.wrench[d] = pending[s].w[d] + F[d];
+                coupling.wrench[3+d] = pending[s].w[3+d] + (T[d] - torque[d]);
             }
             BoundaryLinks::drag(links.moments[s], spheres[s].centre, coupling.drag);
         }
@@ -135,38 +142,51 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
                 g[links.wall[l].slot[1-P]] = (Real) links.wallBuffer[l];
     });
     // Spheres: bounce back from the moving surface (eq. 13); the momentum given to the sphere
-    // (eq. 14) and its torque r x dP (eqs. 16-17).
+    // (eq. 14) and its torque r x dP (eqs. 16-17). About the anchor A of the links' arms: the surface
+    // moves at U_b = V + Omega x (b - A), V = U + Omega x (A - R), so c.U_b = c.V + Omega.arm; and
+    // sum r x dP = T_A - (R - A) x F as in couple().
     setSphereVelocities(movingSpheres);
     bounceVelocities = spheres; // what sphereLinkMoments recomputes the exchange with
     const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
-            Wrench& w = applied[s];
+            const Sphere& sphere = spheres[s];
+            double toAnchor[3], V[3];
+            for (int d = 0; d < 3; d++)
+                toAnchor[d] = links.moments[s].anchor[d] - sphere.centre[d];
+            rigidVelocity(sphere, toAnchor, V);
+            double F[3] = {0, 0, 0}, T[3] = {0, 0, 0}, roundF[3] = {0, 0, 0}, roundT[3] = {0, 0, 0};
             for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
-                double ub[3];
-                rigidVelocity(spheres[s], link.r, ub);
-                const double cu = lattice::cdot(link.q, ub);
+                const double cu = lattice::cdot(link.q, V) + (sphere.angularVelocity[0]*link.arm[0] + sphere.angularVelocity[1]*link.arm[1] +
+                                                              sphere.angularVelocity[2]*link.arm[2]);
                 const double gPost = link.post, bounced = lattice::movingWallBounceBack(link.q, gPost, cu);
                 const Real stored = (Real) bounced;
                 g[link.slot[1-P]] = stored;
                 const double exchanged = lattice::exchangedMomentum(link.q, gPost, cu);
-                const double dP[3] = {exchanged*lattice::c[link.q][0], exchanged*lattice::c[link.q][1], exchanged*lattice::c[link.q][2]};
-                double torque[3];
-                cross(link.r, dP, torque);
                 for (int d = 0; d < 3; d++) {
-                    w.w[d] += dP[d];
-                    w.w[3+d] += torque[d];
+                    F[d] += exchanged*lattice::c[link.q][d];
+                    T[d] += exchanged*link.arm[d];
                 }
                 // Single precision: the fluid got the rounded value, the sphere the exact one; the
                 // difference goes to the sphere with the next step's impulses, so the sum is kept.
                 const double rounding = (double) stored - bounced;
-                if (sizeof(Real) < sizeof(double) && rounding != 0.0) {
-                    const double dR[3] = {rounding*lattice::c[link.q][0], rounding*lattice::c[link.q][1], rounding*lattice::c[link.q][2]};
-                    cross(link.r, dR, torque);
+                if (sizeof(Real) < sizeof(double) && rounding != 0.0)
                     for (int d = 0; d < 3; d++) {
-                        pending[s].w[d] += dR[d];
-                        pending[s].w[3+d] += torque[d];
+                        roundF[d] += rounding*lattice::c[link.q][d];
+                        roundT[d] += rounding*link.arm[d];
                     }
+            }
+            double torque[3];
+            cross(toAnchor, F, torque); // (A - R) x F = -(R - A) x F
+            for (int d = 0; d < 3; d++) {
+                applied[s].w[d] += F[d];
+                applied[s].w[3+d] += T[d] + torque[d];
+            }
+            if (sizeof(Real) < sizeof(double)) {
+                cross(toAnchor, roundF, torque);
+                for (int d = 0; d < 3; d++) {
+                    pending[s].w[d] += roundF[d];
+                    pending[s].w[3+d] += roundT[d] + torque[d];
                 }
             }
         }
@@ -247,8 +267,9 @@ void LBFluidT<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& s
         double* F = &forces[3*s];
         double S[3][3] = {};
         for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
-            double ub[3];
-            rigidVelocity(bounceVelocities[s], link.r, ub);
+            double r[3], ub[3];
+            link.leverArm(bounceVelocities[s], r);
+            rigidVelocity(bounceVelocities[s], r, ub);
             const double shift = lattice::movingWallShift(link.q, lattice::cdot(link.q, ub));
             const double exchanged = lattice::exchangedMomentumFromBounced(g[link.slot[1-P]], shift);
             double dP[3];
@@ -258,7 +279,7 @@ void LBFluidT<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& s
             }
             for (int i = 0; i < 3; i++)
                 for (int j = 0; j < 3; j++)
-                    S[i][j] += 0.5*(link.r[i]*dP[j] + link.r[j]*dP[i]);
+                    S[i][j] += 0.5*(r[i]*dP[j] + r[j]*dP[i]);
         }
         const double trace = (S[0][0] + S[1][1] + S[2][2])/3.0;
         for (int i = 0; i < 3; i++)

@@ -33,7 +33,7 @@ MUTANTS = {
         "first": [TESTS + "test_angular_momentum_of_fluid_and_a_moving_spinning_sphere_is_conserved"]},
     "link torque x0.9": {
         "why": "eqs. 16-17: the torque r x dP of the links' explicit momentum exchange scaled by 0.9",
-        "edits": [(FLUID, "const double J[6] = {c[0], c[1], c[2], rxc[0], rxc[1], rxc[2]};",
-                   "const double J[6] = {c[0], c[1], c[2], 0.9*rxc[0], 0.9*rxc[1], 0.9*rxc[2]};")],
+        "edits": [(FLUID, "coupling.wrench[3+d] = pending[s].w[3+d] + (T[d] - torque[d]);",
+                   "coupling.wrench[3+d] = pending[s].w[3+d] + 0.9*(T[d] - torque[d]);")],
         "first": [TESTS + "test_spinning_sphere_decays_at_the_stokes_rotlet_rate"]},
 }

@@ -24,22 +24,36 @@ public:
         unsigned char walls; // the walls it crosses: bit 2 axis + side (side 0 low, 1 high)
     };
     /**
-     * A link from a fluid node x into a sphere, with its boundary point b = x + c/2 (in the sphere's
-     * periodic image) and lever arm r = b - R; post keeps the post-collision population between
-     * couple() and bounceBack().
+     * A link from a fluid node x into a solid node y = x + c_q of a sphere, with its boundary point
+     * b = x + c/2 in the periodic image of the lattice nearest the sphere's centre R (half-integers,
+     * exact; the lever arm is r = b - R); arm = (b - A) x c_q about the anchor A of the sphere's
+     * LinkMoments (half-integers, exact), from which the passes get r x c_q = arm - (R - A) x c_q;
+     * post keeps the post-collision population between couple() and bounceBack(). A sphere's links
+     * are ordered by (y, q), whichever way they were built.
      */
     struct SphereLink {
         long long node;
+        long long inside;
         long long slot[2];
         int q;
         double point[3];
-        double r[3];
+        double arm[3];
         double post;
+        bool operator<(const SphereLink& other) const {
+            return inside < other.inside || (inside == other.inside && q < other.q);
+        }
+        /** The lever arm r = b - R about a sphere's centre. */
+        void leverArm(const LBSphere& at, double r[3]) const {
+            for (int d = 0; d < 3; d++)
+                r[d] = point[d] - at.centre[d];
+        }
     };
     /**
      * Per sphere, the sums over its links that give the drag of eq. 14 for any centre R in O(1):
      * with weights k = 6 w_q, r0 = b - A about the anchor A (the first link's boundary point) and
-     * a = r0 x c: M0 = sum k c c^T, A1 = sum k c a^T, A2 = sum k a a^T (built with the links).
+     * a = r0 x c: M0 = sum k c c^T, A1 = sum k c a^T, A2 = sum k a a^T. Each is summed exactly per
+     * speed (r0 is a vector of half-integers) and multiplied by the speed's k at the end, so they
+     * depend on the set of links only, not on the order or history of building them.
      */
     struct LinkMoments {
         OpenMM::Vec3 anchor;
@@ -51,12 +65,29 @@ public:
     void buildSpheres(const LBGrid& grid, const SolidMap& map, const std::vector<LBSphere>& spheres, long long stride);
     /** The links of one sphere, from the solid map. */
     void buildSphere(const LBGrid& grid, const SolidMap& map, const std::vector<LBSphere>& spheres, int sphere, long long stride);
-    /** The lever arms of a sphere's links (it moved without changing its part of the map). */
-    void updateLeverArms(int sphere, const LBSphere& at);
+    /**
+     * The links of one sphere after the owners of some nodes changed (changed: ascending, no
+     * repeats; every node whose owner changed and that is or was in this sphere or next to it):
+     * the links at those nodes go, the links the map now has there come; the same links, in the
+     * same order, as buildSphere() gives.
+     */
+    void relinkSphere(const LBGrid& grid, const SolidMap& map, const std::vector<LBSphere>& spheres, int sphere, long long stride,
+                      const std::vector<long long>& changed);
     /** Recount the sphere links (after building some of them). */
     void countSphereLinks();
     /** The drag sum k J J^T over a sphere's links (eq. 14's part linear in its twist) at centre R. */
     static void drag(const LinkMoments& moments, const double centre[3], double drag[6][6]);
+private:
+    /** The periodic image of the lattice nearest a sphere: its centre on the grid, and grid -> image shift. */
+    struct Image {
+        double centre[3], shift[3];
+    };
+    static Image imageOf(const LBGrid& grid, const SolidMap& map, const LBSphere& sphere);
+    /** The link from fluid node x (coordinates) into inside along c_q. */
+    static SphereLink makeLink(const LBGrid& grid, const PopulationLayout& even, const Image& image, const int x[3], long long node,
+                               long long inside, int q);
+    void sumMoments(int sphere);
+public:
 
     std::vector<WallLink> wall;
     std::vector<double> wallBuffer;       // the bounced values, between the read and the write pass
