@@ -7,6 +7,7 @@
  */
 
 #include "TestHarness.h"
+#include "TestBoundaryLinks.h"
 #include "openmmlb/D3Q15.h"
 #include "openmm/serialization/XmlSerializer.h"
 #include <cmath>
@@ -584,6 +585,7 @@ void testSinglePrecisionMass(Platform& platform) {
 void runTests(Platform& platform) {
     testLatticeMoments();
     testCollisionMoments();
+    testRelinkingIsARebuild();
     for (double tau : {0.52, 0.6, 0.8, 1.0, 1.5})
         testCouetteIsExact(platform, tau, LBFluidForce::Linear);
     for (double tau : {0.6, 1.0})

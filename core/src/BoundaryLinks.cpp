@@ -143,6 +143,33 @@ void BoundaryLinks::buildSphere(const LBGrid& grid, const SolidMap& map, const v
     sumMoments(s);
 }
 
+void BoundaryLinks::changedNodes(const LBGrid& grid, const SolidMap& map, const vector<long long>& candidates, int numSpheres,
+                                 vector<vector<long long>>& changed) {
+    changed.resize(numSpheres);
+    for (vector<long long>& nodes : changed)
+        nodes.clear();
+    for (long long node : candidates) {
+        const int before = map.ownerOf(node), after = map.proposedOwner(node);
+        if (before == after)
+            continue;
+        if (before >= 0 && before < numSpheres)
+            changed[before].push_back(node);
+        if (after >= 0)
+            changed[after].push_back(node);
+        if ((before < 0) == (after < 0))
+            continue;
+        for (int q = 1; q < lattice::Q; q++) {
+            const int nearBy = map.proposedOwner(grid.neighbour(node, q, +1)); // x links into it
+            if (nearBy >= 0)
+                changed[nearBy].push_back(node);
+        }
+    }
+    for (vector<long long>& nodes : changed) {
+        sort(nodes.begin(), nodes.end());
+        nodes.erase(unique(nodes.begin(), nodes.end()), nodes.end());
+    }
+}
+
 void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, int s, long long stride,
                                  const vector<long long>& changed) {
     // A link x -> y exists while x is fluid and y is the sphere's: only the links with x or y among

@@ -47,30 +47,22 @@ double LBFluid::nodeDensity(long long node) const {
 void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
     if (!solid.isKept() && newSpheres.empty())
         return; // no solid map without spheres
-    const vector<long long>& candidates = solid.propose(newSpheres);
+    // The nodes whose owner changes, ascending: the impulses add up in the same order however the
+    // map was reached (a checkpoint's map is rebuilt, a running one moved).
+    changes.clear();
+    for (long long node : solid.propose(newSpheres))
+        if (solid.ownerOf(node) != solid.proposedOwner(node))
+            changes.push_back(node);
+    sort(changes.begin(), changes.end());
     vector<Wrench> impulse(newSpheres.size());
-    // Per sphere, the nodes whose owner changes that can change its links: its own, gained or lost,
-    // and those next to it that turn from fluid to solid or back (their links into it go or come).
     const bool resized = (newSpheres.size() != spheres.size());
-    changedNodes.resize(newSpheres.size());
-    for (vector<long long>& nodes : changedNodes)
-        nodes.clear();
-    for (long long node : candidates) {
+    if (!resized)
+        BoundaryLinks::changedNodes(grid, solid, changes, newSpheres.size(), changedNodes);
+    for (long long node : changes) {
+        // eq. 15 at each node that turns from fluid to solid or back
         const int before = solid.ownerOf(node), after = solid.proposedOwner(node);
-        if (before == after)
-            continue;
-        if (before >= 0 && before < (int) changedNodes.size())
-            changedNodes[before].push_back(node);
-        if (after >= 0)
-            changedNodes[after].push_back(node);
-        if ((before < 0) == (after < 0))
-            continue;
-        for (int q = 1; q < lattice::Q; q++) {
-            const int nearBy = solid.proposedOwner(grid.neighbour(node, q, +1)); // x links into it
-            if (nearBy >= 0)
-                changedNodes[nearBy].push_back(node);
-        }
-        coverOrUncover(node, before, after, newSpheres, impulses, impulse);
+        if ((before < 0) != (after < 0))
+            coverOrUncover(node, before, after, newSpheres, impulses, impulse);
     }
     solid.commit();
     spheres = newSpheres;
@@ -86,11 +78,8 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
         const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
         forRanges(spheres.size(), [&](long long begin, long long end) {
             for (long long s = begin; s < end; s++) {
-                vector<long long>& nodes = changedNodes[s];
-                if (nodes.empty())
-                    continue;
-                nodes.erase(unique(nodes.begin(), nodes.end()), nodes.end()); // ascending: each node's entries are adjacent
-                links.relinkSphere(grid, solid, spheres, s, stride, nodes);
+                if (!changedNodes[s].empty())
+                    links.relinkSphere(grid, solid, spheres, s, stride, changedNodes[s]);
             }
         }, grain);
         links.countSphereLinks();

@@ -4,7 +4,6 @@
 #include "openmm/OpenMMException.h"
 #include <algorithm>
 #include <cmath>
-#include <iterator>
 
 using namespace OpenMMLB;
 using namespace std;
@@ -61,6 +60,7 @@ const vector<long long>& SolidMap::propose(const vector<LBSphere>& s) {
                     if (current == -1) {
                         next[node] = index;
                         proposed.push_back(node);
+                        __builtin_prefetch(&owner[node]); // read below and by the caller
                         continue;
                     }
                     double other2 = 0;
@@ -72,8 +72,10 @@ const vector<long long>& SolidMap::propose(const vector<LBSphere>& s) {
                         next[node] = index;
                 }
     }
-    sort(proposed.begin(), proposed.end());
-    set_union(solidNodes.begin(), solidNodes.end(), proposed.begin(), proposed.end(), back_inserter(candidates));
+    candidates = solidNodes;
+    for (long long node : proposed)
+        if (owner[node] < 0)
+            candidates.push_back(node);
     return candidates;
 }
 

@@ -66,6 +66,13 @@ public:
     /** The links of one sphere, from the solid map. */
     void buildSphere(const LBGrid& grid, const SolidMap& map, const std::vector<LBSphere>& spheres, int sphere, long long stride);
     /**
+     * Per sphere, the nodes among the candidates of a move (SolidMap::propose, before commit; any
+     * order) whose change of owner can change its links: its own, gained or lost, and those next to it that turn
+     * from fluid to solid or back (their links into it go or come); each list ascending, no repeats.
+     */
+    static void changedNodes(const LBGrid& grid, const SolidMap& map, const std::vector<long long>& candidates, int numSpheres,
+                             std::vector<std::vector<long long>>& changed);
+    /**
      * The links of one sphere after the owners of some nodes changed (changed: ascending, no
      * repeats; every node whose owner changed and that is or was in this sphere or next to it):
      * the links at those nodes go, the links the map now has there come; the same links, in the

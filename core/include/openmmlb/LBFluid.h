@@ -182,7 +182,8 @@ protected:
     bool bouncedInPlace = false;
     std::vector<Sphere> bounceVelocities; // the spheres as the last bounce-back saw them
 private:
-    std::vector<std::vector<long long>> changedNodes; // per sphere, the nodes of a move that change its links
+    std::vector<long long> changes;                   // the nodes whose owner a move changes
+    std::vector<std::vector<long long>> changedNodes; // per sphere, those that change its links
     /** The spheres at new positions: the solid map, eq. 15 at the nodes that change (with impulses
      *  unless placing) and the links. */
     void updateSpheres(const std::vector<Sphere>& newSpheres, bool impulses);

@@ -41,7 +41,7 @@ public:
     const int* rows() const {
         return owner.empty() ? NULL : rowSolid.data();
     }
-    /** The solid nodes, ascending. */
+    /** The solid nodes (in no particular order). */
     const std::vector<long long>& nodes() const {
         return solidNodes;
     }
@@ -50,7 +50,8 @@ public:
     }
     /**
      * The map of the spheres at their new positions, kept beside the current one until commit():
-     * returns the nodes whose owner may change (ascending). A node is solid when its centre lies
+     * returns the nodes whose owner may change (the current solid nodes, then the proposed ones
+     * that are fluid now; in no particular order). A node is solid when its centre lies
      * strictly inside a sphere; a node inside two belongs to the one it is deeper in (smaller
      * |x - R| - a), the lower index on a tie.
      */
@@ -87,8 +88,8 @@ private:
     LBGrid grid;
     std::vector<int> owner;            // per node; empty (all fluid) when no map is kept
     std::vector<int> next;             // per node: the proposed owner while a move is on, else -1
-    std::vector<long long> solidNodes; // ascending
-    std::vector<long long> proposed;   // the proposed solid nodes, ascending
+    std::vector<long long> solidNodes;
+    std::vector<long long> proposed;   // the proposed solid nodes
     std::vector<long long> candidates; // the current and proposed solid nodes
     std::vector<int> rowSolid;
 };

@@ -1,0 +1,88 @@
+#ifndef OPENMMLB_TESTBOUNDARYLINKS_H_
+#define OPENMMLB_TESTBOUNDARYLINKS_H_
+
+/*
+ * The sphere links as a move changes them node by node (BoundaryLinks::relinkSphere) against the
+ * links built afresh from the solid map (buildSpheres): the same links, in the same order, with the
+ * same boundary points, arms and drag sums, to the bit, over many random moves of overlapping
+ * spheres through walls and periodic edges.
+ */
+
+#include "TestHarness.h"
+#include "openmmlb/BoundaryLinks.h"
+#include <cstring>
+#include <vector>
+
+inline void testRelinkingIsARebuild() {
+    using namespace OpenMM;
+    using namespace OpenMMLB;
+    using namespace std;
+    LBGrid grid;
+    grid.n[0] = 15;
+    grid.n[1] = 13;
+    grid.n[2] = 11;
+    grid.walls[0] = true; // walls on x, periodic in y and z
+    const long long stride = PopulationLayout::strideFor(grid, sizeof(double));
+    unsigned long long state = 11;
+    auto uniform = [&]() {
+        state = state*6364136223846793005ULL + 1442695040888963407ULL;
+        return (state >> 11)*(1.0/9007199254740992.0);
+    };
+    // Spheres of several sizes, two of them overlapping (nodes pass from one to the other), moving
+    // up to 0.4 nodes a step; the positions are not wrapped, so they leave the box's first image.
+    vector<LBSphere> spheres(5);
+    const double radii[5] = {1.4, 2.6, 2.2, 3.1, 1.0}, start[5][3] = {{3.5, 1.0, 5.0}, {7.0, 6.5, 10.2}, {7.4, 8.9, 10.6},
+                                                                    {11.0, 12.5, 1.0}, {2.0, 7.0, 7.0}};
+    double velocity[5][3];
+    for (int s = 0; s < 5; s++) {
+        spheres[s].radius = radii[s];
+        for (int d = 0; d < 3; d++) {
+            spheres[s].centre[d] = start[s][d];
+            velocity[s][d] = 0.8*(uniform() - 0.5);
+        }
+    }
+    SolidMap map(grid);
+    map.propose(spheres);
+    map.commit();
+    BoundaryLinks moved;
+    moved.buildSpheres(grid, map, spheres, stride);
+    vector<vector<long long>> changed;
+    long long relinked = 0;
+    for (int step = 0; step < 400; step++) {
+        for (int s = 0; s < 5; s++)
+            for (int d = 0; d < 3; d++) {
+                double& x = spheres[s].centre[d];
+                x += velocity[s][d];
+                if (d == 0 && (x < spheres[s].radius || x > grid.n[0] - 1 - spheres[s].radius))
+                    velocity[s][d] = -velocity[s][d]; // turn back at the walls
+            }
+        const vector<long long>& candidates = map.propose(spheres);
+        BoundaryLinks::changedNodes(grid, map, candidates, spheres.size(), changed);
+        map.commit();
+        for (int s = 0; s < 5; s++)
+            if (!changed[s].empty()) {
+                moved.relinkSphere(grid, map, spheres, s, stride, changed[s]);
+                relinked++;
+            }
+        BoundaryLinks fresh;
+        fresh.buildSpheres(grid, map, spheres, stride);
+        for (int s = 0; s < 5; s++) {
+            const vector<BoundaryLinks::SphereLink>& a = moved.sphere[s], &b = fresh.sphere[s];
+            ASSERT_EQUAL(b.size(), a.size());
+            for (size_t l = 0; l < a.size(); l++) {
+                ASSERT(a[l].node == b[l].node && a[l].inside == b[l].inside && a[l].q == b[l].q);
+                ASSERT(a[l].slot[0] == b[l].slot[0] && a[l].slot[1] == b[l].slot[1]);
+                for (int d = 0; d < 3; d++)
+                    ASSERT(a[l].point[d] == b[l].point[d] && a[l].arm[d] == b[l].arm[d]);
+                double r[3];
+                a[l].leverArm(spheres[s], r);
+                const double r2 = r[0]*r[0] + r[1]*r[1] + r[2]*r[2];
+                ASSERT(r2 < (radii[s] + 1.0)*(radii[s] + 1.0)); // the boundary point in the sphere's image
+            }
+            ASSERT(memcmp(&moved.moments[s], &fresh.moments[s], sizeof(BoundaryLinks::LinkMoments)) == 0);
+        }
+    }
+    ASSERT(relinked > 1000); // the moves did change the links
+}
+
+#endif
