@@ -175,9 +175,14 @@ void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const 
     // A link x -> y exists while x is fluid and y is the sphere's: only the links with x or y among
     // the changed nodes can go or come.
     vector<SphereLink>& links = sphere[s];
+    LinkMoments& m = moments[s];
+    const bool hadLinks = !links.empty();
     auto isChanged = [&](long long node) { return binary_search(changed.begin(), changed.end(), node); };
     links.erase(remove_if(links.begin(), links.end(), [&](const SphereLink& link) {
-        return isChanged(link.node) || isChanged(link.inside);
+        if (!isChanged(link.node) && !isChanged(link.inside))
+            return false;
+        addTerms(m, link, -1.0);
+        return true;
     }), links.end());
     const size_t kept = links.size();
     const PopulationLayout even(grid, 0, stride);
@@ -212,15 +217,48 @@ void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const 
             }
         }
     }
+    // the new links' arms about the anchor, and their terms; all afresh if the first link changed
+    for (size_t l = kept; l < links.size(); l++) {
+        double r0[3];
+        const double c[3] = {(double) lattice::c[links[l].q][0], (double) lattice::c[links[l].q][1], (double) lattice::c[links[l].q][2]};
+        for (int d = 0; d < 3; d++)
+            r0[d] = links[l].point[d] - m.anchor[d];
+        cross(r0, c, links[l].arm);
+        addTerms(m, links[l], 1.0);
+    }
     sort(links.begin() + kept, links.end());
     inplace_merge(links.begin(), links.begin() + kept, links.end());
-    sumMoments(s);
+    const bool sameAnchor = hadLinks && !links.empty() && links[0].point[0] == m.anchor[0] && links[0].point[1] == m.anchor[1] &&
+                            links[0].point[2] == m.anchor[2];
+    if (sameAnchor)
+        weigh(m);
+    else
+        sumMoments(s);
+}
+
+void BoundaryLinks::addTerms(LinkMoments& m, const SphereLink& link, double sign) {
+    const int* c = lattice::c[link.q];
+    const int speed = (c[0]*c[0] + c[1]*c[1] + c[2]*c[2] == 1 ? 0 : 1);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            m.cc[speed].m[i][j] += sign*(c[i]*c[j]);
+            m.ca[speed].m[i][j] += sign*(c[i]*link.arm[j]);
+            m.aa[speed].m[i][j] += sign*(link.arm[i]*link.arm[j]);
+        }
+}
+
+void BoundaryLinks::weigh(LinkMoments& m) {
+    const double k[2] = {6.0*lattice::w[1], 6.0*lattice::w[lattice::Q-1]}; // |c|^2 = 1, 3
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            m.M0.m[i][j] = k[0]*m.cc[0].m[i][j] + k[1]*m.cc[1].m[i][j];
+            m.A1.m[i][j] = k[0]*m.ca[0].m[i][j] + k[1]*m.ca[1].m[i][j];
+            m.A2.m[i][j] = k[0]*m.aa[0].m[i][j] + k[1]*m.aa[1].m[i][j];
+        }
 }
 
 void BoundaryLinks::sumMoments(int s) {
-    // The links' arms and the drag's link sums about the first link's boundary point. With r0 = b - A half-integers,
-    // the sums n_q, sum r0 and sum r0 r0^T over the links of each speed |c|^2 = 1, 3 are exact; the
-    // moments follow from them per speed (a = r0 x c = -[c]x r0, so sum a a^T = [c]x (sum r0 r0^T) [c]x^T).
+    // The links' arms about the first link's boundary point A, (b - A) x c: half-integers, exact.
     vector<SphereLink>& links = sphere[s];
     LinkMoments& m = moments[s];
     m = LinkMoments();
@@ -228,50 +266,15 @@ void BoundaryLinks::sumMoments(int s) {
         return;
     for (int d = 0; d < 3; d++)
         m.anchor[d] = links[0].point[d];
-    double count[lattice::Q] = {}, first[lattice::Q][3] = {}, second[lattice::Q][3][3] = {};
-    for (SphereLink& link : sphere[s]) {
+    for (SphereLink& link : links) {
         double r0[3];
         const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
         for (int d = 0; d < 3; d++)
             r0[d] = link.point[d] - m.anchor[d];
         cross(r0, c, link.arm);
-        count[link.q] += 1;
-        for (int i = 0; i < 3; i++) {
-            first[link.q][i] += r0[i];
-            for (int j = 0; j < 3; j++)
-                second[link.q][i][j] += r0[i]*r0[j];
-        }
+        addTerms(m, link, 1.0);
     }
-    Mat3 M0[2], A1[2], A2[2]; // exact, per speed
-    double k[2] = {0, 0};
-    for (int q = 1; q < lattice::Q; q++) {
-        const int c[3] = {lattice::c[q][0], lattice::c[q][1], lattice::c[q][2]};
-        const int speed = (c[0]*c[0] + c[1]*c[1] + c[2]*c[2] == 1 ? 0 : 1);
-        k[speed] = 6.0*lattice::w[q];
-        const Mat3 C = Mat3::cross(OpenMM::Vec3(c[0], c[1], c[2])); // C v = c x v
-        Mat3 T;
-        const double cq[3] = {(double) c[0], (double) c[1], (double) c[2]};
-        double a[3];
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++)
-                T.m[i][j] = second[q][i][j];
-        cross(first[q], cq, a); // sum a = (sum r0) x c
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++) {
-                M0[speed].m[i][j] += count[q]*c[i]*c[j];
-                A1[speed].m[i][j] += c[i]*a[j];
-            }
-        const Mat3 CT = C*(T*C.transpose());
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++)
-                A2[speed].m[i][j] += CT.m[i][j];
-    }
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            m.M0.m[i][j] = k[0]*M0[0].m[i][j] + k[1]*M0[1].m[i][j];
-            m.A1.m[i][j] = k[0]*A1[0].m[i][j] + k[1]*A1[1].m[i][j];
-            m.A2.m[i][j] = k[0]*A2[0].m[i][j] + k[1]*A2[1].m[i][j];
-        }
+    weigh(m);
 }
 
 void BoundaryLinks::drag(const LinkMoments& m, const double centre[3], double drag[6][6]) {

@@ -51,13 +51,15 @@ public:
     /**
      * Per sphere, the sums over its links that give the drag of eq. 14 for any centre R in O(1):
      * with weights k = 6 w_q, r0 = b - A about the anchor A (the first link's boundary point) and
-     * a = r0 x c: M0 = sum k c c^T, A1 = sum k c a^T, A2 = sum k a a^T. Each is summed exactly per
-     * speed (r0 is a vector of half-integers) and multiplied by the speed's k at the end, so they
-     * depend on the set of links only, not on the order or history of building them.
+     * a = r0 x c (the link's arm): M0 = sum k c c^T, A1 = sum k c a^T, A2 = sum k a a^T. The sums
+     * without k are kept per speed |c|^2 = 1, 3 (cc, ca, aa): their terms are multiples of 1/4, so
+     * they are exact, links can be added and taken away in any order, and the moments depend on
+     * the set of links only.
      */
     struct LinkMoments {
         OpenMM::Vec3 anchor;
         Mat3 M0, A1, A2;
+        Mat3 cc[2], ca[2], aa[2];
     };
     /** The links through the walls, with the walls' velocities (lattice units, [axis][low/high][component]). */
     void buildWalls(const LBGrid& grid, const double wallVelocity[3][2][3], long long stride);
@@ -93,7 +95,12 @@ private:
     /** The link from fluid node x (coordinates) into inside along c_q. */
     static SphereLink makeLink(const LBGrid& grid, const PopulationLayout& even, const Image& image, const int x[3], long long node,
                                long long inside, int q);
+    /** Every link's arm and the sums, afresh (anchor: the first link). */
     void sumMoments(int sphere);
+    /** Add (sign 1) or take away (-1) a link's terms of the exact sums. */
+    static void addTerms(LinkMoments& m, const SphereLink& link, double sign);
+    /** The moments from the exact sums. */
+    static void weigh(LinkMoments& m);
 public:
 
     std::vector<WallLink> wall;
