@@ -58,11 +58,22 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
     const bool resized = (newSpheres.size() != spheres.size());
     if (!resized)
         BoundaryLinks::changedNodes(grid, solid, changes, newSpheres.size(), changedNodes);
-    for (long long node : changes) {
-        // eq. 15 at each node that turns from fluid to solid or back
-        const int before = solid.ownerOf(node), after = solid.proposedOwner(node);
-        if ((before < 0) != (after < 0))
-            coverOrUncover(node, before, after, newSpheres, impulses, impulse);
+    // Eq. 15 at each node that turns from fluid to solid or back. Each reads only nodes that are
+    // fluid before and after and writes only its own populations, so they run on threads; their
+    // impulses add up in node order.
+    turned.clear();
+    for (long long node : changes)
+        if ((solid.ownerOf(node) < 0) != (solid.proposedOwner(node) < 0))
+            turned.push_back(node);
+    turnedImpulse.assign(turned.size(), Wrench());
+    forRanges(turned.size(), [&](long long begin, long long end) {
+        for (long long i = begin; i < end; i++)
+            coverOrUncover(turned[i], solid.ownerOf(turned[i]), solid.proposedOwner(turned[i]), newSpheres, impulses, turnedImpulse[i]);
+    }, 64);
+    for (size_t i = 0; i < turned.size(); i++) {
+        const int payer = max(solid.ownerOf(turned[i]), solid.proposedOwner(turned[i]));
+        for (int a = 0; a < 6; a++)
+            impulse[payer].w[a] += turnedImpulse[i].w[a];
     }
     solid.commit();
     spheres = newSpheres;
@@ -87,7 +98,7 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
 }
 
 void LBFluid::coverOrUncover(long long node, int before, int after, const vector<Sphere>& newSpheres, bool impulses,
-                             vector<Wrench>& impulse) {
+                             Wrench& impulse) {
     // Eq. 15: a node swallowed by a sphere gives it its momentum rho u (lever arm x - R); a node
     // the sphere leaves is filled with f^eq(rho_new, U_b(x)) and the sphere pays rho_new U_b(x),
     // rho_new being the mean density of the neighbouring fluid nodes. couple() hands both to the
@@ -106,8 +117,8 @@ void LBFluid::coverOrUncover(long long node, int before, int after, const vector
         }
         cross(r, momentum, torque);
         for (int d = 0; d < 3; d++) {
-            impulse[after].w[d] += momentum[d];
-            impulse[after].w[3+d] += torque[d];
+            impulse.w[d] += momentum[d];
+            impulse.w[3+d] += torque[d];
         }
         return;
     }
@@ -150,7 +161,7 @@ void LBFluid::coverOrUncover(long long node, int before, int after, const vector
     }
     cross(r, momentum, torque);
     for (int d = 0; d < 3; d++) {
-        impulse[before].w[d] -= momentum[d];
-        impulse[before].w[3+d] -= torque[d];
+        impulse.w[d] -= momentum[d];
+        impulse.w[3+d] -= torque[d];
     }
 }

@@ -25,11 +25,11 @@ MUTANTS = {
                   TESTS + "test_spinning_sphere_decays_at_the_stokes_rotlet_rate"]},
     "covered node torque sign": {
         "why": "eq. 15: the torque (x - R) x j of a node the sphere covers given with the wrong sign",
-        "edits": [(SOLID, "impulse[after].w[3+d] += torque[d];", "impulse[after].w[3+d] -= torque[d];")],
+        "edits": [(SOLID, "impulse.w[3+d] += torque[d];", "impulse.w[3+d] -= torque[d];")],
         "first": [TESTS + "test_angular_momentum_of_fluid_and_a_moving_spinning_sphere_is_conserved"]},
     "uncovered node torque sign": {
         "why": "eq. 15: the torque (x - R) x rho_new U_b paid for a node the sphere uncovers given with the wrong sign",
-        "edits": [(SOLID, "impulse[before].w[3+d] -= torque[d];", "impulse[before].w[3+d] += torque[d];")],
+        "edits": [(SOLID, "impulse.w[3+d] -= torque[d];", "impulse.w[3+d] += torque[d];")],
         "first": [TESTS + "test_angular_momentum_of_fluid_and_a_moving_spinning_sphere_is_conserved"]},
     "link torque x0.9": {
         "why": "eqs. 16-17: the torque r x dP of the links' explicit momentum exchange scaled by 0.9",

@@ -183,13 +183,15 @@ protected:
     std::vector<Sphere> bounceVelocities; // the spheres as the last bounce-back saw them
 private:
     std::vector<long long> changes;                   // the nodes whose owner a move changes
+    std::vector<long long> turned;                    // those that turn from fluid to solid or back
+    std::vector<Wrench> turnedImpulse;                // and their impulses (eq. 15)
     std::vector<std::vector<long long>> changedNodes; // per sphere, those that change its links
     /** The spheres at new positions: the solid map, eq. 15 at the nodes that change (with impulses
      *  unless placing) and the links. */
     void updateSpheres(const std::vector<Sphere>& newSpheres, bool impulses);
-    /** Eq. 15 at one node whose owner changes from before to after (-1: fluid). */
+    /** Eq. 15 at one node whose owner changes from before to after (-1: fluid): its impulse on the sphere. */
     void coverOrUncover(long long node, int before, int after, const std::vector<Sphere>& newSpheres, bool impulses,
-                        std::vector<Wrench>& impulse);
+                        Wrench& impulse);
     double nodeDensity(long long node) const;
 };
 
