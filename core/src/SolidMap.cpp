@@ -38,39 +38,55 @@ const vector<long long>& SolidMap::propose(const vector<LBSphere>& s) {
         next.assign(N, -1);
         rowSolid.assign(grid.n[0]*grid.n[1], 0);
     }
-    for (int index = 0; index < (int) s.size(); index++) {
-        const LBSphere& sphere = s[index];
-        int lo[3], hi[3];
-        double centre[3];
-        reach(sphere, centre, lo, hi);
-        for (int i = lo[0]; i <= hi[0]; i++)
-            for (int j = lo[1]; j <= hi[1]; j++)
-                for (int k = lo[2]; k <= hi[2]; k++) {
-                    const int x[3] = {i, j, k};
-                    const int y[3] = {wrapInto(i, 0), wrapInto(j, 1), wrapInto(k, 2)};
-                    double r2 = 0;
-                    for (int d = 0; d < 3; d++) {
-                        const double dx = x[d] - centre[d];
-                        r2 += dx*dx;
-                    }
-                    if (!(r2 < sphere.radius*sphere.radius))
-                        continue;
-                    const long long node = grid.index(y[0], y[1], y[2]);
-                    const int current = next[node];
-                    if (current == -1) {
-                        next[node] = index;
-                        proposed.push_back(node);
+    // Two stages a sphere apart: the nodes inside sphere index are found (and their map entries
+    // fetched) while those of sphere index - 1 are claimed, in sphere order.
+    const int count = s.size();
+    for (int index = 0; index <= count; index++) {
+        vector<Inside>& found = inside[index & 1];
+        found.clear();
+        if (index < count) {
+            const LBSphere& sphere = s[index];
+            int lo[3], hi[3];
+            double centre[3];
+            reach(sphere, centre, lo, hi);
+            for (int i = lo[0]; i <= hi[0]; i++)
+                for (int j = lo[1]; j <= hi[1]; j++)
+                    for (int k = lo[2]; k <= hi[2]; k++) {
+                        const int x[3] = {i, j, k};
+                        double r2 = 0;
+                        for (int d = 0; d < 3; d++) {
+                            const double dx = x[d] - centre[d];
+                            r2 += dx*dx;
+                        }
+                        if (!(r2 < sphere.radius*sphere.radius))
+                            continue;
+                        const long long node = grid.index(wrapInto(i, 0), wrapInto(j, 1), wrapInto(k, 2));
+                        __builtin_prefetch(&next[node], 1);
                         __builtin_prefetch(&owner[node]); // read below and by the caller
-                        continue;
+                        found.push_back(Inside{node, r2});
                     }
-                    double other2 = 0;
-                    for (int d = 0; d < 3; d++) {
-                        const double dx = separation(d, y[d], s[current].centre[d]);
-                        other2 += dx*dx;
-                    }
-                    if (sqrt(r2) - sphere.radius < sqrt(other2) - s[current].radius)
-                        next[node] = index;
-                }
+        }
+        if (index == 0)
+            continue;
+        const int claimer = index - 1;
+        const LBSphere& sphere = s[claimer];
+        for (const Inside& n : inside[claimer & 1]) {
+            const int current = next[n.node];
+            if (current == -1) {
+                next[n.node] = claimer;
+                proposed.push_back(n.node);
+                continue;
+            }
+            int y[3];
+            grid.coordinates(n.node, y);
+            double other2 = 0;
+            for (int d = 0; d < 3; d++) {
+                const double dx = separation(d, y[d], s[current].centre[d]);
+                other2 += dx*dx;
+            }
+            if (sqrt(n.r2) - sphere.radius < sqrt(other2) - s[current].radius)
+                next[n.node] = claimer;
+        }
     }
     candidates = solidNodes;
     for (long long node : proposed)

@@ -92,6 +92,11 @@ private:
     std::vector<long long> proposed;   // the proposed solid nodes
     std::vector<long long> candidates; // the current and proposed solid nodes
     std::vector<int> rowSolid;
+    struct Inside {
+        long long node;
+        double r2;
+    };
+    std::vector<Inside> inside[2];     // propose()'s nodes inside two successive spheres
 };
 
 } // namespace OpenMMLB
