@@ -177,7 +177,14 @@ void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const 
     vector<SphereLink>& links = sphere[s];
     LinkMoments& m = moments[s];
     const bool hadLinks = !links.empty();
-    auto isChanged = [&](long long node) { return binary_search(changed.begin(), changed.end(), node); };
+    // a 64-bit filter of the changed nodes first: most links touch none of them
+    auto bit = [](long long node) { return 1ull << (((unsigned long long) node*0x9E3779B97F4A7C15ull) >> 58); };
+    unsigned long long filter = 0;
+    for (long long node : changed)
+        filter |= bit(node);
+    auto isChanged = [&](long long node) {
+        return (filter & bit(node)) != 0 && binary_search(changed.begin(), changed.end(), node);
+    };
     links.erase(remove_if(links.begin(), links.end(), [&](const SphereLink& link) {
         if (!isChanged(link.node) && !isChanged(link.inside))
             return false;
