@@ -32,8 +32,8 @@ public:
      * are ordered by (y, q), whichever way they were built.
      */
     struct SphereLink {
-        long long node;
-        long long inside;
+        long long node;      // x
+        long long inside;    // y
         long long slot[2];
         int q;
         double point[3];
@@ -69,8 +69,9 @@ public:
     void buildSphere(const LBGrid& grid, const SolidMap& map, const std::vector<LBSphere>& spheres, int sphere, long long stride);
     /**
      * Per sphere, the nodes among the candidates of a move (SolidMap::propose, before commit; any
-     * order) whose change of owner can change its links: its own, gained or lost, and those next to it that turn
-     * from fluid to solid or back (their links into it go or come); each list ascending, no repeats.
+     * order) whose change of owner can change its links: its own, gained or lost, and those next to
+     * it that turn from fluid to solid or back (their links into it go or come); each list
+     * ascending, no repeats.
      */
     static void changedNodes(const LBGrid& grid, const SolidMap& map, const std::vector<long long>& candidates, int numSpheres,
                              std::vector<std::vector<long long>>& changed);
