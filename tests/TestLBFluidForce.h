@@ -271,6 +271,16 @@ void testClosedBoxKeepsItsMass(Platform& platform, LBFluidForce::EquilibriumType
     delete system;
 }
 
+/** Two runs' fluid velocities, and one particle's position and velocity, the same to the bit. */
+static void assertSameRun(const vector<Vec3>& uA, const State& sA, const vector<Vec3>& uB, const State& sB, int particle) {
+    ASSERT_EQUAL(uA.size(), uB.size());
+    for (size_t i = 0; i < uA.size(); i++)
+        for (int d = 0; d < 3; d++)
+            ASSERT(uA[i][d] == uB[i][d]);
+    ASSERT(sA.getPositions()[particle] == sB.getPositions()[particle]);
+    ASSERT(sA.getVelocities()[particle] == sB.getVelocities()[particle]);
+}
+
 /** createCheckpoint/loadCheckpoint continue a run bit-identically, fluid and particles alike. */
 void testCheckpoint(Platform& platform) {
     const int nx = 10, ny = 4, nz = 3;
@@ -301,11 +311,7 @@ void testCheckpoint(Platform& platform) {
     vector<Vec3> uB;
     fluid->getVelocityField(context, uB);
     State sB = context.getState(State::Positions | State::Velocities);
-    for (size_t i = 0; i < uA.size(); i++)
-        for (int d = 0; d < 3; d++)
-            ASSERT(uA[i][d] == uB[i][d]);
-    ASSERT(sA.getPositions()[1] == sB.getPositions()[1]);
-    ASSERT(sA.getVelocities()[1] == sB.getVelocities()[1]);
+    assertSameRun(uA, sA, uB, sB, 1);
     ASSERT_EQUAL(sA.getStepCount(), sB.getStepCount());
     delete system;
 }
@@ -347,11 +353,7 @@ void testCheckpointWithSphere(Platform& platform) {
     vector<Vec3> uB;
     fluid->getVelocityField(context, uB);
     State sB = context.getState(State::Positions | State::Velocities);
-    for (size_t i = 0; i < uA.size(); i++)
-        for (int d = 0; d < 3; d++)
-            ASSERT(uA[i][d] == uB[i][d]);
-    ASSERT(sA.getPositions()[0] == sB.getPositions()[0]);
-    ASSERT(sA.getVelocities()[0] == sB.getVelocities()[0]);
+    assertSameRun(uA, sA, uB, sB, 0);
     delete system;
 }
 

@@ -108,6 +108,32 @@ BoundaryLinks::SphereLink BoundaryLinks::makeLink(const LBGrid& grid, const Popu
     return link;
 }
 
+void BoundaryLinks::addLinksInto(const LBGrid& grid, const SolidMap& map, const PopulationLayout& even, const Image& image, const int y[3],
+                                 long long inside, vector<SphereLink>& links) {
+    // from each fluid node x = y - c_q that is not beyond a wall
+    for (int q = 1; q < lattice::Q; q++) {
+        int x[3];
+        bool beyondWall = false;
+        for (int d = 0; d < 3; d++) {
+            x[d] = y[d] - lattice::c[q][d];
+            beyondWall = beyondWall || (grid.walls[d] && (x[d] < 0 || x[d] >= grid.n[d]));
+            x[d] = grid.wrap(x[d], d);
+        }
+        const long long node = grid.index(x[0], x[1], x[2]);
+        if (!beyondWall && map.ownerOf(node) < 0)
+            links.push_back(makeLink(grid, even, image, x, node, inside, q));
+    }
+}
+
+void BoundaryLinks::setArm(SphereLink& link, const OpenMM::Vec3& anchor) {
+    // (b - A) x c: half-integers, exact
+    double r0[3];
+    const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
+    for (int d = 0; d < 3; d++)
+        r0[d] = link.point[d] - anchor[d];
+    cross(r0, c, link.arm);
+}
+
 void BoundaryLinks::buildSphere(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, int s, long long stride) {
     // Every link from a fluid node x into a solid node y = x + c_q (not through a wall) belongs to
     // the owner of y; the boundary point is half-way along it. Found from the sphere's solid nodes,
@@ -126,18 +152,7 @@ void BoundaryLinks::buildSphere(const LBGrid& grid, const SolidMap& map, const v
                 const long long inside = grid.index(y[0], y[1], y[2]);
                 if (map.ownerOf(inside) != s)
                     continue;
-                for (int q = 1; q < lattice::Q; q++) {
-                    int x[3];
-                    bool beyondWall = false;
-                    for (int d = 0; d < 3; d++) {
-                        x[d] = y[d] - lattice::c[q][d];
-                        beyondWall = beyondWall || (grid.walls[d] && (x[d] < 0 || x[d] >= grid.n[d]));
-                        x[d] = grid.wrap(x[d], d);
-                    }
-                    const long long node = grid.index(x[0], x[1], x[2]);
-                    if (!beyondWall && map.ownerOf(node) < 0)
-                        links.push_back(makeLink(grid, even, image, x, node, inside, q));
-                }
+                addLinksInto(grid, map, even, image, y, inside, links);
             }
     sort(links.begin(), links.end());
     sumMoments(s);
@@ -200,18 +215,7 @@ void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const 
         const int owner = map.ownerOf(n);
         if (owner == s) {
             // n is the sphere's: the links into it from its fluid neighbours
-            for (int q = 1; q < lattice::Q; q++) {
-                int x[3];
-                bool beyondWall = false;
-                for (int d = 0; d < 3; d++) {
-                    x[d] = p[d] - lattice::c[q][d];
-                    beyondWall = beyondWall || (grid.walls[d] && (x[d] < 0 || x[d] >= grid.n[d]));
-                    x[d] = grid.wrap(x[d], d);
-                }
-                const long long node = grid.index(x[0], x[1], x[2]);
-                if (!beyondWall && map.ownerOf(node) < 0)
-                    links.push_back(makeLink(grid, even, image, x, node, n, q));
-            }
+            addLinksInto(grid, map, even, image, p, n, links);
         }
         else if (owner < 0) {
             // n is fluid: its links into the sphere's nodes (those that changed too come above)
@@ -226,11 +230,7 @@ void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const 
     }
     // the new links' arms about the anchor, and their terms; all afresh if the first link changed
     for (size_t l = kept; l < links.size(); l++) {
-        double r0[3];
-        const double c[3] = {(double) lattice::c[links[l].q][0], (double) lattice::c[links[l].q][1], (double) lattice::c[links[l].q][2]};
-        for (int d = 0; d < 3; d++)
-            r0[d] = links[l].point[d] - m.anchor[d];
-        cross(r0, c, links[l].arm);
+        setArm(links[l], m.anchor);
         addTerms(m, links[l], 1.0);
     }
     sort(links.begin() + kept, links.end());
@@ -274,11 +274,7 @@ void BoundaryLinks::sumMoments(int s) {
     for (int d = 0; d < 3; d++)
         m.anchor[d] = links[0].point[d];
     for (SphereLink& link : links) {
-        double r0[3];
-        const double c[3] = {(double) lattice::c[link.q][0], (double) lattice::c[link.q][1], (double) lattice::c[link.q][2]};
-        for (int d = 0; d < 3; d++)
-            r0[d] = link.point[d] - m.anchor[d];
-        cross(r0, c, link.arm);
+        setArm(link, m.anchor);
         addTerms(m, link, 1.0);
     }
     weigh(m);

@@ -96,6 +96,11 @@ private:
     /** The link from fluid node x (coordinates) into inside along c_q. */
     static SphereLink makeLink(const LBGrid& grid, const PopulationLayout& even, const Image& image, const int x[3], long long node,
                                long long inside, int q);
+    /** The links into the solid node inside (coordinates y) from its fluid neighbours. */
+    static void addLinksInto(const LBGrid& grid, const SolidMap& map, const PopulationLayout& even, const Image& image, const int y[3],
+                             long long inside, std::vector<SphereLink>& links);
+    /** A link's arm (b - A) x c about the anchor A. */
+    static void setArm(SphereLink& link, const OpenMM::Vec3& anchor);
     /** Every link's arm and the sums, afresh (anchor: the first link). */
     void sumMoments(int sphere);
     /** Add (sign 1) or take away (-1) a link's terms of the exact sums. */
