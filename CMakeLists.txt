@@ -97,6 +97,41 @@ set_target_properties(OpenMMLBCPU PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
   INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
 
+# The OpenCL kernels: the fluid on a compute device, its kernels written once in platforms/common/kernels
+# (embedded as strings, compiled by OpenMM's OpenCL context at run time). Built when the OpenCL headers
+# and loader are found (Debian: opencl-c-headers, opencl-clhpp-headers, ocl-icd-opencl-dev).
+option(OPENMMLB_BUILD_OPENCL "Build the OpenCL platform's kernels when OpenCL is found" ON)
+find_path(OPENCL_HEADERS_DIR CL/opencl.h)
+find_library(OPENCL_LOADER OpenCL)
+find_library(OPENMM_OPENCL_LIBRARY OpenMMOpenCL PATHS "${OPENMM_LIBS_DIR}/lib/plugins" NO_DEFAULT_PATH)
+set(OPENMMLB_HAS_OPENCL OFF)
+if(OPENMMLB_BUILD_OPENCL AND OPENCL_HEADERS_DIR AND OPENCL_LOADER AND OPENMM_OPENCL_LIBRARY)
+  set(OPENMMLB_HAS_OPENCL ON)
+  file(GLOB DEVICE_KERNELS platforms/common/kernels/*.cl)
+  set(KERNEL_STRINGS "${CMAKE_BINARY_DIR}/generated/LBKernelSources.cpp")
+  string(REPLACE ";" "," _kernel_list "${DEVICE_KERNELS}")
+  add_custom_command(
+    OUTPUT "${KERNEL_STRINGS}" "${CMAKE_BINARY_DIR}/generated/LBKernelSources.h"
+    COMMAND ${CMAKE_COMMAND} -DKERNELS=${_kernel_list} -DOUT=${KERNEL_STRINGS}
+            -DOUT_HEADER=${CMAKE_BINARY_DIR}/generated/LBKernelSources.h -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake"
+    DEPENDS ${DEVICE_KERNELS} "${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake"
+    COMMENT "Device kernels as C++ strings")
+  file(GLOB OPENCL_SOURCES platforms/opencl/src/*.cpp)
+  add_library(OpenMMLBOpenCL SHARED ${OPENCL_SOURCES} "${KERNEL_STRINGS}")
+  target_include_directories(OpenMMLBOpenCL PRIVATE platforms/opencl/include "${CMAKE_BINARY_DIR}/generated"
+                             "${OPENMM_INCLUDE_DIR}/openmm/opencl" "${OPENCL_HEADERS_DIR}")
+  target_compile_definitions(OpenMMLBOpenCL PRIVATE CL_TARGET_OPENCL_VERSION=300)
+  target_link_libraries(OpenMMLBOpenCL PRIVATE OpenMMLB "${OPENMM_OPENCL_LIBRARY}" "${OPENCL_LOADER}")
+  target_compile_options(OpenMMLBOpenCL PRIVATE -O2 -ffp-contract=off)
+  set_target_properties(OpenMMLBOpenCL PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
+    INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
+  install(TARGETS OpenMMLBOpenCL LIBRARY DESTINATION openmmlb/plugins)
+  message(STATUS "openmm-lb: building the OpenCL platform's kernels (${OPENCL_LOADER})")
+else()
+  message(STATUS "openmm-lb: no OpenCL headers and loader found; the OpenCL platform's kernels are not built")
+endif()
+
 # The Python module (SWIG >= 4.4 from PyPI: its runtime must match openmm's).
 get_filename_component(_py_bin_dir "${Python3_EXECUTABLE}" DIRECTORY)
 find_program(SWIG_EXECUTABLE swig HINTS "${_py_bin_dir}" REQUIRED)

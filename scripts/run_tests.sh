@@ -3,6 +3,21 @@
 # Needs only python3 (3.10+), pip, a C++17 compiler and cmake.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# The OpenCL platform's kernels: built against OpenCL's headers and loader, tested on PoCL (OpenCL on the CPU),
+# all from Debian's packages, installed here when missing (as root, or with sudo without a password); without
+# them the build leaves the OpenCL kernels out and their tests skip.
+if command -v dpkg > /dev/null && command -v apt-get > /dev/null; then
+  missing=""
+  for package in pocl-opencl-icd opencl-c-headers opencl-clhpp-headers ocl-icd-opencl-dev; do
+    dpkg-query -W -f='${Status}' "$package" 2> /dev/null | grep -q "install ok installed" || missing="$missing $package"
+  done
+  if [ -n "$missing" ]; then
+    as_root=""
+    [ "$(id -u)" -ne 0 ] && as_root="sudo -n"
+    { $as_root apt-get install -y -q $missing || { $as_root apt-get update -q && $as_root apt-get install -y -q $missing; }; } > /dev/null 2>&1 \
+      || echo "note: could not install$missing; the OpenCL platform is not built or tested" >&2
+  fi
+fi
 python3 -m venv .venv
 .venv/bin/pip install -q "openmm==8.6.1" "swig==4.5.1" "scikit-build-core>=0.10" ninja numpy pytest matplotlib mdtraj scipy "dask[distributed]"
 # Build and install the package; the same build folder holds the C++ test programs.

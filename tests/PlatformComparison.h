@@ -89,6 +89,26 @@ inline void assertSame(const string& what, const Outcome& a, const Outcome& b, d
         }
 }
 
+/**
+ * A 40 x 36 x 32 box (enough for the threads) with the given equilibrium, walls moving on x and a
+ * body force, in a sheared flow; populations in single precision if Single.
+ */
+template <LBFluidForce::EquilibriumType Equilibrium, bool Walls, bool Force, bool Single = false>
+inline void fluidScene(scenes::Scene& scene, Platform& platform) {
+    scenes::makeBox(scene, 40, 36, 32, 0.7, Walls ? 0.04 : -1, Equilibrium);
+    if (Force)
+        scene.fluid->setBodyAcceleration(Vec3(3e-6, -2e-6, 4e-6));
+    if (Single)
+        scene.fluid->setPrecision(LBFluidForce::Single);
+    scenes::makeContext(scene, platform);
+    vector<Vec3> u(40*36*32);
+    for (int i = 0; i < 40; i++)
+        for (int j = 0; j < 36; j++)
+            for (int k = 0; k < 32; k++)
+                u[(i*36+j)*32+k] = Vec3(0.01*sin(2*PI*j/36), 0.02*cos(2*PI*k/32), 0.015*sin(2*PI*(i+j)/40));
+    scene.fluid->setVelocityField(*scene.context, u);
+}
+
 } // namespace comparison
 
 #endif

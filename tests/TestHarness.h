@@ -18,6 +18,11 @@ void runTests(OpenMM::Platform& platform);
 /** Tests of the runner's platform only (e.g. the CPU platform against Reference). */
 void runPlatformTests(OpenMM::Platform& platform);
 
+/** Whether the platform's kernels take spheres, fibres and moving particles (the OpenCL ones take the fluid alone so far). */
+inline bool runsBodies(const OpenMM::Platform& platform) {
+    return platform.getName() != "OpenCL";
+}
+
 /** Assert |found - expected| <= tol, absolutely (ASSERT_EQUAL_TOL scales by max(|expected|, 1)). */
 #define ASSERT_ABS_TOL(expected, found, tol) {double _e_ = (expected), _f_ = (found); if (!(std::abs(_e_-_f_) <= (tol))) {std::stringstream details; details << "Expected " << _e_ << ", found " << _f_ << " (|difference| " << std::abs(_e_-_f_) << " > " << (tol) << ")"; OpenMM::throwException(__FILE__, __LINE__, details.str());}};
 
@@ -36,7 +41,14 @@ int main(int argc, char* argv[]) {
         OpenMM::Platform::loadPluginsFromDirectory(OPENMM_PLUGIN_DIR);
         OpenMM::Platform::loadPluginLibrary(std::string(OPENMMLB_PLUGIN_DIR) + "/libOpenMMLBReference.so");
         OpenMM::Platform::loadPluginLibrary(std::string(OPENMMLB_PLUGIN_DIR) + "/libOpenMMLBCPU.so");
+#ifdef OPENMMLB_TEST_OPENCL
+        OpenMM::Platform::loadPluginLibrary(std::string(OPENMMLB_PLUGIN_DIR) + "/libOpenMMLBOpenCL.so");
+#endif
         OpenMM::Platform& platform = OpenMM::Platform::getPlatformByName(OPENMMLB_TEST_PLATFORM);
+#ifdef OPENMMLB_TEST_OPENCL
+        // the shared bodies hold the fluid to double precision's rounding; float arithmetic is tested on its own
+        platform.setPropertyDefaultValue("Precision", "double");
+#endif
         runTests(platform);
         runPlatformTests(platform);
     }

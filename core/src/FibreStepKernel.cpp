@@ -274,6 +274,7 @@ void CoreIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreInte
     }
     *data.time += dt;
     (*data.stepCount)++;
+    seam->endStep(context);
 }
 
 void CoreIntegrateFibreStepKernel::checkWalls(const vector<Vec3>& positions, const vector<Vec3>& velocities, const vector<Vec3>& systemForces,

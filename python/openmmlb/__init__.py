@@ -21,7 +21,7 @@ from .scenes import couette_profile, fluid_box, tumbling_half_periods, tumbling_
 
 __version__ = "0.1.0"
 __all__ = ["LBFluidForce", "FibreIntegrator", "FibreForces", "FibreBuilder", "Fibre", "fluidBox", "couetteProfile",
-           "couetteCell", "couetteCellSize", "tumblingPeriod", "tumblingHalfPeriods", "pluginDirectory", "maxThreads",
+           "couetteCell", "couetteCellSize", "tumblingPeriod", "tumblingHalfPeriods", "pluginDirectory", "platformNames", "maxThreads",
            "checkThreadsProperty", "analysis", "scenes", "units", "FibreReporter", "FlowFieldReporter", "SuspensionStressReporter", "writeVti", "readVti",
            "writePdb"]
 
@@ -32,14 +32,35 @@ def pluginDirectory():
     return _os.path.join(_os.path.dirname(_os.path.abspath(_core._core.__file__)), "plugins")
 
 
+def _openmm_has(platform):
+    return any(_openmm.Platform.getPlatform(i).getName() == platform for i in range(_openmm.Platform.getNumPlatforms()))
+
+
 def _load_kernels():
-    # Each library registers kernels for its own platform only, so the order does not matter.
-    for name in ("libOpenMMLBReference.so", "libOpenMMLBCPU.so"):
+    # Each library registers kernels for its own platform only, so the order does not matter. The OpenCL
+    # kernels are built where OpenCL's headers were found, and loaded where OpenMM has its OpenCL platform
+    # (an OpenCL runtime is installed).
+    for name in ("libOpenMMLBReference.so", "libOpenMMLBCPU.so", "libOpenMMLBOpenCL.so"):
         path = _os.path.join(pluginDirectory(), name)
+        if name == "libOpenMMLBOpenCL.so" and not _openmm_has("OpenCL"):
+            continue
         if _os.path.exists(path):
             _openmm.Platform.loadPluginLibrary(path)
         elif name == "libOpenMMLBReference.so":
             raise ImportError("openmm-lb: kernel library %s is missing; reinstall the package" % path)
+
+
+def platformNames():
+    """The OpenMM platforms on which openmm-lb's kernels are loaded here, e.g. ``['Reference', 'CPU', 'OpenCL']``.
+
+    The OpenCL platform runs the fluid alone so far (walls, body force, fields, checkpoints); a System with
+    spheres, fibres or moving particles is refused there."""
+    names = []
+    for platform, library in (("Reference", "libOpenMMLBReference.so"), ("CPU", "libOpenMMLBCPU.so"),
+                              ("OpenCL", "libOpenMMLBOpenCL.so")):
+        if _openmm_has(platform) and _os.path.exists(_os.path.join(pluginDirectory(), library)):
+            names.append(platform)
+    return names
 
 
 _load_kernels()
@@ -81,10 +102,14 @@ def _checked_context_init(self, *args, **kwargs):
     fluids = _fluids(system) if system is not None else []
     platform = next((a for a in values if isinstance(a, _openmm.Platform)), None)
     if any(isinstance(a, FibreIntegrator) for a in values) or fluids:
-        if platform is not None and platform.getName() not in ("Reference", "CPU"):
+        if platform is not None and platform.getName() not in platformNames():
             raise _openmm.OpenMMException(
-                "LBFluidForce: openmm-lb has kernels for the Reference and CPU platforms only, not %s; create the Context "
-                "with openmm.Platform.getPlatformByName('CPU')" % platform.getName())
+                "LBFluidForce: openmm-lb has kernels for the %s platforms here, not %s; create the Context "
+                "with openmm.Platform.getPlatformByName('CPU')" % (", ".join(platformNames()), platform.getName()))
+        if platform is None and "platform" not in kwargs and len(args) == 2:
+            # OpenMM would pick the OpenCL platform where it is installed, which runs the fluid alone so far:
+            # without a platform named, openmm-lb runs on the CPU one
+            args = tuple(args) + (_openmm.Platform.getPlatformByName("CPU"),)
         properties = next((a for a in values if isinstance(a, dict)), None)
         if platform is not None and platform.getName() == "CPU" and properties:
             for key in ("Threads", "CpuThreads"):

@@ -7,9 +7,26 @@ import pytest
 import openmmlb
 
 PLATFORMS = ["Reference", "CPU"]
+# The OpenCL platform (where an OpenCL runtime is installed: PoCL in CI) runs the fluid alone so far: the tests
+# marked fluid_only run on it too, in double precision (its Precision property; float arithmetic is tested on
+# its own in test_opencl.py).
+FLUID_PLATFORMS = PLATFORMS + [name for name in openmmlb.platformNames() if name == "OpenCL"]
+if "OpenCL" in FLUID_PLATFORMS:
+    mm.Platform.getPlatformByName("OpenCL").setPropertyDefaultValue("Precision", "double")
 
 
-@pytest.fixture(params=PLATFORMS)
+def pytest_configure(config):
+    config.addinivalue_line("markers", "fluid_only: the test has no spheres, fibres or moving particles, so it runs on "
+                                       "the OpenCL platform too")
+
+
+def pytest_generate_tests(metafunc):
+    if "platform" in metafunc.fixturenames:
+        names = FLUID_PLATFORMS if metafunc.definition.get_closest_marker("fluid_only") else PLATFORMS
+        metafunc.parametrize("platform", names, indirect=True)
+
+
+@pytest.fixture
 def platform(request):
     return mm.Platform.getPlatformByName(request.param)
 

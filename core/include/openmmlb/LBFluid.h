@@ -72,7 +72,7 @@ public:
         return params;
     }
     /** Change tau, the equilibrium, the wall velocities or the body force (not which axes have walls). */
-    void setParameters(const Parameters& parameters);
+    virtual void setParameters(const Parameters& parameters);
     long long getStepCount() const {
         return stepCount;
     }

@@ -10,7 +10,7 @@
  * supplies, through LBPlatform, only what depends on where the data live and how loops run:
  *
  *   particles()     the Context's positions, velocities, forces, time and step count, in the
- *                   platform's own storage;
+ *                   platform's own storage (or copies of it, which endStep() writes back);
  *   createFluid()   the fluid with the platform's passes: an LBFluid subclass overriding the sweep
  *                   (collision and streaming), the link bounce-back, the coupling sums, the field
  *                   access and the population I/O (LBFluid's virtual functions; LBFluidT is the
@@ -62,6 +62,12 @@ public:
     virtual void forEachFibre(int count, const std::function<void(int)>& task) const {
         for (int f = 0; f < count; f++)
             task(f);
+    }
+    /**
+     * The end of an integrator step that changed particles()' time and step count (and positions and
+     * velocities): a platform whose particles() are copies of its own storage writes them back here.
+     */
+    virtual void endStep(OpenMM::ContextImpl& context) const {
     }
     /** Whether the platform's force kernels add into particles().forces, so that the core may call them itself. */
     virtual bool directForces() const {

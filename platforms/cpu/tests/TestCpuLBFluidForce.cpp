@@ -11,21 +11,6 @@
 
 using comparison::Outcome;
 
-/** A 40 x 36 x 32 box (enough for the threads) with the given equilibrium, walls moving on x and a body force. */
-template <LBFluidForce::EquilibriumType Equilibrium, bool Walls, bool Force>
-static void fluidScene(scenes::Scene& scene, Platform& platform) {
-    scenes::makeBox(scene, 40, 36, 32, 0.7, Walls ? 0.04 : -1, Equilibrium);
-    if (Force)
-        scene.fluid->setBodyAcceleration(Vec3(3e-6, -2e-6, 4e-6));
-    scenes::makeContext(scene, platform);
-    vector<Vec3> u(40*36*32);
-    for (int i = 0; i < 40; i++)
-        for (int j = 0; j < 36; j++)
-            for (int k = 0; k < 32; k++)
-                u[(i*36+j)*32+k] = Vec3(0.01*sin(2*PI*j/36), 0.02*cos(2*PI*k/32), 0.015*sin(2*PI*(i+j)/40));
-    scene.fluid->setVelocityField(*scene.context, u);
-}
-
 static string variant(scenes::Scene& scene) {
     return scene.fluid->getKernelVariant(*scene.context);
 }
@@ -80,10 +65,10 @@ void runPlatformTests(Platform& platform) {
     testWorkerPool();
     Platform& reference = Platform::getPlatformByName("Reference");
     const pair<const char*, void (*)(scenes::Scene&, Platform&)> cases[] = {
-        {"quadratic, walls, body force", fluidScene<LBFluidForce::Quadratic, true, true>},
-        {"linear, walls, body force", fluidScene<LBFluidForce::Linear, true, true>},
-        {"quadratic, periodic", fluidScene<LBFluidForce::Quadratic, false, false>},
-        {"linear, periodic", fluidScene<LBFluidForce::Linear, false, false>}};
+        {"quadratic, walls, body force", comparison::fluidScene<LBFluidForce::Quadratic, true, true>},
+        {"linear, walls, body force", comparison::fluidScene<LBFluidForce::Linear, true, true>},
+        {"quadratic, periodic", comparison::fluidScene<LBFluidForce::Quadratic, false, false>},
+        {"linear, periodic", comparison::fluidScene<LBFluidForce::Linear, false, false>}};
     for (const auto& c : cases) {
         const Outcome expected = comparison::run(c.second, reference, 200);
         const Outcome found = comparison::run(c.second, platform, 200);
@@ -95,13 +80,13 @@ void runPlatformTests(Platform& platform) {
     // Each scene gets the leanest variant it needs.
     scenes::Scene lean, full;
     lean.properties["Threads"] = "2";
-    fluidScene<LBFluidForce::Linear, false, false>(lean, platform);
+    comparison::fluidScene<LBFluidForce::Linear, false, false>(lean, platform);
     const string leanVariant = variant(lean);
     for (const char* part : {"CPU platform", "linear equilibrium", "no body force", "double-precision", "fully periodic (no wall pass)",
                              "no solids", "2 threads"})
         if (leanVariant.find(part) == string::npos)
             throwException(__FILE__, __LINE__, "the fluid-only periodic Stokes box runs '" + leanVariant + "', not " + part);
-    fluidScene<LBFluidForce::Quadratic, true, true>(full, platform);
+    comparison::fluidScene<LBFluidForce::Quadratic, true, true>(full, platform);
     const string fullVariant = variant(full);
     for (const char* part : {"quadratic equilibrium", "body force", "walls on x"})
         if (fullVariant.find(part) == string::npos)

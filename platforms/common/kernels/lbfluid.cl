@@ -1,0 +1,174 @@
+/*
+ * The fluid's passes on a compute device (OpenCL C): the AA in-place sweep of zero-centred D3Q15
+ * populations (eqs. 7-8 with Guo's forcing) and the wall links' bounce-back. The formulas are
+ * core/include/openmmlb/D3Q15.h's, operation for operation and in the same order (the same fused
+ * multiply-adds, no contraction), so with double arithmetic a step gives the Reference platform's bits.
+ *
+ * Defined when compiling: STORE (float or double: the populations), CALC (the arithmetic),
+ * QUADRATIC and FORCE (0 or 1: the scene's equilibrium and forcing), NX, NY, NZ (fewer than 2^31 nodes)
+ * and STRIDE (a long: the populations' offsets can pass 2^31).
+ */
+#pragma OPENCL FP_CONTRACT OFF
+#if CALC_IS_DOUBLE || STORE_IS_DOUBLE
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+#endif
+
+typedef STORE store;
+typedef CALC calc;
+
+/* The collision's constants (D3Q15::Collision, computed on the host in the arithmetic's type). */
+typedef struct {
+    calc minusOmega, weight[3], three[3], prefactor[3], prefactor3[3], halfA[3], a[3];
+} Collision;
+
+/* c_q . (x, y, z) as D3Q15::cdot: the non-zero terms with their signs, in the order x, y, z. */
+#define CDOT_PPP(x, y, z) (((x) + (y)) + (z))
+#define CDOT_MMM(x, y, z) (((-(x)) - (y)) - (z))
+#define CDOT_PPM(x, y, z) (((x) + (y)) - (z))
+#define CDOT_MMP(x, y, z) (((-(x)) - (y)) + (z))
+#define CDOT_PMP(x, y, z) (((x) - (y)) + (z))
+#define CDOT_MPM(x, y, z) (((-(x)) + (y)) - (z))
+#define CDOT_MPP(x, y, z) (((-(x)) + (y)) + (z))
+#define CDOT_PMM(x, y, z) (((x) - (y)) - (z))
+
+/* The relaxation of the opposite pair (plus, minus) of weight class c with c_q.m = cm, c_q.u = cu, c_q.F = cF
+ * (D3Q15::relaxPair). */
+#if QUADRATIC
+#define EVEN_PART(c, cu) fma(wr[c], fma((calc) 4.5*(cu), (cu), isotropic), wd[c])
+#else
+#define EVEN_PART(c, cu) (wd[c])
+#endif
+#if FORCE && QUADRATIC
+#define SOURCE(c, cu, cF, plus, minus) { \
+        const calc sourceEven = k->prefactor[c]*fma((calc) 9*(cu), (cF), uF3); \
+        plus = plus + fma(k->prefactor3[c], (cF), sourceEven); \
+        minus = minus + fma(-k->prefactor3[c], (cF), sourceEven); }
+#elif FORCE
+#define SOURCE(c, cu, cF, plus, minus) { \
+        plus = fma(k->prefactor3[c], (cF), plus); \
+        minus = fma(-k->prefactor3[c], (cF), minus); }
+#else
+#define SOURCE(c, cu, cF, plus, minus)
+#endif
+#define RELAX_PAIR(c, cm, cu, cF, plus, minus) { \
+        const calc even = EVEN_PART(c, cu); \
+        const calc eqPlus = fma(k->three[c], (cm), even), eqMinus = fma(-k->three[c], (cm), even); \
+        plus = fma(k->minusOmega, plus - eqPlus, plus); \
+        minus = fma(k->minusOmega, minus - eqMinus, minus); \
+        SOURCE(c, cu, cF, plus, minus) }
+
+/* The opposite of q in our ordering (D3Q15.h): pairs side by side. */
+inline int opposite(int q) {
+    return q == 0 ? 0 : ((q & 1) ? q+1 : q-1);
+}
+
+__constant int cx[15] = {0, 1, -1, 0, 0, 0, 0, 1, -1, 1, -1, 1, -1, -1, 1};
+__constant int cy[15] = {0, 0, 0, 1, -1, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1};
+__constant int cz[15] = {0, 0, 0, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1, 1, -1};
+
+/* The node at (i, j, l) + sign c_q, periodic on every axis (LBGrid::neighbour); grids have fewer than 2^31 nodes. */
+inline int neighbour(int i, int j, int l, int q, int sign) {
+    int a = i + sign*cx[q], b = j + sign*cy[q], c = l + sign*cz[q];
+    a = (a < 0 ? a + NX : (a >= NX ? a - NX : a));
+    b = (b < 0 ? b + NY : (b >= NY ? b - NY : b));
+    c = (c < 0 ? c + NZ : (c >= NZ ? c - NZ : c));
+    return (a*NY + b)*NZ + c;
+}
+
+/*
+ * One sweep of the given parity over every node (one work item per node), in place (AA pattern,
+ * LBLattice.h): the even sweep reads [q][x] and writes [opp q][x]; the odd one reads [opp q][x - c_q]
+ * and writes [q][x + c_q]. An unstable node (rho <= 0 or |rho u| >= c_s rho, or NaN) puts its index
+ * into *trouble if smaller than what is there (the first in node order, as the CPU platform reports).
+ */
+__kernel void sweep(__global store* restrict g, __constant Collision* k, int parity, __global int* trouble) {
+    // OpenMM launches at most as many work items as the device runs at once: each takes every
+    // get_global_size(0)-th node
+    for (int x = get_global_id(0); x < NX*NY*NZ; x += get_global_size(0)) {
+        const int l = x % NZ, j = (x/NZ) % NY, i = x/(NY*NZ);
+        calc f[15];
+        for (int q = 0; q < 15; q++)
+            f[q] = (calc) g[parity == 0 ? q*STRIDE + x : opposite(q)*STRIDE + neighbour(i, j, l, q, -1)];
+        // D3Q15::prepare: the moments, summed pairwise, and Guo's half-force velocity
+        const calc d7 = f[7] - f[8], d9 = f[9] - f[10], d11 = f[11] - f[12], d13 = f[13] - f[14];
+        const calc drho = f[0] + ((f[1] + f[2]) + (f[3] + f[4]) + (f[5] + f[6])) + (((f[7] + f[8]) + (f[9] + f[10])) + ((f[11] + f[12]) + (f[13] + f[14])));
+        calc jx = (f[1] - f[2]) + ((d7 + d9) + (d11 - d13));
+        calc jy = (f[3] - f[4]) + ((d7 + d9) + (d13 - d11));
+        calc jz = (f[5] - f[6]) + ((d7 - d9) + (d11 + d13));
+        const calc rho = (calc) 1 + drho;
+    #if FORCE
+        const calc mx = fma(k->halfA[0], rho, jx), my = fma(k->halfA[1], rho, jy), mz = fma(k->halfA[2], rho, jz);
+    #else
+        const calc mx = jx, my = jy, mz = jz;
+    #endif
+        const calc mm = fma(mz, mz, fma(my, my, mx*mx));
+        calc wd[3];
+        for (int c = 0; c < 3; c++)
+            wd[c] = k->weight[c]*drho;
+    #if QUADRATIC
+        const calc rhoInverse = (calc) 1/rho;
+    #if FORCE
+        const calc ux = fma(jx, rhoInverse, k->halfA[0]), uy = fma(jy, rhoInverse, k->halfA[1]), uz = fma(jz, rhoInverse, k->halfA[2]);
+    #else
+        const calc ux = jx*rhoInverse, uy = jy*rhoInverse, uz = jz*rhoInverse;
+    #endif
+        const calc isotropic = (calc) -1.5*fma(uz, uz, fma(uy, uy, ux*ux));
+        calc wr[3];
+        for (int c = 0; c < 3; c++)
+            wr[c] = k->weight[c]*rho;
+    #else
+        const calc ux = 0, uy = 0, uz = 0;
+    #endif
+    #if FORCE
+        const calc Fx = k->a[0]*rho, Fy = k->a[1]*rho, Fz = k->a[2]*rho;
+    #if QUADRATIC
+        const calc uF3 = (calc) -3*fma(uz, Fz, fma(uy, Fy, ux*Fx));
+    #endif
+    #else
+        const calc Fx = 0, Fy = 0, Fz = 0;
+    #endif
+        // D3Q15::relaxRest
+        {
+    #if QUADRATIC
+            const calc equilibrium = fma(wr[0], isotropic, wd[0]);
+    #else
+            const calc equilibrium = wd[0];
+    #endif
+            f[0] = fma(k->minusOmega, f[0] - equilibrium, f[0]);
+    #if FORCE && QUADRATIC
+            f[0] = fma(k->prefactor[0], uF3, f[0]);
+    #endif
+        }
+        // D3Q15::relaxPair for the pairs (1,2) +-x, (3,4) +-y, (5,6) +-z, (7,8) +-(+++), (9,10) +-(++-),
+        // (11,12) +-(+-+), (13,14) +-(-++)
+        RELAX_PAIR(1, mx, ux, Fx, f[1], f[2]);
+        RELAX_PAIR(1, my, uy, Fy, f[3], f[4]);
+        RELAX_PAIR(1, mz, uz, Fz, f[5], f[6]);
+        RELAX_PAIR(2, CDOT_PPP(mx, my, mz), CDOT_PPP(ux, uy, uz), CDOT_PPP(Fx, Fy, Fz), f[7], f[8]);
+        RELAX_PAIR(2, CDOT_PPM(mx, my, mz), CDOT_PPM(ux, uy, uz), CDOT_PPM(Fx, Fy, Fz), f[9], f[10]);
+        RELAX_PAIR(2, CDOT_PMP(mx, my, mz), CDOT_PMP(ux, uy, uz), CDOT_PMP(Fx, Fy, Fz), f[11], f[12]);
+        RELAX_PAIR(2, CDOT_MPP(mx, my, mz), CDOT_MPP(ux, uy, uz), CDOT_MPP(Fx, Fy, Fz), f[13], f[14]);
+        // D3Q15::stable: rho > 0 and |rho u|^2 < c_s^2 rho^2 (false for NaN)
+        const calc cs2 = (calc) (1.0/3.0);
+        if (!((rho > (calc) 0) && (mm < (cs2*rho)*rho)))
+            atomic_min(trouble, x);
+        for (int q = 0; q < 15; q++)
+            g[parity == 0 ? opposite(q)*STRIDE + x : q*STRIDE + neighbour(i, j, l, q, +1)] = (store) f[q];
+    }
+}
+
+/*
+ * The wall links' bounce-back (LBFluidT::bounceBack): a link and its partner through the periodic
+ * storage swap places, so the first pass reads every link's population less its wall shift and
+ * the second writes them.
+ */
+__kernel void wallRead(__global const store* restrict g, __global const long* restrict from, __global const calc* restrict shift,
+                       __global calc* restrict buffer, int count) {
+    for (int l = get_global_id(0); l < count; l += get_global_size(0))
+        buffer[l] = (calc) g[from[l]] - shift[l];
+}
+
+__kernel void wallWrite(__global store* restrict g, __global const long* restrict to, __global const calc* restrict buffer, int count) {
+    for (int l = get_global_id(0); l < count; l += get_global_size(0))
+        g[to[l]] = (store) buffer[l];
+}

@@ -1,0 +1,67 @@
+#ifndef OPENMMLB_OPENCLLBFLUID_H_
+#define OPENMMLB_OPENCLLBFLUID_H_
+
+#include "openmmlb/LBFluid.h"
+#include "openmm/common/ComputeArray.h"
+#include "openmm/common/ComputeKernel.h"
+#include <string>
+
+namespace OpenMM {
+class OpenCLContext;
+}
+
+namespace OpenMMLB {
+
+/**
+ * The fluid on the OpenCL platform: the populations live on the device, where the sweep (collision
+ * and streaming, platforms/common/kernels/lbfluid.cl) and the walls' bounce-back run; LBFluidT's
+ * host copy of the populations serves the queries, checkpoints and states set from outside, and is
+ * brought up to date only when one of them asks (one download), and sent back before the next sweep
+ * after one of them changed it. The arithmetic follows the OpenCL platform's Precision property
+ * (double: the Reference platform's bits; mixed: double; single: float), the storage LBFluidForce's
+ * precision. Spheres are not on the device yet: the kernels refuse scenes that have them.
+ */
+template <class Real>
+class OpenCLLBFluid : public LBFluidT<Real> {
+public:
+    OpenCLLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, OpenMM::OpenCLContext& cl, bool doubleArithmetic);
+    ~OpenCLLBFluid();
+    void setParameters(const LBFluid::Parameters& parameters);
+    std::string describe() const;
+    void sweep();
+    void couple(std::vector<LBFluid::Coupling>& couplings);
+    void bounceBack(const std::vector<LBFluid::Sphere>& movingSpheres);
+    void nodeMoments(long long node, double& rho, double u[3]) const;
+    void setVelocities(const std::vector<double>& u);
+    void totals(double& mass, double momentum[3]) const;
+    void wallForces(double forces[3][2][3]) const;
+    void sphereLinkMoments(std::vector<double>& forces, std::vector<double>& stresslets) const;
+protected:
+    void setNodeEquilibrium(long long node, double rho, const double u[3]);
+    void writePopulations(std::ostream& stream) const;
+    void readPopulations(std::istream& stream);
+private:
+    /** Bring the host copy up to date (after sweeps or bounce-backs on the device). */
+    void toHost() const;
+    /** Send the host copy to the device, if it changed there. */
+    void toDevice();
+    /** The sweep and wall kernels for the parameters' equilibrium and forcing. */
+    void compile();
+    /** The collision constants and wall links of the current parameters, on the device. */
+    void uploadParameters();
+    /** The error of an unstable node found by the sweep just run (from its post-collision moments). */
+    void reportUnstable(long long node);
+    OpenMM::OpenCLContext& cl;
+    const bool doubleArithmetic;
+    mutable bool hostCurrent = true;  // the host copy holds the latest populations
+    bool deviceCurrent = false;       // the device holds them
+    OpenMM::ComputeArray populations, collision, trouble;
+    OpenMM::ComputeArray wallSlots[2], wallShifts, wallBuffer;
+    OpenMM::ComputeKernel sweepKernel, wallReadKernel, wallWriteKernel;
+    int numWallLinks = 0;
+    bool compiledQuadratic = false, compiledForce = false;
+};
+
+} // namespace OpenMMLB
+
+#endif

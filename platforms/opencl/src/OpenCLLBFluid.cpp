@@ -1,0 +1,270 @@
+#include "OpenCLLBFluid.h"
+#include "LBKernelSources.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/opencl/OpenCLContext.h"
+#include "openmm/opencl/OpenCLProgram.h"
+#include <climits>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <sstream>
+
+using namespace OpenMMLB;
+using namespace OpenMM;
+using namespace std;
+namespace lattice = OpenMMLB::D3Q15;
+
+template <class Real>
+OpenCLLBFluid<Real>::OpenCLLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, OpenCLContext& cl, bool doubleArithmetic) :
+        LBFluidT<Real>(grid, parameters, NULL), cl(cl), doubleArithmetic(doubleArithmetic) {
+    if (grid.numNodes() >= INT_MAX) {
+        stringstream msg;
+        msg << "LBFluidForce: the OpenCL platform takes grids of fewer than " << INT_MAX << " nodes; this one has " << grid.numNodes();
+        throw OpenMMException(msg.str());
+    }
+    if ((doubleArithmetic || sizeof(Real) == sizeof(double)) && !cl.getSupportsDoublePrecision())
+        throw OpenMMException("LBFluidForce: the OpenCL device " + cl.getDevice().getInfo<CL_DEVICE_NAME>() +
+                              " has no double precision; use the platform's Precision property 'single' and LBFluidForce.setPrecision(Single)");
+    populations.initialize(cl, lattice::Q*this->stride, sizeof(Real), "lbPopulations");
+    collision.initialize(cl, 19, doubleArithmetic ? sizeof(double) : sizeof(float), "lbCollision");
+    trouble.initialize<int>(cl, 1, "lbTrouble");
+    const int none = INT_MAX;
+    trouble.upload(&none);
+    compile();
+    uploadParameters();
+}
+
+template <class Real>
+OpenCLLBFluid<Real>::~OpenCLLBFluid() {
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::setParameters(const LBFluid::Parameters& parameters) {
+    LBFluid::setParameters(parameters);
+    if (this->params.quadratic != compiledQuadratic || this->params.hasForce() != compiledForce)
+        compile();
+    uploadParameters();
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::compile() {
+    // The scene's equilibrium and forcing are compiled in (as the CPU platform's sweep variants).
+    map<string, string> defines;
+    defines["STORE"] = (sizeof(Real) == sizeof(double) ? "double" : "float");
+    defines["STORE_IS_DOUBLE"] = (sizeof(Real) == sizeof(double) ? "1" : "0");
+    defines["CALC"] = (doubleArithmetic ? "double" : "float");
+    defines["CALC_IS_DOUBLE"] = (doubleArithmetic ? "1" : "0");
+    defines["QUADRATIC"] = (this->params.quadratic ? "1" : "0");
+    defines["FORCE"] = (this->params.hasForce() ? "1" : "0");
+    defines["NX"] = to_string(this->grid.n[0]);
+    defines["NY"] = to_string(this->grid.n[1]);
+    defines["NZ"] = to_string(this->grid.n[2]);
+    defines["STRIDE"] = to_string(this->stride) + "L";
+    // No optimisation flags: OpenMM's defaults include -cl-fast-relaxed-math, which may reorder the
+    // sums and assume there is no NaN (the stability check must see one).
+    cl::Program program = cl.createProgram(lbKernelSources::lbfluid, defines, "");
+    ComputeProgram compiled = make_shared<OpenCLProgram>(cl, program);
+    sweepKernel = compiled->createKernel("sweep");
+    wallReadKernel = compiled->createKernel("wallRead");
+    wallWriteKernel = compiled->createKernel("wallWrite");
+    sweepKernel->addArg(populations);
+    sweepKernel->addArg(collision);
+    sweepKernel->addArg(0);
+    sweepKernel->addArg(trouble);
+    for (int a = 0; a < 5; a++)
+        wallReadKernel->addArg(); // set at each bounce-back (the parity picks the slots)
+    for (int a = 0; a < 4; a++)
+        wallWriteKernel->addArg();
+    compiledQuadratic = this->params.quadratic;
+    compiledForce = this->params.hasForce();
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::uploadParameters() {
+    // D3Q15::Collision in the arithmetic's type, in the order of the kernel's struct
+    auto pack = [&](auto k, auto& values) {
+        values.push_back(k.minusOmega);
+        for (auto* field : {k.weight, k.three, k.prefactor, k.prefactor3, k.halfA, k.a})
+            for (int c = 0; c < 3; c++)
+                values.push_back(field[c]);
+    };
+    if (doubleArithmetic) {
+        vector<double> values;
+        pack(lattice::Collision<double>(this->params.tau, this->params.acceleration), values);
+        collision.upload(values);
+    }
+    else {
+        vector<float> values;
+        pack(lattice::Collision<float>(this->params.tau, this->params.acceleration), values);
+        collision.upload(values);
+    }
+    // the wall links (their shifts hold the wall velocities)
+    const vector<BoundaryLinks::WallLink>& wall = this->links.wall;
+    numWallLinks = wall.size();
+    if (numWallLinks == 0)
+        return;
+    vector<long long> slots[2];
+    for (int p = 0; p < 2; p++) {
+        slots[p].resize(numWallLinks);
+        for (int l = 0; l < numWallLinks; l++)
+            slots[p][l] = wall[l].slot[p];
+        if (!wallSlots[p].isInitialized())
+            wallSlots[p].initialize<long long>(cl, numWallLinks, "lbWallSlots");
+        wallSlots[p].upload(slots[p]);
+    }
+    const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
+    if (!wallShifts.isInitialized()) {
+        wallShifts.initialize(cl, numWallLinks, calcSize, "lbWallShifts");
+        wallBuffer.initialize(cl, numWallLinks, calcSize, "lbWallBuffer");
+    }
+    vector<double> shifts(numWallLinks);
+    for (int l = 0; l < numWallLinks; l++)
+        shifts[l] = wall[l].shift;
+    wallShifts.upload(shifts, true); // converted to the arithmetic's type
+}
+
+template <class Real>
+string OpenCLLBFluid<Real>::describe() const {
+    stringstream s;
+    s << LBFluid::describe() << "; OpenCL on " << cl.getDevice().getInfo<CL_DEVICE_NAME>() << ", "
+      << (doubleArithmetic ? "double" : "single") << "-precision arithmetic";
+    return s.str();
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::toHost() const {
+    if (hostCurrent)
+        return;
+    populations.download(this->g);
+    hostCurrent = true;
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::toDevice() {
+    if (deviceCurrent)
+        return;
+    populations.upload(this->g);
+    deviceCurrent = true;
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::sweep() {
+    toDevice();
+    sweepKernel->setArg(2, this->parity());
+    sweepKernel->execute(this->grid.numNodes());
+    hostCurrent = false;
+    // one number back per step: the first unstable node, if any (the flag is reset only after one)
+    int first;
+    trouble.download(&first);
+    if (first != INT_MAX) {
+        const int none = INT_MAX;
+        trouble.upload(&none);
+        reportUnstable(first);
+    }
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::reportUnstable(long long node) {
+    // The sweep overwrote the node's populations with post-collision ones, which keep its density
+    // and momentum (but for the body force's impulse rho a): the message's rho and speed from them.
+    toHost();
+    const PopulationLayout layout = this->layout(this->parity());
+    double f[lattice::Q], drho, j[3];
+    for (int q = 0; q < lattice::Q; q++)
+        f[q] = this->g[layout.post(q, node)];
+    lattice::moments(f, drho, j);
+    const double rho = 1.0 + drho;
+    double mm = 0;
+    for (int d = 0; d < 3; d++) {
+        const double m = j[d] - 0.5*rho*this->params.acceleration[d];
+        mm += m*m;
+    }
+    this->stopUnstable(node, rho, sqrt(mm)/fabs(rho));
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
+    if (!this->spheres.empty())
+        throw OpenMMException("LBFluidForce: the OpenCL platform has no spheres yet");
+    LBFluidT<Real>::couple(couplings); // no links: nothing read from the populations
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSpheres) {
+    if (!this->spheres.empty())
+        throw OpenMMException("LBFluidForce: the OpenCL platform has no spheres yet");
+    if (numWallLinks > 0) {
+        toDevice();
+        const int P = this->parity();
+        wallReadKernel->setArg(0, populations);
+        wallReadKernel->setArg(1, wallSlots[P]);
+        wallReadKernel->setArg(2, wallShifts);
+        wallReadKernel->setArg(3, wallBuffer);
+        wallReadKernel->setArg(4, numWallLinks);
+        wallReadKernel->execute(numWallLinks);
+        wallWriteKernel->setArg(0, populations);
+        wallWriteKernel->setArg(1, wallSlots[1-P]);
+        wallWriteKernel->setArg(2, wallBuffer);
+        wallWriteKernel->setArg(3, numWallLinks);
+        wallWriteKernel->execute(numWallLinks);
+        hostCurrent = false;
+    }
+    this->setSphereVelocities(movingSpheres);
+    this->bounceVelocities = this->spheres;
+    this->stepCount++;
+    this->bouncedInPlace = true;
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::nodeMoments(long long node, double& rho, double u[3]) const {
+    toHost();
+    LBFluidT<Real>::nodeMoments(node, rho, u);
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::setVelocities(const vector<double>& u) {
+    toHost();
+    LBFluidT<Real>::setVelocities(u);
+    deviceCurrent = false;
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::totals(double& mass, double momentum[3]) const {
+    toHost();
+    LBFluidT<Real>::totals(mass, momentum);
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::wallForces(double forces[3][2][3]) const {
+    toHost();
+    LBFluidT<Real>::wallForces(forces);
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& stresslets) const {
+    toHost();
+    LBFluidT<Real>::sphereLinkMoments(forces, stresslets);
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::setNodeEquilibrium(long long node, double rho, const double u[3]) {
+    toHost();
+    LBFluidT<Real>::setNodeEquilibrium(node, rho, u);
+    deviceCurrent = false;
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::writePopulations(ostream& stream) const {
+    toHost();
+    LBFluidT<Real>::writePopulations(stream);
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::readPopulations(istream& stream) {
+    toHost(); // a read that fails part-way leaves the rest of the host copy as it was
+    LBFluidT<Real>::readPopulations(stream);
+    deviceCurrent = false;
+}
+
+template class OpenMMLB::OpenCLLBFluid<double>;
+template class OpenMMLB::OpenCLLBFluid<float>;
