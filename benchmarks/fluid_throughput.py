@@ -98,8 +98,13 @@ def timed(integrator, nodes, repeats, min_seconds=1.0):
     return statistics.median(rates), rates
 
 
+DEVICE_PRECISION = "double"  # the OpenCL platform's Precision property (--device-precision)
+
+
 def context_for(system, integrator, platform, threads):
     properties = {"Threads": str(threads)} if platform.getName() == "CPU" else {}
+    if platform.getName() == "OpenCL":
+        properties = {"Precision": DEVICE_PRECISION}
     return mm.Context(system, integrator, platform, properties)
 
 
@@ -264,12 +269,17 @@ def main():
     parser.add_argument("--parts", nargs="+", choices=["fluid", "coupling", "suspension"], default=["fluid", "coupling"])
     parser.add_argument("--isa", nargs="+", choices=["avx512", "avx2", "x86-64"], help="builds of the CPU sweep to run")
     parser.add_argument("--lbmpy", help="a Python with lbmpy 2.0: time its kernel on the same box next to each fluid measurement")
+    parser.add_argument("--device-precision", choices=["double", "mixed", "single"], default="double",
+                        help="the OpenCL platform's Precision property (its arithmetic; the storage is --precisions)")
     parser.add_argument("--json", help="write the results here")
     args = parser.parse_args()
+    global DEVICE_PRECISION
+    DEVICE_PRECISION = args.device_precision
     platform = mm.Platform.getPlatformByName(args.platform)
     probe = bandwidth_probe()
     print(f"machine: {cpu_model()} ({_platform.machine()}, {os.cpu_count()} cores, {instruction_sets()}); "
-          f"platform {args.platform}; openmm-lb {openmmlb.__version__}")
+          f"platform {args.platform}" + (f" (Precision {args.device_precision})" if args.platform == "OpenCL" else "")
+          + f"; openmm-lb {openmmlb.__version__}")
     results = []
     if "fluid" in args.parts:
         fluid_part(args, platform, probe, results)

@@ -226,6 +226,16 @@ void CoreIntegrateFibreStepKernel::findBendingConstants(const System& system, in
 }
 
 void CoreIntegrateFibreStepKernel::computeForces(ContextImpl& context, int groups) {
+    // Only the fluid in these groups (its forces come from collide()): zero forces, on any platform
+    // without a force pass.
+    bool others = false;
+    for (ForceImpl* impl : context.getForceImpls())
+        others |= (&impl->getOwner() != fluidForce && (groups & (1 << impl->getOwner().getForceGroup())) != 0);
+    if (!others) {
+        vector<Vec3>& forces = *seam->particles(context).forces;
+        fill(forces.begin(), forces.end(), Vec3());
+        return;
+    }
     const DirectForces* inPlace = seam->directForces() ? directForces(context, groups) : NULL;
     if (inPlace != NULL) {
         // What ContextImpl::calcForcesAndEnergy does for these forces on the Reference and CPU platforms: clear

@@ -69,8 +69,9 @@ void CoreCalcLBFluidForceKernel::checkMemory(bool single, bool solids) const {
 
 vector<LBFluid::Sphere> CoreCalcLBFluidForceKernel::spheresNow(ContextImpl& context) const {
     // Node i sits at (i + 1/2) dx: lattice coordinate = position/dx - 1/2.
-    const vector<Vec3>& positions = *seam->particles(context).positions;
-    const vector<Vec3>& velocities = *seam->particles(context).velocities;
+    const ParticleArrays particles = seam->particles(context);
+    const vector<Vec3>& positions = *particles.positions;
+    const vector<Vec3>& velocities = *particles.velocities;
     vector<LBFluid::Sphere> spheres(sphereParticles.size());
     for (size_t s = 0; s < spheres.size(); s++) {
         const int p = sphereParticles[s];
@@ -220,7 +221,7 @@ void CoreCalcLBFluidForceKernel::checkBox(ContextImpl& context) const {
 double CoreCalcLBFluidForceKernel::execute(ContextImpl& context, bool includeForces, bool includeEnergy) {
     lock_guard<recursive_mutex> guard(lock);
     // Report the hydrodynamic force of the last step; the fluid itself never advances here.
-    if (!includeForces || !forcesReported || fluid->getNumSpheres() != (int) sphereParticles.size())
+    if (!includeForces || !forcesReported || sphereParticles.empty() || fluid->getNumSpheres() != (int) sphereParticles.size())
         return 0.0;
     vector<Vec3>& forces = *seam->particles(context).forces;
     const vector<LBFluid::Wrench>& applied = fluid->getAppliedWrenches();

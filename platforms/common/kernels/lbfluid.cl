@@ -76,15 +76,15 @@ inline int neighbour(int i, int j, int l, int q, int sign) {
 }
 
 /*
- * One sweep of the given parity over every node (one work item per node), in place (AA pattern,
+ * One sweep of the given parity over every node, in place (AA pattern,
  * LBLattice.h): the even sweep reads [q][x] and writes [opp q][x]; the odd one reads [opp q][x - c_q]
  * and writes [q][x + c_q]. An unstable node (rho <= 0 or |rho u| >= c_s rho, or NaN) puts its index
  * into *trouble if smaller than what is there (the first in node order, as the CPU platform reports).
  */
 __kernel void sweep(__global store* restrict g, __constant Collision* k, int parity, __global int* trouble) {
-    // OpenMM launches at most as many work items as the device runs at once: each takes every
-    // get_global_size(0)-th node
-    for (int x = get_global_id(0); x < NX*NY*NZ; x += get_global_size(0)) {
+    // one work item per node (the launch rounds the count up to whole work groups)
+    const int x = get_global_id(0);
+    if (x < NX*NY*NZ) {
         const int l = x % NZ, j = (x/NZ) % NY, i = x/(NY*NZ);
         calc f[15];
         for (int q = 0; q < 15; q++)
@@ -164,11 +164,13 @@ __kernel void sweep(__global store* restrict g, __constant Collision* k, int par
  */
 __kernel void wallRead(__global const store* restrict g, __global const long* restrict from, __global const calc* restrict shift,
                        __global calc* restrict buffer, int count) {
-    for (int l = get_global_id(0); l < count; l += get_global_size(0))
+    const int l = get_global_id(0);
+    if (l < count)
         buffer[l] = (calc) g[from[l]] - shift[l];
 }
 
 __kernel void wallWrite(__global store* restrict g, __global const long* restrict to, __global const calc* restrict buffer, int count) {
-    for (int l = get_global_id(0); l < count; l += get_global_size(0))
+    const int l = get_global_id(0);
+    if (l < count)
         g[to[l]] = (store) buffer[l];
 }

@@ -2,8 +2,7 @@
 #define OPENMMLB_OPENCLLBFLUID_H_
 
 #include "openmmlb/LBFluid.h"
-#include "openmm/common/ComputeArray.h"
-#include "openmm/common/ComputeKernel.h"
+#include "openmm/opencl/OpenCLArray.h"
 #include <string>
 
 namespace OpenMM {
@@ -55,9 +54,11 @@ private:
     const bool doubleArithmetic;
     mutable bool hostCurrent = true;  // the host copy holds the latest populations
     bool deviceCurrent = false;       // the device holds them
-    OpenMM::ComputeArray populations, collision, trouble;
-    OpenMM::ComputeArray wallSlots[2], wallShifts, wallBuffer;
-    OpenMM::ComputeKernel sweepKernel, wallReadKernel, wallWriteKernel;
+    /** Run a kernel on count work items (rounded up to whole groups of 64: the kernels check their index). */
+    void launch(cl::Kernel& kernel, int count);
+    OpenMM::OpenCLArray populations, collision, trouble;
+    OpenMM::OpenCLArray wallSlots[2], wallShifts, wallBuffer;
+    cl::Kernel sweepKernel, wallReadKernel, wallWriteKernel;
     int numWallLinks = 0;
     bool compiledQuadratic = false, compiledForce = false;
 };

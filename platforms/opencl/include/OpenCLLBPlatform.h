@@ -12,18 +12,26 @@ class OpenCLContext;
 namespace OpenMMLB {
 
 /**
- * The OpenCL platform's side of the seam. The fluid lives on the device (OpenCLLBFluid); the
- * particles stay in OpenMM's OpenCL arrays, and particles() gives copies of them (downloaded, in
- * the System's order), whose time and step count endStep() writes back. So far the kernels take
- * only fixed (massless) particles, which a step does not move: fibres, free particles and spheres
- * are refused when the Context is made (OpenCLLBKernelFactory.cpp).
+ * The OpenCL platform's side of the seam (one per Context, shared by its two kernels). The fluid
+ * lives on the device (OpenCLLBFluid); the particles stay in OpenMM's OpenCL arrays, and particles()
+ * gives copies of them (downloaded, in the System's order): within a step the copies made by
+ * beginStep(), whose time and step count endStep() writes back; outside a step fresh ones. So far
+ * the kernels take only fixed (massless) particles, which a step neither moves nor needs the forces
+ * of (the copies of the forces are not renewed after the step's force passes): fibres, free
+ * particles and spheres are refused when the Context is made (OpenCLLBKernelFactory.cpp).
  */
 class OpenCLLBPlatform : public LBPlatform {
 public:
     OpenCLLBPlatform(OpenMM::OpenCLContext& cl, bool doubleArithmetic) : cl(cl), doubleArithmetic(doubleArithmetic) {
     }
     ParticleArrays particles(OpenMM::ContextImpl& context) const;
+    /** Copy the particles once for the step that begins. */
+    void beginStep(OpenMM::ContextImpl& context) const;
     void endStep(OpenMM::ContextImpl& context) const;
+    /** A step that stopped with an error: the copies are no longer the step's. */
+    void abortStep() const {
+        stepping = false;
+    }
     LBFluid* createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) const;
 private:
     OpenMM::OpenCLContext& cl;
@@ -31,6 +39,8 @@ private:
     mutable std::vector<OpenMM::Vec3> positions, velocities, forces;
     mutable double time = 0;
     mutable long long stepCount = 0;
+    mutable bool stepping = false;
+    void copy(OpenMM::ContextImpl& context) const;
 };
 
 } // namespace OpenMMLB

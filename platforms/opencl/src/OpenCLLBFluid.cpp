@@ -2,7 +2,6 @@
 #include "LBKernelSources.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/opencl/OpenCLContext.h"
-#include "openmm/opencl/OpenCLProgram.h"
 #include <climits>
 #include <cmath>
 #include <map>
@@ -63,18 +62,13 @@ void OpenCLLBFluid<Real>::compile() {
     // No optimisation flags: OpenMM's defaults include -cl-fast-relaxed-math, which may reorder the
     // sums and assume there is no NaN (the stability check must see one).
     cl::Program program = cl.createProgram(lbKernelSources::lbfluid, defines, "");
-    ComputeProgram compiled = make_shared<OpenCLProgram>(cl, program);
-    sweepKernel = compiled->createKernel("sweep");
-    wallReadKernel = compiled->createKernel("wallRead");
-    wallWriteKernel = compiled->createKernel("wallWrite");
-    sweepKernel->addArg(populations);
-    sweepKernel->addArg(collision);
-    sweepKernel->addArg(0);
-    sweepKernel->addArg(trouble);
-    for (int a = 0; a < 5; a++)
-        wallReadKernel->addArg(); // set at each bounce-back (the parity picks the slots)
-    for (int a = 0; a < 4; a++)
-        wallWriteKernel->addArg();
+    sweepKernel = cl::Kernel(program, "sweep");
+    wallReadKernel = cl::Kernel(program, "wallRead");
+    wallWriteKernel = cl::Kernel(program, "wallWrite");
+    sweepKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
+    sweepKernel.setArg<cl::Buffer>(1, collision.getDeviceBuffer());
+    sweepKernel.setArg<cl_int>(2, 0);
+    sweepKernel.setArg<cl::Buffer>(3, trouble.getDeviceBuffer());
     compiledQuadratic = this->params.quadratic;
     compiledForce = this->params.hasForce();
 }
@@ -124,6 +118,22 @@ void OpenCLLBFluid<Real>::uploadParameters() {
 }
 
 template <class Real>
+void OpenCLLBFluid<Real>::launch(cl::Kernel& kernel, int count) {
+    // One work item per node or link: OpenMM's executeKernel caps the work items at what the device
+    // runs at once and expects kernels to loop, which PoCL runs several times slower.
+    const int group = 64;
+    try {
+        cl.getQueue().enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange((count + group - 1)/group*group), cl::NDRange(group));
+    }
+    catch (const cl::Error& error) {
+        stringstream msg;
+        msg << "LBFluidForce: the OpenCL kernel " << kernel.getInfo<CL_KERNEL_FUNCTION_NAME>() << " could not be launched on "
+            << count << " work items (OpenCL error " << error.err() << ")";
+        throw OpenMMException(msg.str());
+    }
+}
+
+template <class Real>
 string OpenCLLBFluid<Real>::describe() const {
     stringstream s;
     s << LBFluid::describe() << "; OpenCL on " << cl.getDevice().getInfo<CL_DEVICE_NAME>() << ", "
@@ -150,8 +160,8 @@ void OpenCLLBFluid<Real>::toDevice() {
 template <class Real>
 void OpenCLLBFluid<Real>::sweep() {
     toDevice();
-    sweepKernel->setArg(2, this->parity());
-    sweepKernel->execute(this->grid.numNodes());
+    sweepKernel.setArg<cl_int>(2, this->parity());
+    launch(sweepKernel, this->grid.numNodes());
     hostCurrent = false;
     // one number back per step: the first unstable node, if any (the flag is reset only after one)
     int first;
@@ -196,17 +206,17 @@ void OpenCLLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
     if (numWallLinks > 0) {
         toDevice();
         const int P = this->parity();
-        wallReadKernel->setArg(0, populations);
-        wallReadKernel->setArg(1, wallSlots[P]);
-        wallReadKernel->setArg(2, wallShifts);
-        wallReadKernel->setArg(3, wallBuffer);
-        wallReadKernel->setArg(4, numWallLinks);
-        wallReadKernel->execute(numWallLinks);
-        wallWriteKernel->setArg(0, populations);
-        wallWriteKernel->setArg(1, wallSlots[1-P]);
-        wallWriteKernel->setArg(2, wallBuffer);
-        wallWriteKernel->setArg(3, numWallLinks);
-        wallWriteKernel->execute(numWallLinks);
+        wallReadKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
+        wallReadKernel.setArg<cl::Buffer>(1, wallSlots[P].getDeviceBuffer());
+        wallReadKernel.setArg<cl::Buffer>(2, wallShifts.getDeviceBuffer());
+        wallReadKernel.setArg<cl::Buffer>(3, wallBuffer.getDeviceBuffer());
+        wallReadKernel.setArg<cl_int>(4, numWallLinks);
+        launch(wallReadKernel, numWallLinks);
+        wallWriteKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
+        wallWriteKernel.setArg<cl::Buffer>(1, wallSlots[1-P].getDeviceBuffer());
+        wallWriteKernel.setArg<cl::Buffer>(2, wallBuffer.getDeviceBuffer());
+        wallWriteKernel.setArg<cl_int>(3, numWallLinks);
+        launch(wallWriteKernel, numWallLinks);
         hostCurrent = false;
     }
     this->setSphereVelocities(movingSpheres);

@@ -8,7 +8,9 @@
 #include "openmm/internal/ContextImpl.h"
 #include "openmm/opencl/OpenCLContext.h"
 #include "openmm/opencl/OpenCLPlatform.h"
+#include <map>
 #include <memory>
+#include <mutex>
 #include <sstream>
 
 using namespace OpenMMLB;
@@ -58,8 +60,18 @@ public:
  */
 class OpenCLIntegrateFibreStepKernel : public CoreIntegrateFibreStepKernel {
 public:
-    OpenCLIntegrateFibreStepKernel(string name, const Platform& platform, shared_ptr<const LBPlatform> seam, OpenCLContext& cl) :
-            CoreIntegrateFibreStepKernel(name, platform, seam), cl(cl) {
+    OpenCLIntegrateFibreStepKernel(string name, const Platform& platform, shared_ptr<const OpenCLLBPlatform> seam, OpenCLContext& cl) :
+            CoreIntegrateFibreStepKernel(name, platform, seam), particles(seam), cl(cl) {
+    }
+    void execute(ContextImpl& context, const FibreIntegrator& integrator) {
+        particles->beginStep(context);
+        try {
+            CoreIntegrateFibreStepKernel::execute(context, integrator); // ends with endStep()
+        }
+        catch (...) {
+            particles->abortStep();
+            throw;
+        }
     }
     void initialize(ContextImpl& context, const System& system, const FibreIntegrator& integrator, const LBFluidForce* fluid) {
         cl.initializeContexts();
@@ -73,6 +85,7 @@ public:
         CoreIntegrateFibreStepKernel::initialize(context, system, integrator, fluid);
     }
 private:
+    shared_ptr<const OpenCLLBPlatform> particles;
     OpenCLContext& cl;
 };
 
@@ -89,7 +102,20 @@ KernelImpl* OpenCLLBKernelFactory::createKernelImpl(std::string name, const Plat
     OpenCLContext& cl = *data.contexts[0];
     // The arithmetic follows the platform's Precision: single in float, mixed and double in double.
     const bool doubleArithmetic = cl.getUseDoublePrecision() || cl.getUseMixedPrecision();
-    const shared_ptr<const LBPlatform> seam = make_shared<OpenCLLBPlatform>(cl, doubleArithmetic);
+    // One seam per Context, shared by its fluid and its integrator (the particles' copies are the step's).
+    shared_ptr<const OpenCLLBPlatform> seam;
+    {
+        static mutex seamsMutex;
+        static map<ContextImpl*, weak_ptr<const OpenCLLBPlatform> > seams;
+        lock_guard<mutex> lock(seamsMutex);
+        for (auto entry = seams.begin(); entry != seams.end(); )
+            entry = (entry->second.expired() ? seams.erase(entry) : next(entry));
+        seam = seams[&context].lock();
+        if (!seam) {
+            seam = make_shared<const OpenCLLBPlatform>(cl, doubleArithmetic);
+            seams[&context] = seam;
+        }
+    }
     if (name == CalcLBFluidForceKernel::Name())
         return new OpenCLCalcLBFluidForceKernel(name, platform, seam);
     if (name == IntegrateFibreStepKernel::Name())

@@ -5,16 +5,27 @@
 using namespace OpenMMLB;
 using namespace OpenMM;
 
-ParticleArrays OpenCLLBPlatform::particles(ContextImpl& context) const {
+void OpenCLLBPlatform::copy(ContextImpl& context) const {
     context.getPositions(positions);
     context.getVelocities(velocities);
     context.getForces(forces);
     time = context.getTime();
     stepCount = context.getStepCount();
+}
+
+ParticleArrays OpenCLLBPlatform::particles(ContextImpl& context) const {
+    if (!stepping)
+        copy(context);
     return ParticleArrays{&positions, &velocities, &forces, &time, &stepCount};
 }
 
+void OpenCLLBPlatform::beginStep(ContextImpl& context) const {
+    copy(context);
+    stepping = true;
+}
+
 void OpenCLLBPlatform::endStep(ContextImpl& context) const {
+    stepping = false;
     context.setTime(time);
     context.setStepCount(stepCount);
 }
