@@ -16,6 +16,8 @@ fluid:    a periodic box of size^3 nodes (linear equilibrium, no body force: the
           prefetch keeps too few lines in flight).
           --isa runs the fluid part with each named build of the CPU sweep (OPENMMLB_CPU_ISA; default:
           the widest this host runs), so an AVX-512 host also measures its AVX2 build.
+          With --platform OpenCL the bandwidth is the device's (device_bandwidth.cpp, one in-place
+          kernel over 1 GiB, timed by OpenCL's events) and --device-precision sets the arithmetic.
 suspension: a 128^3 Couette cell with 100 flexible 5-sphere fibres of D = 4 placed at random
           (addRandomFibres) against the same cell with the fluid only (not run by default).
 coupling: the fluid-only step of the e1 Couette cell (60 x 84 x 84) against the same cell with one
@@ -77,9 +79,25 @@ def bandwidth_probe():
     return probe
 
 
+def device_bandwidth_probe():
+    """The OpenCL device's in-place bandwidth (device_bandwidth.cpp, compiled here): a function of no
+    arguments returning GB/s, the median of 10 kernels over 1 GiB of doubles."""
+    program = os.path.join(tempfile.mkdtemp(), "device_bandwidth")
+    subprocess.run(["g++", "-O2", os.path.join(HERE, "device_bandwidth.cpp"), "-o", program, "-lOpenCL"], check=True)
+
+    def probe():
+        out = subprocess.run([program, "1024", "10"], capture_output=True, text=True, check=True)
+        return json.loads(out.stdout.strip().splitlines()[-1])["bandwidth_GBs"]
+    return probe
+
+
 def bandwidth(probe, threads, repeats=3):
     """GB/s (bytes read + written) of in-place updates over 1 GiB: for each access pattern the median of
-    repeats, and the fastest pattern, which is the roofline. Returns (GB/s, {pattern: GB/s})."""
+    repeats, and the fastest pattern, which is the roofline. Returns (GB/s, {pattern: GB/s}). With the
+    OpenCL platform (probe from device_bandwidth_probe), the device's one pattern."""
+    if getattr(probe, "device", False):
+        value = probe()
+        return value, {"device, in place": value}
     each = {name: statistics.median(probe(k, 1 << 30, threads, 1) for _ in range(repeats)) for k, name in enumerate(PATTERNS)}
     return max(each.values()), each
 
@@ -276,7 +294,11 @@ def main():
     global DEVICE_PRECISION
     DEVICE_PRECISION = args.device_precision
     platform = mm.Platform.getPlatformByName(args.platform)
-    probe = bandwidth_probe()
+    if args.platform == "OpenCL":
+        probe = device_bandwidth_probe()
+        probe.device = True
+    else:
+        probe = bandwidth_probe()
     print(f"machine: {cpu_model()} ({_platform.machine()}, {os.cpu_count()} cores, {instruction_sets()}); "
           f"platform {args.platform}" + (f" (Precision {args.device_precision})" if args.platform == "OpenCL" else "")
           + f"; openmm-lb {openmmlb.__version__}")

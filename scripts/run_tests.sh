@@ -18,6 +18,9 @@ if command -v dpkg > /dev/null && command -v apt-get > /dev/null; then
       || echo "note: could not install$missing; the OpenCL platform is not built or tested" >&2
   fi
 fi
+# PoCL's one-thread device: the tests' small grids step 2x faster on it than on its threaded one (whose
+# wake-ups cost more than their sweeps), and ctest and pytest already share the cores.
+export POCL_DEVICES="${POCL_DEVICES:-basic}"
 python3 -m venv .venv
 .venv/bin/pip install -q "openmm==8.6.1" "swig==4.5.1" "scikit-build-core>=0.10" ninja numpy pytest matplotlib mdtraj scipy "dask[distributed]"
 # Build and install the package; the same build folder holds the C++ test programs.

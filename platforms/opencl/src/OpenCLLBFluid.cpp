@@ -24,6 +24,17 @@ OpenCLLBFluid<Real>::OpenCLLBFluid(const LBGrid& grid, const LBFluid::Parameters
     if ((doubleArithmetic || sizeof(Real) == sizeof(double)) && !cl.getSupportsDoublePrecision())
         throw OpenMMException("LBFluidForce: the OpenCL device " + cl.getDevice().getInfo<CL_DEVICE_NAME>() +
                               " has no double precision; use the platform's Precision property 'single' and LBFluidForce.setPrecision(Single)");
+    // the populations are one buffer: it must fit the device's largest allocation and its memory
+    const cl_ulong bytes = (cl_ulong) lattice::Q*this->stride*sizeof(Real);
+    const cl_ulong largest = cl.getDevice().getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>(), total = cl.getDevice().getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+    if (bytes > largest || bytes > total) {
+        stringstream msg;
+        msg << "LBFluidForce: the " << grid.n[0] << " x " << grid.n[1] << " x " << grid.n[2] << " grid's populations take " << bytes/1e9
+            << " GB in one buffer, but the OpenCL device " << cl.getDevice().getInfo<CL_DEVICE_NAME>() << " allocates at most "
+            << largest/1e9 << " GB at once (" << total/1e9 << " GB in all); use fewer nodes"
+            << (sizeof(Real) == sizeof(double) ? ", or setPrecision(Single) to halve it" : "");
+        throw OpenMMException(msg.str());
+    }
     populations.initialize(cl, lattice::Q*this->stride, sizeof(Real), "lbPopulations");
     collision.initialize(cl, 19, doubleArithmetic ? sizeof(double) : sizeof(float), "lbCollision");
     trouble.initialize<int>(cl, 1, "lbTrouble");

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The check to run on a machine with a GPU (about 5 minutes after the build): the OpenCL platform's tests
+# on the device, then its figures: the device's in-place bandwidth (device_bandwidth.cpp, in the same run)
+# and the 256^3 fluid in double and single storage (fluid_throughput.py --platform OpenCL). Spheres, fibres
+# and CUDA are not on the device yet, so the e1 and 100-fibre figures are not part of it.
+#   bash benchmarks/gpu_check.sh            # results in $OUT (default results/gpu_check), a summary on stdout
+# Needs .venv with openmmlb installed (bash scripts/run_tests.sh makes it) and the OpenCL loader's headers.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+OUT=${OUT:-results/gpu_check}
+mkdir -p "$OUT"
+PY=.venv/bin/python
+status=0
+step() { echo "== $*"; }
+
+step "devices"
+(nvidia-smi -L || true; clinfo -l || true) 2>&1 | tee "$OUT/devices.txt"
+lscpu | grep -E "Model name|Flags" | cut -c1-200 > "$OUT/host.txt"
+
+step "OpenCL C++ tests"
+if [ -x build/tests/tests/TestOpenCLLBFluidForce ]; then
+  timeout 300 build/tests/tests/TestOpenCLLBFluidForce > "$OUT/ctest_opencl.log" 2>&1 || status=1
+  tail -2 "$OUT/ctest_opencl.log"
+else
+  echo "build/tests/tests/TestOpenCLLBFluidForce is missing: build with bash scripts/run_tests.sh first"; status=1
+fi
+
+step "OpenCL Python tests"
+timeout 300 $PY -m pytest -q -k OpenCL tests/python/test_opencl.py tests/python/test_fluid_flows.py tests/python/test_fluid_3d.py \
+  tests/python/test_wall_forces.py tests/python/test_fluid_api.py > "$OUT/pytest_opencl.log" 2>&1 || status=1
+tail -1 "$OUT/pytest_opencl.log"
+
+step "device bandwidth (in place, 1 GiB of doubles)"
+g++ -O2 -o "$OUT/device_bandwidth" benchmarks/device_bandwidth.cpp -lOpenCL && \
+  timeout 120 "$OUT/device_bandwidth" 1024 10 | tee "$OUT/bandwidth.json" || status=1
+
+step "256^3 fluid on the OpenCL platform, double and single storage (arithmetic: double, then single)"
+for arithmetic in double single; do
+  timeout 300 $PY benchmarks/fluid_throughput.py --platform OpenCL --device-precision $arithmetic --parts fluid --threads 1 \
+    --size 256 --precisions double single --repeats 3 --json "$OUT/fluid_256_$arithmetic.json" 2>&1 | grep -v WARNING \
+    | tee "$OUT/fluid_256_$arithmetic.txt" || status=1
+done
+echo "the roofline of each row: bandwidth_GBs in $OUT/bandwidth.json over 240 B (double) or 120 B (single) per node"
+exit $status
