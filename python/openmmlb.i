@@ -24,6 +24,7 @@ struct PythonErrorSet {};
 // typemaps.i spells OpenMM types without their namespace, as OpenMM's own wrapper does,
 // and reads numpy arrays directly, as there.
 using namespace OpenMM;
+#include <sstream>
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 static bool isNumpyAvailable() {
@@ -198,6 +199,23 @@ public:
             std::vector<int> owners;
             self->getSolidField(context, owners);
             return PyBytes_FromStringAndSize((const char*) owners.data(), (Py_ssize_t) (owners.size()*sizeof(int)));
+        }
+        /* The fluid's state as bytes, readable by loadFluidState on any platform. */
+        PyObject* createFluidState(OpenMM::Context& context) const {
+            std::stringstream stream;
+            self->createFluidState(context, stream);
+            const std::string data = stream.str();
+            return PyBytes_FromStringAndSize(data.data(), (Py_ssize_t) data.size());
+        }
+        void loadFluidState(OpenMM::Context& context, PyObject* data) {
+            char* buffer;
+            Py_ssize_t length;
+            if (!PyBytes_Check(data) || PyBytes_AsStringAndSize(data, &buffer, &length) != 0) {
+                PyErr_Clear();
+                throw OpenMM::OpenMMException("LBFluidForce.loadFluidState: expected the bytes createFluidState returned");
+            }
+            std::stringstream stream(std::string(buffer, (size_t) length));
+            self->loadFluidState(context, stream);
         }
         void _setVelocityFieldBytes(OpenMM::Context& context, PyObject* data) {
             char* buffer;

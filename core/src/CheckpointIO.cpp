@@ -83,7 +83,7 @@ void OpenMMLB::writeSectionHeader(ostream& stream, const string& section, int ve
     writeString(stream, platform.getName());
 }
 
-void OpenMMLB::readSectionHeader(istream& stream, const string& section, int version, const Platform& platform) {
+string OpenMMLB::readPortableSectionHeader(istream& stream, const string& section, int version) {
     const string name = readString(stream);
     int stored = 0;
     readChecked(stream, &stored, sizeof(stored), "a section version");
@@ -94,6 +94,11 @@ void OpenMMLB::readSectionHeader(istream& stream, const string& section, int ver
             << "' section here (found '" << name << "', version " << stored << "); it was written by another version of openmm-lb";
         throw OpenMMException(msg.str());
     }
+    return from;
+}
+
+void OpenMMLB::readSectionHeader(istream& stream, const string& section, int version, const Platform& platform) {
+    const string from = readPortableSectionHeader(stream, section, version);
     if (from != platform.getName())
         throw OpenMMException(section + ": the checkpoint was written on the " + from + " platform; this Context runs on " +
                               platform.getName() + ". Load it into a Context on the same platform");

@@ -7,6 +7,7 @@
 #include "openmmlb/MemoryStream.h"
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 using namespace OpenMMLB;
@@ -421,6 +422,41 @@ void CoreCalcLBFluidForceKernel::copyParametersToContext(ContextImpl& context, c
 void CoreCalcLBFluidForceKernel::createCheckpoint(ContextImpl& context, ostream& stream) {
     lock_guard<recursive_mutex> guard(lock);
     writeSectionHeader(stream, "LBFluidForce", 3, getPlatform());
+    writeStateBody(stream);
+}
+
+void CoreCalcLBFluidForceKernel::loadCheckpoint(ContextImpl& context, istream& stream) {
+    lock_guard<recursive_mutex> guard(lock);
+    readSectionHeader(stream, "LBFluidForce", 3, getPlatform());
+    readStateBody(stream);
+}
+
+void CoreCalcLBFluidForceKernel::createFluidState(ContextImpl& context, ostream& stream) {
+    lock_guard<recursive_mutex> guard(lock);
+    stringstream payload;
+    writeSectionHeader(payload, "LBFluidState", 1, getPlatform());
+    writeStateBody(payload);
+    writeFramed(stream, payload.str()); // with its length and checksum, as the integrator's checkpoints
+}
+
+void CoreCalcLBFluidForceKernel::loadFluidState(ContextImpl& context, istream& stream) {
+    lock_guard<recursive_mutex> guard(lock);
+    try {
+        stringstream payload(readFramed(stream));
+        readPortableSectionHeader(payload, "LBFluidState", 1);
+        readStateBody(payload);
+    }
+    catch (const OpenMMException& error) {
+        // the framing's and the sections' messages name the checkpoint's owner; here it is a fluid state
+        string what = error.what();
+        for (const char* owner : {"FibreIntegrator: ", "LBFluidState: ", "LBFluidForce: "})
+            if (what.compare(0, strlen(owner), owner) == 0)
+                what = what.substr(strlen(owner));
+        throw OpenMMException("LBFluidForce.loadFluidState: " + what + " (a fluid state comes from createFluidState)");
+    }
+}
+
+void CoreCalcLBFluidForceKernel::writeStateBody(ostream& stream) {
     const long long spheres = sphereParticles.size();
     stream.write((const char*) &spheres, sizeof(spheres));
     fluid->writeState(stream);
@@ -430,10 +466,8 @@ void CoreCalcLBFluidForceKernel::createCheckpoint(ContextImpl& context, ostream&
     stream.write((const char*) target.data(), sizeof(LBFluid::Sphere)*target.size());
 }
 
-void CoreCalcLBFluidForceKernel::loadCheckpoint(ContextImpl& context, istream& stream) {
-    lock_guard<recursive_mutex> guard(lock);
+void CoreCalcLBFluidForceKernel::readStateBody(istream& stream) {
     outsideChanges++;
-    readSectionHeader(stream, "LBFluidForce", 3, getPlatform());
     long long spheres = 0;
     readChecked(stream, &spheres, sizeof(spheres), "the fluid's number of spheres");
     if (spheres != (long long) sphereParticles.size()) {

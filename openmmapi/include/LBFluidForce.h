@@ -4,6 +4,7 @@
 #include "openmm/Context.h"
 #include "openmm/Force.h"
 #include "openmm/Vec3.h"
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -219,6 +220,19 @@ public:
      * linear profile).
      */
     void setVelocityField(OpenMM::Context& context, const std::vector<OpenMM::Vec3>& velocities);
+    /**
+     * Write the fluid's state in a Context (populations, step count, the spheres' solid map, spins and
+     * pending impulses) in a form loadFluidState() reads on any platform. Context::createCheckpoint()
+     * holds the same, but OpenMM loads a checkpoint only on the platform that wrote it: to move a run
+     * to another platform, take this with the State's positions and velocities (and the
+     * FibreIntegrator's angular velocities).
+     */
+    void createFluidState(OpenMM::Context& context, std::ostream& stream) const;
+    /**
+     * Set the fluid's state in a Context from createFluidState(), written on any platform for a fluid
+     * of the same grid, precision and spheres.
+     */
+    void loadFluidState(OpenMM::Context& context, std::istream& stream);
     /**
      * Describe the kernel variant a step of this Context runs: the platform, the equilibrium, the
      * forcing, the precision, the walls and the solids (each scene gets the leanest variant it needs).

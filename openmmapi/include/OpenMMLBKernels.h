@@ -51,6 +51,9 @@ public:
     virtual void copyParametersToContext(OpenMM::ContextImpl& context, const LBFluidForce& force, double tau) = 0;
     virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) = 0;
     virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
+    /** The fluid's state as createCheckpoint writes it, readable by loadFluidState on any platform. */
+    virtual void createFluidState(OpenMM::ContextImpl& context, std::ostream& stream) = 0;
+    virtual void loadFluidState(OpenMM::ContextImpl& context, std::istream& stream) = 0;
     /** The fluid as the FibreIntegrator's kernel drives it through an LB step (PlatformSeam.h in the core). */
     virtual FluidCoupling* getCoupling() = 0;
 };

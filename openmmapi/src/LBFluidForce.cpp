@@ -238,6 +238,14 @@ void LBFluidForce::getParticleStresslets(Context& context, vector<double>& stres
     fluidKernel(context).getParticleStresslets(getContextImpl(context), stresslets, linkForces);
 }
 
+void LBFluidForce::createFluidState(Context& context, ostream& stream) const {
+    fluidKernel(context).createFluidState(getContextImpl(context), stream);
+}
+
+void LBFluidForce::loadFluidState(Context& context, istream& stream) {
+    fluidKernel(context).loadFluidState(getContextImpl(context), stream);
+}
+
 string LBFluidForce::getKernelVariant(Context& context) const {
     return fluidKernel(context).getKernelVariant(getContextImpl(context));
 }

@@ -257,3 +257,44 @@ def test_unstable_fluid_stops_with_a_message(platform):
         context, integrator = fluid_context(fluid, platform)
         return fluid, integrator, context
     assert "the fluid went unstable" in conftest.assert_failed_step_is_undone(scene, 100)
+
+
+def _sheared_box(platform_name):
+    fluid = openmmlb.LBFluidForce(12, 10, 8, 1.0)
+    fluid.setViscosity(0.1)
+    fluid.setWalls(0, mm.Vec3(0, -0.02, 0), mm.Vec3(0, 0.02, 0))
+    fluid.setBodyAcceleration(mm.Vec3(0, 0, 1e-5))
+    properties = {"Precision": "double"} if platform_name == "OpenCL" else {}
+    system = fluid_system(fluid)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties)
+    context.setPositions([mm.Vec3(0, 0, 0)])
+    context._system = system
+    return fluid, integrator, context
+
+
+@pytest.mark.parametrize("source, destination", [(a, b) for a in conftest.FLUID_PLATFORMS for b in conftest.FLUID_PLATFORMS if a != b])
+def test_fluid_state_moves_a_run_to_another_platform(source, destination):
+    """createFluidState on one platform, loadFluidState on another: the run goes on to the same bits as
+    one that never moved (the platforms agree to the bit in double precision); OpenMM's own checkpoint
+    is refused there."""
+    fluid, integrator, context = _sheared_box("Reference")
+    integrator.step(50)
+    expected = fluid.getVelocityField(context)
+    fluid, integrator, context = _sheared_box(source)
+    integrator.step(30)
+    state = fluid.createFluidState(context)
+    moved, moved_integrator, moved_context = _sheared_box(destination)
+    moved_integrator.step(3)  # to be overwritten
+    with pytest.raises(mm.OpenMMException, match="different Platform"):
+        moved_context.loadCheckpoint(context.createCheckpoint())
+    moved.loadFluidState(moved_context, state)
+    moved_integrator.step(20)
+    assert np.array_equal(moved.getVelocityField(moved_context), expected)
+    with pytest.raises(mm.OpenMMException, match=r"loadFluidState.*truncated, corrupt"):
+        moved.loadFluidState(moved_context, b"not a fluid state")
+    with pytest.raises(mm.OpenMMException, match=r"loadFluidState.*12 x 10 x 8.*6 x 5 x 4"):
+        small = openmmlb.LBFluidForce(6, 5, 4, 1.0)
+        small.setViscosity(0.1)
+        small_context, _ = fluid_context(small, mm.Platform.getPlatformByName(destination))
+        small.loadFluidState(small_context, state)

@@ -35,6 +35,8 @@ std::string readFramed(std::istream& stream);
 void writeSectionHeader(std::ostream& stream, const std::string& section, int version, const OpenMM::Platform& platform);
 /** Refuse a section of another name or version, or written on another platform. */
 void readSectionHeader(std::istream& stream, const std::string& section, int version, const OpenMM::Platform& platform);
+/** The same for a section any platform reads; returns the platform that wrote it. */
+std::string readPortableSectionHeader(std::istream& stream, const std::string& section, int version);
 
 } // namespace OpenMMLB
 

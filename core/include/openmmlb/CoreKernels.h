@@ -41,6 +41,8 @@ public:
     void copyParametersToContext(OpenMM::ContextImpl& context, const LBFluidForce& force, double tau);
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream);
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream);
+    void createFluidState(OpenMM::ContextImpl& context, std::ostream& stream);
+    void loadFluidState(OpenMM::ContextImpl& context, std::istream& stream);
     FluidCoupling* getCoupling() {
         return this;
     }
@@ -68,6 +70,9 @@ public:
         return lock;
     }
 private:
+    /** What a checkpoint and a fluid state hold after their section header (the core's layout, the same on every platform). */
+    void writeStateBody(std::ostream& stream);
+    void readStateBody(std::istream& stream);
     /** The fluid parameters of a force, converted to lattice units. */
     LBFluid::Parameters latticeParameters(const LBFluidForce& force, double tau) const;
     /** The spheres at the Context's current positions and velocities (lattice units). */

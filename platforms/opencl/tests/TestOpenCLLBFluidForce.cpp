@@ -2,7 +2,7 @@
  * The shared bodies of TestLBFluidForce.h on the OpenCL platform (those of the fluid alone); and the
  * OpenCL platform's own: the fluid against the Reference platform after 200 steps (bit for bit with
  * double arithmetic, either storage; within the float arithmetic's rounding with Precision single),
- * a checkpoint continued, the kernel variant, and the scenes it refuses.
+ * a checkpoint continued, a CPU run's fluid state continued, the kernel variant, and the scenes it refuses.
  */
 #include "TestLBFluidForce.h"
 #include "PlatformComparison.h"
@@ -62,6 +62,23 @@ static void testCheckpointContinues(Platform& platform) {
     comparison::assertSame("an OpenCL checkpoint continued", found, expected, 0.0);
     ASSERT_EQUAL_TOL(200.0, state.getTime(), 1e-12);
     ASSERT_EQUAL(200, (int) device.context->getStepCount());
+    // a run moved here from the CPU platform (OpenMM loads a checkpoint only where it was written;
+    // the fluid's state goes anywhere) ends the same
+    stringstream fluidState;
+    {
+        scenes::Scene cpu;
+        build(cpu, Platform::getPlatformByName("CPU"));
+        cpu.integrator.step(120);
+        cpu.fluid->createFluidState(*cpu.context, fluidState);
+    }
+    scenes::Scene moved;
+    moved.properties["Precision"] = "double";
+    build(moved, platform);
+    moved.fluid->loadFluidState(*moved.context, fluidState);
+    moved.integrator.step(80);
+    moved.fluid->getVelocityField(*moved.context, found.velocityField);
+    moved.fluid->getDensityField(*moved.context, found.densityField);
+    comparison::assertSame("a CPU run's fluid state continued on OpenCL", found, expected, 0.0);
 }
 
 static void testVariantAndRefusals(Platform& platform) {
