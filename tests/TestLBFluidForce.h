@@ -606,7 +606,7 @@ void runTests(Platform& platform) {
     testSinglePrecisionViscosity(platform);
     testSinglePrecisionMass(platform);
     if (!runsBodies(platform)) {
-        std::cout << "the fluid's tests passed; spheres and moving particles are not on the " << platform.getName()
+        std::cout << "the fluid's tests passed; moving spheres and particles are not on the " << platform.getName()
                   << " platform yet: their tests are left out" << std::endl;
         return;
     }

@@ -224,10 +224,11 @@ double CoreCalcLBFluidForceKernel::execute(ContextImpl& context, bool includeFor
     // Report the hydrodynamic force of the last step; the fluid itself never advances here.
     if (!includeForces || !forcesReported || sphereParticles.empty() || fluid->getNumSpheres() != (int) sphereParticles.size())
         return 0.0;
-    vector<Vec3>& forces = *seam->particles(context).forces;
     const vector<LBFluid::Wrench>& applied = fluid->getAppliedWrenches();
+    vector<Vec3> forces(sphereParticles.size());
     for (size_t s = 0; s < sphereParticles.size(); s++)
-        forces[sphereParticles[s]] += Vec3(applied[s].w[0], applied[s].w[1], applied[s].w[2])*units.force();
+        forces[s] = Vec3(applied[s].w[0], applied[s].w[1], applied[s].w[2])*units.force();
+    seam->addForces(context, sphereParticles, forces);
     return 0.0;
 }
 

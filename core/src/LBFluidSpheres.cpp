@@ -66,10 +66,12 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
         if ((solid.ownerOf(node) < 0) != (solid.proposedOwner(node) < 0))
             turned.push_back(node);
     turnedImpulse.assign(turned.size(), Wrench());
+    beginNodeAccess(turned);
     forRanges(turned.size(), [&](long long begin, long long end) {
         for (long long i = begin; i < end; i++)
             coverOrUncover(turned[i], solid.ownerOf(turned[i]), solid.proposedOwner(turned[i]), newSpheres, impulses, turnedImpulse[i]);
     }, 64);
+    endNodeAccess(turned);
     for (size_t i = 0; i < turned.size(); i++) {
         const int payer = max(solid.ownerOf(turned[i]), solid.proposedOwner(turned[i]));
         for (int a = 0; a < 6; a++)

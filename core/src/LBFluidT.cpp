@@ -130,6 +130,14 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
 
 template <class Real>
 void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
+    bounceWalls();
+    bounceSpheres(movingSpheres);
+    stepCount++;
+    bouncedInPlace = true;
+}
+
+template <class Real>
+void LBFluidT<Real>::bounceWalls() {
     const int P = parity();
     // Walls: a link and its partner through the periodic storage swap places, so read all, then write.
     forRanges(links.wall.size(), [&](long long begin, long long end) {
@@ -141,6 +149,11 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
             if (getOwner(links.wall[l].node) < 0)
                 g[links.wall[l].slot[1-P]] = (Real) links.wallBuffer[l];
     });
+}
+
+template <class Real>
+void LBFluidT<Real>::bounceSpheres(const vector<Sphere>& movingSpheres) {
+    const int P = parity();
     // Spheres: bounce back from the moving surface (eq. 13); the momentum given to the sphere
     // (eq. 14) and its torque r x dP (eqs. 16-17). About the anchor A of the links' arms: the surface
     // moves at U_b = V + Omega x (b - A), V = U + Omega x (A - R), so c.U_b = c.V + Omega.arm; and
@@ -191,8 +204,6 @@ void LBFluidT<Real>::bounceBack(const vector<Sphere>& movingSpheres) {
             }
         }
     }, grain);
-    stepCount++;
-    bouncedInPlace = true;
 }
 
 template <class Real>

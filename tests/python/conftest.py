@@ -7,22 +7,22 @@ import pytest
 import openmmlb
 
 PLATFORMS = ["Reference", "CPU"]
-# The OpenCL platform (where an OpenCL runtime is installed: PoCL in CI) runs the fluid alone so far: the tests
-# marked fluid_only run on it too, in double precision (its Precision property; float arithmetic is tested on
-# its own in test_opencl.py).
+# The OpenCL platform (where an OpenCL runtime is installed: PoCL in CI) runs the fluid and fixed spheres so far:
+# the tests marked opencl run on it too, in double precision (its Precision property; float arithmetic is
+# tested on its own in test_opencl.py).
 FLUID_PLATFORMS = PLATFORMS + [name for name in openmmlb.platformNames() if name == "OpenCL"]
 if "OpenCL" in FLUID_PLATFORMS:
     mm.Platform.getPlatformByName("OpenCL").setPropertyDefaultValue("Precision", "double")
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "fluid_only: the test has no spheres, fibres or moving particles, so it runs on "
+    config.addinivalue_line("markers", "opencl: the test's scenes have no fibres or moving particles, so it runs on "
                                        "the OpenCL platform too")
 
 
 def pytest_generate_tests(metafunc):
     if "platform" in metafunc.fixturenames:
-        names = FLUID_PLATFORMS if metafunc.definition.get_closest_marker("fluid_only") else PLATFORMS
+        names = FLUID_PLATFORMS if metafunc.definition.get_closest_marker("opencl") else PLATFORMS
         metafunc.parametrize("platform", names, indirect=True)
 
 

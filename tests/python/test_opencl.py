@@ -1,6 +1,6 @@
-"""The OpenCL platform's own tests (where an OpenCL runtime is installed: PoCL in CI): its float arithmetic,
-the scenes it refuses, and which platform openmm-lb takes when none is named. The fluid's physics tests
-(marked fluid_only) run on it as on the other platforms."""
+"""The OpenCL platform's own tests (where an OpenCL runtime is installed: PoCL in CI): fixed spheres against
+the Reference platform, its float arithmetic, the scenes it refuses, and which platform openmm-lb takes when
+none is named. The physics tests marked opencl run on it as on the other platforms."""
 
 import numpy as np
 import openmm as mm
@@ -59,14 +59,46 @@ def test_variant_names_the_device_and_the_arithmetic():
         assert part in variant
 
 
-def test_spheres_and_moving_particles_are_refused_by_name():
-    system = fluid_system(box((8, 8, 8), 0.9))
-    openmmlb.LBFluidForce.cast(system.getForce(0)).addSphere(0, 1.5)
-    with pytest.raises(mm.OpenMMException, match=r"1 spheres.*OpenCL platform.*CPU or Reference"):
-        mm.Context(system, openmmlb.FibreIntegrator(1.0), mm.Platform.getPlatformByName("OpenCL"))
+def fixed_spheres(platform_name, storage, properties):
+    """Two fixed spheres, one cut by the wall at x = 0, in a 24 x 20 x 20 Couette cell (quadratic, tau = 0.8),
+    60 steps from rest: (velocity field, density field, State forces, sphere torques, stresslets)."""
+    fluid = box((24, 20, 20), 0.8, storage)
+    fluid.setWalls(0, mm.Vec3(0, -0.02, 0), mm.Vec3(0, 0.02, 0))
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(24, 0, 0), mm.Vec3(0, 20, 0), mm.Vec3(0, 0, 20))
+    system.addForce(fluid)
+    centres = [mm.Vec3(1.7, 9.7, 10.2), mm.Vec3(15.6, 10.4, 9.1)]
+    for radius in (2.5, 3.2):
+        fluid.addSphere(system.addParticle(0.0), radius)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties)
+    context.setPositions(centres)
+    integrator.step(60)
+    forces = context.getState(getForces=True).getForces(asNumpy=True)._value
+    torques = np.array([[t.x, t.y, t.z] for t in fluid.getSphereTorques(context)])
+    return (fluid.getVelocityField(context), fluid.getDensityField(context), forces, torques,
+            fluid.getParticleStresslets(context), fluid.getKernelVariant(context))
+
+
+@pytest.mark.parametrize("storage", PRECISIONS)
+def test_fixed_spheres_match_the_reference_platform(storage):
+    """Fixed spheres: the solid map on the device, the links' populations brought to the host passes and back,
+    the hydrodynamic forces into OpenMM's force accumulation. The fluid to the bit (double arithmetic); the
+    State's forces to the fixed-point rounding of OpenMM's accumulation, 2^-32 kJ/mol/nm."""
+    expected = fixed_spheres("Reference", storage, {})
+    found = fixed_spheres("OpenCL", storage, {"Precision": "double"})
+    assert "2 spheres" in found[5]
+    for a, b in zip(found[:2], expected[:2]):
+        assert np.array_equal(a, b)
+    assert np.abs(expected[2]).max() > 0.1  # the sheared fluid drags the spheres
+    assert np.abs(found[2] - expected[2]).max() < 1e-9
+    assert np.array_equal(found[3], expected[3]) and np.array_equal(found[4], expected[4])
+
+
+def test_moving_particles_are_refused_by_name():
     system = fluid_system(box((8, 8, 8), 0.9))
     system.addParticle(3.0)
-    with pytest.raises(mm.OpenMMException, match=r"particle 1 has mass 3.*OpenCL platform"):
+    with pytest.raises(mm.OpenMMException, match=r"particle 1 has mass 3.*OpenCL platform.*fixed spheres.*CPU or Reference"):
         mm.Context(system, openmmlb.FibreIntegrator(1.0), mm.Platform.getPlatformByName("OpenCL"))
 
 
@@ -75,3 +107,9 @@ def test_without_a_platform_named_the_cpu_platform_runs():
     system = fluid_system(box((4, 4, 4), 0.9))
     context = mm.Context(system, openmmlb.FibreIntegrator(1.0))
     assert context.getPlatform().getName() == "CPU"
+
+
+def test_a_context_over_several_devices_is_refused():
+    system = fluid_system(box((4, 4, 4), 0.9))
+    with pytest.raises(mm.OpenMMException, match=r"spans 2 OpenCL devices.*one DeviceIndex"):
+        mm.Context(system, openmmlb.FibreIntegrator(1.0), mm.Platform.getPlatformByName("OpenCL"), {"DeviceIndex": "0,0"})

@@ -41,6 +41,7 @@ def test_solid_nodes_are_those_strictly_inside(platform):
     assert np.abs(force).max() < 1e-13
 
 
+@pytest.mark.opencl  # fixed spheres
 def test_a_node_inside_two_spheres_belongs_to_the_one_it_is_deeper_in(platform):
     system, fluid, integrator = openmmlb.fluidBox((16, 16, 16), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
@@ -78,6 +79,7 @@ def cut_sphere_wrench(platform, wall_speed, centre=(1.8, 8.0, 8.0), radius=3.0, 
     return force, np.array([t.x, t.y, t.z]), fluid.getTotalMass(context) / mass0 - 1, solid
 
 
+@pytest.mark.opencl  # fixed spheres
 def test_sphere_cut_by_a_wall_has_no_nodes_beyond_it(platform):
     # A sphere of radius 3 whose centre is 1.8 nm from the wall at x = 0: its solid nodes are those
     # inside it and inside the box; links that cross the wall bounce back from the wall alone.

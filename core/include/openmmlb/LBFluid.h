@@ -158,6 +158,15 @@ protected:
     virtual void setNodeEquilibrium(long long node, double rho, const double u[3]) = 0;
     virtual void writePopulations(std::ostream& stream) const = 0;
     virtual void readPopulations(std::istream& stream) = 0;
+    /**
+     * Around eq. 15 at the nodes a move turns from fluid to solid or back: it reads the populations of
+     * these nodes and their neighbours (nodeMoments) and writes those of these nodes (setNodeEquilibrium).
+     * A platform whose populations live elsewhere brings those here first and sends the written back after.
+     */
+    virtual void beginNodeAccess(const std::vector<long long>& nodes) {
+    }
+    virtual void endNodeAccess(const std::vector<long long>& nodes) {
+    }
     /** Throw the error of an unstable fluid at a node. */
     void stopUnstable(long long node, double rho, double speed) const;
     int parity() const {
@@ -219,6 +228,9 @@ protected:
     void setNodeEquilibrium(long long node, double rho, const double u[3]);
     void writePopulations(std::ostream& stream) const;
     void readPopulations(std::istream& stream);
+    /** The two parts of bounceBack(): the wall links, then the sphere links (eqs. 13-14, 16-17). */
+    void bounceWalls();
+    void bounceSpheres(const std::vector<Sphere>& movingSpheres);
     /** 15 arrays of zero-centred populations, g[q*stride + node] (64-byte aligned). */
     Real* g;
 };

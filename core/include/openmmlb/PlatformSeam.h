@@ -69,6 +69,12 @@ public:
      */
     virtual void endStep(OpenMM::ContextImpl& context) const {
     }
+    /** Add forces (kJ/mol/nm) to these particles in the force pass under way (the fluid's on its spheres). */
+    virtual void addForces(OpenMM::ContextImpl& context, const std::vector<int>& indices, const std::vector<OpenMM::Vec3>& values) const {
+        std::vector<OpenMM::Vec3>& forces = *particles(context).forces;
+        for (size_t i = 0; i < indices.size(); i++)
+            forces[indices[i]] += values[i];
+    }
     /** Whether the platform's force kernels add into particles().forces, so that the core may call them itself. */
     virtual bool directForces() const {
         return false;

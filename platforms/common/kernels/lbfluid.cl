@@ -81,10 +81,11 @@ inline int neighbour(int i, int j, int l, int q, int sign) {
  * and writes [q][x + c_q]. An unstable node (rho <= 0 or |rho u| >= c_s rho, or NaN) puts its index
  * into *trouble if smaller than what is there (the first in node order, as the CPU platform reports).
  */
-__kernel void sweep(__global store* restrict g, __constant Collision* k, int parity, __global int* trouble) {
-    // one work item per node (the launch rounds the count up to whole work groups)
+__kernel void sweep(__global store* restrict g, __constant Collision* k, int parity, __global int* trouble,
+                    __global const int* restrict owner, int solids) {
+    // one work item per node (the launch rounds the count up to whole work groups); no fluid inside spheres
     const int x = get_global_id(0);
-    if (x < NX*NY*NZ) {
+    if (x < NX*NY*NZ && !(solids && owner[x] >= 0)) {
         const int l = x % NZ, j = (x/NZ) % NY, i = x/(NY*NZ);
         calc f[15];
         for (int q = 0; q < 15; q++)
@@ -169,8 +170,22 @@ __kernel void wallRead(__global const store* restrict g, __global const long* re
         buffer[l] = (calc) g[from[l]] - shift[l];
 }
 
-__kernel void wallWrite(__global store* restrict g, __global const long* restrict to, __global const calc* restrict buffer, int count) {
+__kernel void wallWrite(__global store* restrict g, __global const long* restrict to, __global const calc* restrict buffer, int count,
+                        __global const int* restrict node, __global const int* restrict owner, int solids) {
     const int l = get_global_id(0);
-    if (l < count)
+    if (l < count && !(solids && owner[node[l]] >= 0)) // a link from a node inside a sphere carries no fluid
         g[to[l]] = (store) buffer[l];
+}
+
+/* The populations at the given places, to and from a compact array (the sphere links, the nodes of eq. 15). */
+__kernel void gather(__global const store* restrict g, __global const long* restrict slots, __global store* restrict values, int count) {
+    const int i = get_global_id(0);
+    if (i < count)
+        values[i] = g[slots[i]];
+}
+
+__kernel void scatter(__global store* restrict g, __global const long* restrict slots, __global const store* restrict values, int count) {
+    const int i = get_global_id(0);
+    if (i < count)
+        g[slots[i]] = values[i];
 }

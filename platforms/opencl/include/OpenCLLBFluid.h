@@ -18,7 +18,10 @@ namespace OpenMMLB {
  * brought up to date only when one of them asks (one download), and sent back before the next sweep
  * after one of them changed it. The arithmetic follows the OpenCL platform's Precision property
  * (double: the Reference platform's bits; mixed: double; single: float), the storage LBFluidForce's
- * precision. Spheres are not on the device yet: the kernels refuse scenes that have them.
+ * precision. With spheres (fixed ones so far: the kernels refuse particles with mass) the core's host
+ * passes run as on the other platforms on the populations they touch, which are brought from the
+ * device and sent back: the sphere links' (coupling and bounce-back) and the nodes of eq. 15; the
+ * solid map goes to the device for the sweep and the walls.
  */
 template <class Real>
 class OpenCLLBFluid : public LBFluidT<Real> {
@@ -39,7 +42,20 @@ protected:
     void setNodeEquilibrium(long long node, double rho, const double u[3]);
     void writePopulations(std::ostream& stream) const;
     void readPopulations(std::istream& stream);
+    void beginNodeAccess(const std::vector<long long>& nodes);
+    void endNodeAccess(const std::vector<long long>& nodes);
 private:
+    /** Bring the device's populations at these places into the host copy, and the host copy's to the device. */
+    void gatherToHost(const std::vector<long long>& slots);
+    void scatterFromHost(const std::vector<long long>& slots);
+    /** Room for count values in the exchange arrays. */
+    void reserveExchange(int count);
+    /** The places of the sphere links' populations: where the sweep put them (P) or where they go back to (1 - P). */
+    void sphereLinkSlots(int side, std::vector<long long>& slots) const;
+    /** The places eq. 15 reads at these nodes and their neighbours (all = true), or writes at these nodes. */
+    void nodeSlots(const std::vector<long long>& nodes, bool neighbours, std::vector<long long>& slots) const;
+    /** The solid map on the device (for the sweep and the walls), if there are spheres. */
+    void uploadOwners();
     /** Bring the host copy up to date (after sweeps or bounce-backs on the device). */
     void toHost() const;
     /** Send the host copy to the device, if it changed there. */
@@ -56,9 +72,11 @@ private:
     bool deviceCurrent = false;       // the device holds them
     /** Run a kernel on count work items (rounded up to whole groups of 64: the kernels check their index). */
     void launch(cl::Kernel& kernel, int count);
-    OpenMM::OpenCLArray populations, collision, trouble;
-    OpenMM::OpenCLArray wallSlots[2], wallShifts, wallBuffer;
-    cl::Kernel sweepKernel, wallReadKernel, wallWriteKernel;
+    OpenMM::OpenCLArray populations, collision, trouble, owners;
+    OpenMM::OpenCLArray wallSlots[2], wallShifts, wallBuffer, wallNodes;
+    OpenMM::OpenCLArray exchangeSlots, exchangeValues; // for gatherToHost and scatterFromHost
+    cl::Kernel sweepKernel, wallReadKernel, wallWriteKernel, gatherKernel, scatterKernel;
+    bool nodeAccess = false; // within beginNodeAccess/endNodeAccess: the host copy holds those nodes
     int numWallLinks = 0;
     bool compiledQuadratic = false, compiledForce = false;
 };

@@ -2,6 +2,7 @@
 #include "LBKernelSources.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/opencl/OpenCLContext.h"
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <map>
@@ -38,6 +39,7 @@ OpenCLLBFluid<Real>::OpenCLLBFluid(const LBGrid& grid, const LBFluid::Parameters
     populations.initialize(cl, lattice::Q*this->stride, sizeof(Real), "lbPopulations");
     collision.initialize(cl, 19, doubleArithmetic ? sizeof(double) : sizeof(float), "lbCollision");
     trouble.initialize<int>(cl, 1, "lbTrouble");
+    owners.initialize<int>(cl, 1, "lbOwners"); // the whole map once there are spheres
     const int none = INT_MAX;
     trouble.upload(&none);
     compile();
@@ -76,6 +78,8 @@ void OpenCLLBFluid<Real>::compile() {
     sweepKernel = cl::Kernel(program, "sweep");
     wallReadKernel = cl::Kernel(program, "wallRead");
     wallWriteKernel = cl::Kernel(program, "wallWrite");
+    gatherKernel = cl::Kernel(program, "gather");
+    scatterKernel = cl::Kernel(program, "scatter");
     sweepKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
     sweepKernel.setArg<cl::Buffer>(1, collision.getDeviceBuffer());
     sweepKernel.setArg<cl_int>(2, 0);
@@ -108,6 +112,12 @@ void OpenCLLBFluid<Real>::uploadParameters() {
     numWallLinks = wall.size();
     if (numWallLinks == 0)
         return;
+    vector<int> nodes(numWallLinks);
+    for (int l = 0; l < numWallLinks; l++)
+        nodes[l] = (int) wall[l].node;
+    if (!wallNodes.isInitialized())
+        wallNodes.initialize<int>(cl, numWallLinks, "lbWallNodes");
+    wallNodes.upload(nodes);
     vector<long long> slots[2];
     for (int p = 0; p < 2; p++) {
         slots[p].resize(numWallLinks);
@@ -133,6 +143,8 @@ void OpenCLLBFluid<Real>::launch(cl::Kernel& kernel, int count) {
     // One work item per node or link: OpenMM's executeKernel caps the work items at what the device
     // runs at once and expects kernels to loop, which PoCL runs several times slower.
     const int group = 64;
+    if (count == 0)
+        return;
     try {
         cl.getQueue().enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange((count + group - 1)/group*group), cl::NDRange(group));
     }
@@ -171,7 +183,10 @@ void OpenCLLBFluid<Real>::toDevice() {
 template <class Real>
 void OpenCLLBFluid<Real>::sweep() {
     toDevice();
+    uploadOwners();
     sweepKernel.setArg<cl_int>(2, this->parity());
+    sweepKernel.setArg<cl::Buffer>(4, owners.getDeviceBuffer());
+    sweepKernel.setArg<cl_int>(5, this->solid.isKept() ? 1 : 0);
     launch(sweepKernel, this->grid.numNodes());
     hostCurrent = false;
     // one number back per step: the first unstable node, if any (the flag is reset only after one)
@@ -205,17 +220,18 @@ void OpenCLLBFluid<Real>::reportUnstable(long long node) {
 
 template <class Real>
 void OpenCLLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
-    if (!this->spheres.empty())
-        throw OpenMMException("LBFluidForce: the OpenCL platform has no spheres yet");
-    LBFluidT<Real>::couple(couplings); // no links: nothing read from the populations
+    if (!hostCurrent && this->links.numSphereLinks > 0) {
+        vector<long long> slots;
+        sphereLinkSlots(this->parity(), slots);
+        gatherToHost(slots); // the post-collision populations the coupling reads
+    }
+    LBFluidT<Real>::couple(couplings);
 }
 
 template <class Real>
 void OpenCLLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSpheres) {
-    if (!this->spheres.empty())
-        throw OpenMMException("LBFluidForce: the OpenCL platform has no spheres yet");
+    toDevice();
     if (numWallLinks > 0) {
-        toDevice();
         const int P = this->parity();
         wallReadKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
         wallReadKernel.setArg<cl::Buffer>(1, wallSlots[P].getDeviceBuffer());
@@ -227,18 +243,130 @@ void OpenCLLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
         wallWriteKernel.setArg<cl::Buffer>(1, wallSlots[1-P].getDeviceBuffer());
         wallWriteKernel.setArg<cl::Buffer>(2, wallBuffer.getDeviceBuffer());
         wallWriteKernel.setArg<cl_int>(3, numWallLinks);
+        wallWriteKernel.setArg<cl::Buffer>(4, wallNodes.getDeviceBuffer());
+        wallWriteKernel.setArg<cl::Buffer>(5, owners.getDeviceBuffer());
+        wallWriteKernel.setArg<cl_int>(6, this->solid.isKept() ? 1 : 0);
         launch(wallWriteKernel, numWallLinks);
         hostCurrent = false;
     }
-    this->setSphereVelocities(movingSpheres);
-    this->bounceVelocities = this->spheres;
+    // the spheres' links on the host (from the populations couple() kept in the links), written back here
+    this->bounceSpheres(movingSpheres);
+    if (this->links.numSphereLinks > 0) {
+        vector<long long> slots;
+        sphereLinkSlots(1 - this->parity(), slots);
+        scatterFromHost(slots);
+    }
     this->stepCount++;
     this->bouncedInPlace = true;
 }
 
 template <class Real>
+void OpenCLLBFluid<Real>::sphereLinkSlots(int side, vector<long long>& slots) const {
+    slots.clear();
+    slots.reserve(this->links.numSphereLinks);
+    for (const auto& sphere : this->links.sphere)
+        for (const BoundaryLinks::SphereLink& link : sphere)
+            slots.push_back(link.slot[side]);
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::nodeSlots(const vector<long long>& nodes, bool neighbours, vector<long long>& slots) const {
+    const PopulationLayout layout = this->layout(this->parity());
+    slots.clear();
+    for (long long node : nodes)
+        for (int n = 0; n < (neighbours ? lattice::Q : 1); n++) {
+            const long long at = (n == 0 ? node : this->grid.neighbour(node, n, +1));
+            for (int q = 0; q < lattice::Q; q++)
+                slots.push_back(layout.pre(q, at));
+        }
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::beginNodeAccess(const vector<long long>& nodes) {
+    if (!hostCurrent && !nodes.empty()) {
+        vector<long long> slots;
+        nodeSlots(nodes, true, slots);
+        gatherToHost(slots);
+    }
+    nodeAccess = true;
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::endNodeAccess(const vector<long long>& nodes) {
+    nodeAccess = false;
+    if (deviceCurrent && !nodes.empty()) {
+        vector<long long> slots;
+        nodeSlots(nodes, false, slots);
+        scatterFromHost(slots);
+    }
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::reserveExchange(int count) {
+    if (exchangeSlots.isInitialized() && (int) exchangeSlots.getSize() >= count)
+        return;
+    const int size = max(max(count, 1024), exchangeSlots.isInitialized() ? 2*(int) exchangeSlots.getSize() : 0);
+    if (exchangeSlots.isInitialized()) {
+        exchangeSlots.resize(size);
+        exchangeValues.resize(size);
+    }
+    else {
+        exchangeSlots.initialize<long long>(cl, size, "lbExchangeSlots");
+        exchangeValues.initialize(cl, size, sizeof(Real), "lbExchangeValues");
+    }
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::gatherToHost(const vector<long long>& slots) {
+    const int count = slots.size();
+    if (count == 0)
+        return;
+    reserveExchange(count);
+    exchangeSlots.uploadSubArray(slots.data(), 0, count);
+    gatherKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
+    gatherKernel.setArg<cl::Buffer>(1, exchangeSlots.getDeviceBuffer());
+    gatherKernel.setArg<cl::Buffer>(2, exchangeValues.getDeviceBuffer());
+    gatherKernel.setArg<cl_int>(3, count);
+    launch(gatherKernel, count);
+    vector<Real> values(count);
+    cl.getQueue().enqueueReadBuffer(exchangeValues.getDeviceBuffer(), CL_TRUE, 0, count*sizeof(Real), values.data());
+    for (int i = 0; i < count; i++)
+        this->g[slots[i]] = values[i];
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::scatterFromHost(const vector<long long>& slots) {
+    const int count = slots.size();
+    if (count == 0)
+        return;
+    reserveExchange(count);
+    vector<Real> values(count);
+    for (int i = 0; i < count; i++)
+        values[i] = this->g[slots[i]];
+    exchangeSlots.uploadSubArray(slots.data(), 0, count);
+    exchangeValues.uploadSubArray(values.data(), 0, count);
+    scatterKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
+    scatterKernel.setArg<cl::Buffer>(1, exchangeSlots.getDeviceBuffer());
+    scatterKernel.setArg<cl::Buffer>(2, exchangeValues.getDeviceBuffer());
+    scatterKernel.setArg<cl_int>(3, count);
+    launch(scatterKernel, count);
+}
+
+template <class Real>
+void OpenCLLBFluid<Real>::uploadOwners() {
+    if (!this->solid.isKept())
+        return;
+    const long long N = this->grid.numNodes();
+    if ((long long) owners.getSize() != N) {
+        owners.resize(N);
+    }
+    owners.upload(this->solid.owners());
+}
+
+template <class Real>
 void OpenCLLBFluid<Real>::nodeMoments(long long node, double& rho, double u[3]) const {
-    toHost();
+    if (!nodeAccess)
+        toHost();
     LBFluidT<Real>::nodeMoments(node, rho, u);
 }
 
@@ -269,6 +397,10 @@ void OpenCLLBFluid<Real>::sphereLinkMoments(vector<double>& forces, vector<doubl
 
 template <class Real>
 void OpenCLLBFluid<Real>::setNodeEquilibrium(long long node, double rho, const double u[3]) {
+    if (nodeAccess) {
+        LBFluidT<Real>::setNodeEquilibrium(node, rho, u); // endNodeAccess sends it
+        return;
+    }
     toHost();
     LBFluidT<Real>::setNodeEquilibrium(node, rho, u);
     deviceCurrent = false;

@@ -36,22 +36,8 @@ extern "C" OPENMM_EXPORT void registerKernelFactories() {
 
 namespace {
 
-const char* const notYet = "the OpenCL platform runs the fluid (walls, body force, fields, checkpoints) but not yet spheres, "
-                           "fibres or moving particles; use the CPU or Reference platform for them";
-
-/** The core's fluid kernel, refusing spheres (not on the device yet). */
-class OpenCLCalcLBFluidForceKernel : public CoreCalcLBFluidForceKernel {
-public:
-    using CoreCalcLBFluidForceKernel::CoreCalcLBFluidForceKernel;
-    void initialize(const System& system, const LBFluidForce& force, double stepSize, double tau) {
-        if (force.getNumSpheres() > 0) {
-            stringstream msg;
-            msg << "LBFluidForce: the force has " << force.getNumSpheres() << " spheres; " << notYet;
-            throw OpenMMException(msg.str());
-        }
-        CoreCalcLBFluidForceKernel::initialize(system, force, stepSize, tau);
-    }
-};
+const char* const notYet = "the OpenCL platform runs the fluid (walls, body force, fields, checkpoints) and fixed spheres, but not "
+                           "yet fibres, free spheres or other moving particles; use the CPU or Reference platform for them";
 
 /**
  * The core's integrator kernel, refusing particles that would move (the step leaves fixed ones where
@@ -79,7 +65,7 @@ public:
             if (system.getParticleMass(i) != 0.0) {
                 stringstream msg;
                 msg << "FibreIntegrator: particle " << i << " has mass " << system.getParticleMass(i) << " Da; " << notYet
-                    << " (a fluid-only System holds massless particles)";
+                    << " (fixed spheres and the fluid's placeholder particle are massless)";
                 throw OpenMMException(msg.str());
             }
         CoreIntegrateFibreStepKernel::initialize(context, system, integrator, fluid);
@@ -117,7 +103,7 @@ KernelImpl* OpenCLLBKernelFactory::createKernelImpl(std::string name, const Plat
         }
     }
     if (name == CalcLBFluidForceKernel::Name())
-        return new OpenCLCalcLBFluidForceKernel(name, platform, seam);
+        return new CoreCalcLBFluidForceKernel(name, platform, seam);
     if (name == IntegrateFibreStepKernel::Name())
         return new OpenCLIntegrateFibreStepKernel(name, platform, seam, cl);
     throw OpenMMException((std::string("openmm-lb: tried to create kernel with illegal kernel name '")+name+"'").c_str());

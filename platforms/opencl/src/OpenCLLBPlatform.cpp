@@ -1,9 +1,14 @@
 #include "OpenCLLBPlatform.h"
 #include "OpenCLLBFluid.h"
+#include "LBKernelSources.h"
+#include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
+#include "openmm/opencl/OpenCLContext.h"
+#include <cmath>
 
 using namespace OpenMMLB;
 using namespace OpenMM;
+using namespace std;
 
 void OpenCLLBPlatform::copy(ContextImpl& context) const {
     context.getPositions(positions);
@@ -34,4 +39,46 @@ LBFluid* OpenCLLBPlatform::createFluid(const LBGrid& grid, const LBFluid::Parame
     if (single)
         return new OpenCLLBFluid<float>(grid, parameters, cl, doubleArithmetic);
     return new OpenCLLBFluid<double>(grid, parameters, cl, doubleArithmetic);
+}
+
+void OpenCLLBPlatform::addForces(ContextImpl& context, const vector<int>& indices, const vector<Vec3>& values) const {
+    if (indices.empty())
+        return;
+    if (!cl.getSupports64BitGlobalAtomics())
+        throw OpenMMException("LBFluidForce: the OpenCL device " + cl.getDevice().getInfo<CL_DEVICE_NAME>() +
+                              " has no 64-bit atomics, so OpenMM keeps its forces in per-group buffers, which openmm-lb "
+                              "does not add to yet; spheres need the CPU or Reference platform on it");
+    if (!forceIndices.isInitialized() || (int) forceIndices.getSize() < (int) indices.size()) {
+        if (forceIndices.isInitialized()) {
+            forceIndices.resize(indices.size());
+            forceValues.resize(3*indices.size());
+        }
+        else {
+            forceIndices.initialize<int>(cl, indices.size(), "lbForceIndices");
+            forceValues.initialize<long long>(cl, 3*indices.size(), "lbForceValues");
+            cl::Program program = cl.createProgram(lbKernelSources::forces, "");
+            addForcesKernel = cl::Kernel(program, "addForces");
+        }
+    }
+    // the device holds the atoms in its own order (OpenMM reorders them): where each of ours is
+    const vector<int>& order = cl.getAtomIndex();
+    vector<int> where(order.size());
+    for (size_t i = 0; i < order.size(); i++)
+        where[order[i]] = i;
+    vector<int> at(indices.size());
+    vector<long long> fixed(3*indices.size());
+    for (size_t i = 0; i < indices.size(); i++) {
+        at[i] = where[indices[i]];
+        for (int d = 0; d < 3; d++)
+            fixed[3*i+d] = (long long) llround(values[i][d]*(double) 0x100000000LL);
+    }
+    forceIndices.uploadSubArray(at.data(), 0, at.size());
+    forceValues.uploadSubArray(fixed.data(), 0, fixed.size());
+    addForcesKernel.setArg<cl::Buffer>(0, cl.getLongForceBuffer().getDeviceBuffer());
+    addForcesKernel.setArg<cl::Buffer>(1, forceIndices.getDeviceBuffer());
+    addForcesKernel.setArg<cl::Buffer>(2, forceValues.getDeviceBuffer());
+    addForcesKernel.setArg<cl_int>(3, (int) indices.size());
+    addForcesKernel.setArg<cl_int>(4, cl.getPaddedNumAtoms());
+    const int group = 64, count = indices.size();
+    cl.getQueue().enqueueNDRangeKernel(addForcesKernel, cl::NullRange, cl::NDRange((count + group - 1)/group*group), cl::NDRange(group));
 }

@@ -1,7 +1,8 @@
 /*
- * The shared bodies of TestLBFluidForce.h on the OpenCL platform (those of the fluid alone); and the
- * OpenCL platform's own: the fluid against the Reference platform after 200 steps (bit for bit with
- * double arithmetic, either storage; within the float arithmetic's rounding with Precision single),
+ * The shared bodies of TestLBFluidForce.h on the OpenCL platform (those without moving bodies); and the
+ * OpenCL platform's own: the fluid, with and without fixed spheres, against the Reference platform after
+ * 200 steps (bit for bit with double arithmetic, either storage; within the float arithmetic's rounding
+ * with Precision single),
  * a checkpoint continued, a CPU run's fluid state continued, the kernel variant, and the scenes it refuses.
  */
 #include "TestLBFluidForce.h"
@@ -11,6 +12,23 @@ using comparison::Outcome;
 
 typedef void (*SceneBuilder)(scenes::Scene&, Platform&);
 
+/** The sheared box of comparison::fluidScene with two fixed spheres, one of them cut by the wall at x = 0. */
+template <bool Single>
+static void fixedSpheresScene(scenes::Scene& scene, Platform& platform) {
+    scenes::makeBox(scene, 40, 36, 32, 0.7, 0.04, LBFluidForce::Quadratic);
+    scene.fluid->setBodyAcceleration(Vec3(3e-6, -2e-6, 4e-6));
+    if (Single)
+        scene.fluid->setPrecision(LBFluidForce::Single);
+    const Vec3 centres[] = {Vec3(1.9, 17.3, 15.2), Vec3(23.6, 18.4, 16.1)};
+    const double radii[] = {3.0, 4.2};
+    for (int s = 0; s < 2; s++) {
+        scene.fluid->addSphere(scene.system->addParticle(0.0), radii[s]);
+        scene.positions.push_back(centres[s]);
+        scene.radii.push_back(radii[s]);
+    }
+    scenes::makeContext(scene, platform);
+}
+
 static void testAgainstReference(Platform& platform) {
     Platform& reference = Platform::getPlatformByName("Reference");
     const pair<const char*, SceneBuilder> cases[] = {
@@ -19,13 +37,22 @@ static void testAgainstReference(Platform& platform) {
         {"quadratic, periodic", comparison::fluidScene<LBFluidForce::Quadratic, false, false>},
         {"linear, periodic", comparison::fluidScene<LBFluidForce::Linear, false, false>},
         {"quadratic, walls, body force, single-precision storage", comparison::fluidScene<LBFluidForce::Quadratic, true, true, true>},
-        {"linear, periodic, single-precision storage", comparison::fluidScene<LBFluidForce::Linear, false, false, true>}};
+        {"linear, periodic, single-precision storage", comparison::fluidScene<LBFluidForce::Linear, false, false, true>},
+        {"fixed spheres", fixedSpheresScene<false>},
+        {"fixed spheres, single-precision storage", fixedSpheresScene<true>}};
     for (const auto& c : cases) {
         const Outcome expected = comparison::run(c.second, reference, 200);
-        // double arithmetic: the same operations in the same order (D3Q15.h), so the same bits
-        for (const char* precision : {"double", "mixed"})
+        // double arithmetic: the same operations in the same order (D3Q15.h), so the same bits; the
+        // State's forces (on the spheres) to OpenMM's fixed-point accumulation, 2^-32 kJ/mol/nm
+        // (with Precision mixed OpenMM keeps positions as two floats and forces as floats: the spheres'
+        // centres come back within 1e-15 relative, which a sphere's coupling sees, the forces within 1e-7)
+        const bool spheres = (expected.positions.size() > 1);
+        for (const char* precision : {"double", "mixed"}) {
+            const bool mixed = (string(precision) == "mixed");
             comparison::assertSame(string("OpenCL (Precision ") + precision + ") against Reference, " + c.first,
-                                   comparison::run(c.second, platform, 200, {{"Precision", precision}}), expected, 0.0);
+                                   comparison::run(c.second, platform, 200, {{"Precision", precision}}), expected,
+                                   (spheres && mixed ? 1e-15 : 0.0), (mixed ? 1e-6 : 1e-9));
+        }
         // float arithmetic: each step rounds the populations' changes to 6e-8 relative, and the flows
         // here change by ~1e-2 of their size in 200 steps, so 1e-5 of the largest velocity is ample
         // while a wrong term (any coefficient of eq. 8 or Guo's source) would show at 1e-3 or more
@@ -89,17 +116,7 @@ static void testVariantAndRefusals(Platform& platform) {
     for (const char* part : {"OpenCL on", "double-precision arithmetic", "linear equilibrium", "walls on x"})
         if (variant.find(part) == string::npos)
             throwException(__FILE__, __LINE__, "the OpenCL fluid runs '" + variant + "', without " + part);
-    // spheres and moving particles are not on the device yet: refused by name, not run wrong
-    {
-        System system;
-        system.addParticle(0.0);
-        system.setDefaultPeriodicBoxVectors(Vec3(8, 0, 0), Vec3(0, 8, 0), Vec3(0, 0, 8));
-        LBFluidForce* fluid = new LBFluidForce(8, 8, 8, 1.0);
-        fluid->addSphere(0, 1.5);
-        system.addForce(fluid);
-        FibreIntegrator integrator(1.0);
-        ASSERT_THROWS_WITH(Context(system, integrator, platform), "1 spheres", "OpenCL platform", "CPU or Reference");
-    }
+    // moving particles are not on the device yet: refused by name, not run wrong
     {
         System system;
         system.addParticle(0.0);
@@ -107,7 +124,7 @@ static void testVariantAndRefusals(Platform& platform) {
         system.setDefaultPeriodicBoxVectors(Vec3(8, 0, 0), Vec3(0, 8, 0), Vec3(0, 0, 8));
         system.addForce(new LBFluidForce(8, 8, 8, 1.0));
         FibreIntegrator integrator(1.0);
-        ASSERT_THROWS_WITH(Context(system, integrator, platform), "particle 1 has mass 2", "OpenCL platform");
+        ASSERT_THROWS_WITH(Context(system, integrator, platform), "particle 1 has mass 2", "OpenCL platform", "CPU or Reference");
     }
 }
 
