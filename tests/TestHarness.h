@@ -18,11 +18,6 @@ void runTests(OpenMM::Platform& platform);
 /** Tests of the runner's platform only (e.g. the CPU platform against Reference). */
 void runPlatformTests(OpenMM::Platform& platform);
 
-/** Whether the platform's kernels take spheres, fibres and moving particles (the OpenCL ones take the fluid alone so far). */
-inline bool runsBodies(const OpenMM::Platform& platform) {
-    return platform.getName() != "OpenCL";
-}
-
 /** Assert |found - expected| <= tol, absolutely (ASSERT_EQUAL_TOL scales by max(|expected|, 1)). */
 #define ASSERT_ABS_TOL(expected, found, tol) {double _e_ = (expected), _f_ = (found); if (!(std::abs(_e_-_f_) <= (tol))) {std::stringstream details; details << "Expected " << _e_ << ", found " << _f_ << " (|difference| " << std::abs(_e_-_f_) << " > " << (tol) << ")"; OpenMM::throwException(__FILE__, __LINE__, details.str());}};
 

@@ -605,11 +605,6 @@ void runTests(Platform& platform) {
     testSinglePrecisionCouette(platform, LBFluidForce::Quadratic);
     testSinglePrecisionViscosity(platform);
     testSinglePrecisionMass(platform);
-    if (!runsBodies(platform)) {
-        std::cout << "the fluid's tests passed; moving spheres and particles are not on the " << platform.getName()
-                  << " platform yet: their tests are left out" << std::endl;
-        return;
-    }
     testCheckpoint(platform);
     testCheckpointWithSphere(platform);
     testSphereMomentumConservation(platform);

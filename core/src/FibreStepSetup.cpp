@@ -274,6 +274,8 @@ void CoreIntegrateFibreStepKernel::computeForces(ContextImpl& context, int group
                 fluid->setForcesReported(true);
         }
     } silenced(fluid);
+    seam->beforeForcePass(context);
     context.calcForcesAndEnergy(true, false, groups);
+    seam->afterForcePass(context);
 }
 

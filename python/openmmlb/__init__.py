@@ -53,8 +53,8 @@ def _load_kernels():
 def platformNames():
     """The OpenMM platforms on which openmm-lb's kernels are loaded here, e.g. ``['Reference', 'CPU', 'OpenCL']``.
 
-    The OpenCL platform runs the fluid and fixed spheres so far (walls, body force, fields, checkpoints); a
-    System with fibres or particles with mass is refused there."""
+    On the OpenCL platform the fluid runs on the device and the spheres' and fibres' passes on the host (correct,
+    not yet fast)."""
     names = []
     for platform, library in (("Reference", "libOpenMMLBReference.so"), ("CPU", "libOpenMMLBCPU.so"),
                               ("OpenCL", "libOpenMMLBOpenCL.so")):
@@ -107,8 +107,8 @@ def _checked_context_init(self, *args, **kwargs):
                 "LBFluidForce: openmm-lb has kernels for the %s platforms here, not %s; create the Context "
                 "with openmm.Platform.getPlatformByName('CPU')" % (", ".join(platformNames()), platform.getName()))
         if platform is None and "platform" not in kwargs and len(args) == 2:
-            # OpenMM would pick the OpenCL platform where it is installed, which takes no moving bodies yet:
-            # without a platform named, openmm-lb runs on the CPU one
+            # OpenMM would pick the OpenCL platform where it is installed, whose bodies' passes still run on the
+            # host (slower than the CPU platform's): without a platform named, openmm-lb runs on the CPU one
             args = tuple(args) + (_openmm.Platform.getPlatformByName("CPU"),)
         properties = next((a for a in values if isinstance(a, dict)), None)
         if platform is not None and platform.getName() == "CPU" and properties:

@@ -7,17 +7,17 @@ import pytest
 import openmmlb
 
 PLATFORMS = ["Reference", "CPU"]
-# The OpenCL platform (where an OpenCL runtime is installed: PoCL in CI) runs the fluid and fixed spheres so far:
-# the tests marked opencl run on it too, in double precision (its Precision property; float arithmetic is
-# tested on its own in test_opencl.py).
+# The OpenCL platform (where an OpenCL runtime is installed: PoCL in CI, which is slow): the tests marked opencl
+# run on it too, in double precision (its Precision property; float arithmetic is tested on its own in
+# test_opencl.py).
 FLUID_PLATFORMS = PLATFORMS + [name for name in openmmlb.platformNames() if name == "OpenCL"]
 if "OpenCL" in FLUID_PLATFORMS:
     mm.Platform.getPlatformByName("OpenCL").setPropertyDefaultValue("Precision", "double")
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "opencl: the test's scenes have no fibres or moving particles, so it runs on "
-                                       "the OpenCL platform too")
+    config.addinivalue_line("markers", "opencl: the test runs on the OpenCL platform too (chosen to cover it at a "
+                                       "cost PoCL can bear in CI)")
 
 
 def pytest_generate_tests(metafunc):

@@ -77,6 +77,7 @@ def test_bending_force_is_the_gradient_of_the_energy(platform, theta, theta0):
     assert np.abs(forces - numeric).max() <= 1e-5 * scale
 
 
+@pytest.mark.opencl
 def test_curved_fibre_is_built_at_rest_and_relaxes_back_in_fluid(platform):
     # Rest angles 0.3, 0, 0.5 (two forces): the builder places the spheres at rest (bonds D, joint
     # angles theta0, in the plane of direction and bend_toward, no elastic force); bent away from
@@ -110,6 +111,7 @@ def test_curved_fibre_is_built_at_rest_and_relaxes_back_in_fluid(platform):
     assert np.abs(joint_angles(relaxed) - rest).max() < 0.01 * max(rest)
 
 
+@pytest.mark.opencl
 @pytest.mark.parametrize("ratio", [0.01, 1.0])
 def test_light_fibre_turns_with_the_flow(platform, ratio):
     # A flexible 5-sphere fibre (D = 4, E = 37.5) in a Couette cell 8 D wide, from 69 degrees: its bonds

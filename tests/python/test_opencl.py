@@ -1,6 +1,6 @@
-"""The OpenCL platform's own tests (where an OpenCL runtime is installed: PoCL in CI): fixed spheres against
-the Reference platform, its float arithmetic, the scenes it refuses, and which platform openmm-lb takes when
-none is named. The physics tests marked opencl run on it as on the other platforms."""
+"""The OpenCL platform's own tests (where an OpenCL runtime is installed: PoCL in CI): fixed spheres, fibres and
+free spheres against the Reference platform, its float arithmetic, and which platform openmm-lb takes when none
+is named. The physics tests marked opencl run on it as on the other platforms."""
 
 import numpy as np
 import openmm as mm
@@ -95,11 +95,35 @@ def test_fixed_spheres_match_the_reference_platform(storage):
     assert np.array_equal(found[3], expected[3]) and np.array_equal(found[4], expected[4])
 
 
-def test_moving_particles_are_refused_by_name():
-    system = fluid_system(box((8, 8, 8), 0.9))
-    system.addParticle(3.0)
-    with pytest.raises(mm.OpenMMException, match=r"particle 1 has mass 3.*OpenCL platform.*fixed spheres.*CPU or Reference"):
-        mm.Context(system, openmmlb.FibreIntegrator(1.0), mm.Platform.getPlatformByName("OpenCL"))
+def moving_bodies(platform_name, properties, rigid):
+    """A 5-sphere fibre (rigid or flexible, E = 37.5) and a free sphere of D = 5 in a 30 x 24 x 24 Couette cell
+    on its profile, 150 steps: (positions, velocities, spins, velocity field)."""
+    system, fluid, integrator = openmmlb.fluidBox((30, 24, 24), tau=1.0, wall_speed=0.05)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.addFibre(5, 4.0, start=(7, 12.3, 11.7), direction=(1, 0.2, 0.1), density=1.0, young_modulus=37.5, rigid=rigid)
+    builder.addSphere((22.1, 8.2, 15.3), 5.0, 1.0)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties)
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, 0.05))
+    integrator.step(150)
+    state = context.getState(getPositions=True, getVelocities=True)
+    spins = np.array([[w.x, w.y, w.z] for w in integrator.getAngularVelocities()])
+    return (state.getPositions(asNumpy=True)._value, state.getVelocities(asNumpy=True)._value, spins,
+            fluid.getVelocityField(context))
+
+
+@pytest.mark.parametrize("rigid", [True, False], ids=["rigid", "flexible"])
+def test_fibres_and_free_spheres_follow_the_reference_platform(rigid):
+    """Moving bodies: the core's fibre and sphere update on the host from copies of OpenMM's arrays, the
+    bending and repulsion forces from OpenMM's OpenCL kernels. Those accumulate forces in 64-bit fixed point
+    (2^-32 kJ/mol/nm), so the run leaves the Reference platform's bits: measured 2e-10 (positions) to
+    2e-9 (velocities) of the largest value after 150-200 steps; bound 2e-8, while a wrong term of the coupling
+    or the fibre step shows at 1e-3."""
+    expected = moving_bodies("Reference", {}, rigid)
+    found = moving_bodies("OpenCL", {"Precision": "double"}, rigid)
+    for a, b in zip(found, expected):
+        assert np.abs(a - b).max() <= 2e-8 * np.abs(b).max()
+    assert np.abs(expected[1]).max() > 1e-3  # the bodies move
 
 
 def test_without_a_platform_named_the_cpu_platform_runs():

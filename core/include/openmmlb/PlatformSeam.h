@@ -69,6 +69,14 @@ public:
      */
     virtual void endStep(OpenMM::ContextImpl& context) const {
     }
+    /**
+     * Around OpenMM's force pass within a step: a platform whose particles() are copies sends the
+     * step's positions before it and takes the forces after it.
+     */
+    virtual void beforeForcePass(OpenMM::ContextImpl& context) const {
+    }
+    virtual void afterForcePass(OpenMM::ContextImpl& context) const {
+    }
     /** Add forces (kJ/mol/nm) to these particles in the force pass under way (the fluid's on its spheres). */
     virtual void addForces(OpenMM::ContextImpl& context, const std::vector<int>& indices, const std::vector<OpenMM::Vec3>& values) const {
         std::vector<OpenMM::Vec3>& forces = *particles(context).forces;

@@ -18,10 +18,9 @@ namespace OpenMMLB {
  * brought up to date only when one of them asks (one download), and sent back before the next sweep
  * after one of them changed it. The arithmetic follows the OpenCL platform's Precision property
  * (double: the Reference platform's bits; mixed: double; single: float), the storage LBFluidForce's
- * precision. With spheres (fixed ones so far: the kernels refuse particles with mass) the core's host
- * passes run as on the other platforms on the populations they touch, which are brought from the
- * device and sent back: the sphere links' (coupling and bounce-back) and the nodes of eq. 15; the
- * solid map goes to the device for the sweep and the walls.
+ * precision. With spheres the core's host passes run as on the other platforms, on the populations
+ * they touch, which are brought from the device and sent back: the sphere links' (coupling and
+ * bounce-back) and the nodes of eq. 15; the solid map goes to the device for the sweep and the walls.
  */
 template <class Real>
 class OpenCLLBFluid : public LBFluidT<Real> {

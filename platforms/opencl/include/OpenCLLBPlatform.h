@@ -3,6 +3,8 @@
 
 #include "openmmlb/PlatformSeam.h"
 #include "openmm/Vec3.h"
+#include "openmm/Kernel.h"
+#include "openmm/kernels.h"
 #include "openmm/opencl/OpenCLArray.h"
 #include <vector>
 
@@ -16,11 +18,11 @@ namespace OpenMMLB {
  * The OpenCL platform's side of the seam (one per Context, shared by its two kernels). The fluid
  * lives on the device (OpenCLLBFluid); the particles stay in OpenMM's OpenCL arrays, and particles()
  * gives copies of them (downloaded, in the System's order): within a step the copies made by
- * beginStep(), whose time and step count endStep() writes back; outside a step fresh ones. So far
- * the kernels take only fixed (massless) particles, spheres among them, which a step neither moves
- * nor needs the forces of (the copies of the forces are not renewed after the step's force passes):
- * fibres and particles with mass are refused when the Context is made (OpenCLLBKernelFactory.cpp).
- * The fluid's forces on its spheres go into OpenMM's force accumulation on the device (addForces).
+ * beginStep(), which the core's fibre and particle update changes on the host; the positions go to
+ * the device before each of the step's force passes and the forces come back after it, and
+ * endStep() writes positions, velocities, time and step count back. Outside a step particles()
+ * gives fresh copies. The fluid's forces on its spheres go into OpenMM's force accumulation on the
+ * device (addForces).
  */
 class OpenCLLBPlatform : public LBPlatform {
 public:
@@ -30,6 +32,8 @@ public:
     /** Copy the particles once for the step that begins. */
     void beginStep(OpenMM::ContextImpl& context) const;
     void endStep(OpenMM::ContextImpl& context) const;
+    void beforeForcePass(OpenMM::ContextImpl& context) const;
+    void afterForcePass(OpenMM::ContextImpl& context) const;
     /** A step that stopped with an error: the copies are no longer the step's. */
     void abortStep() const {
         stepping = false;
@@ -46,7 +50,15 @@ private:
     mutable double time = 0;
     mutable long long stepCount = 0;
     mutable bool stepping = false;
+    mutable int moving = -1; // whether any particle has mass (-1: not known yet)
     void copy(OpenMM::ContextImpl& context) const;
+    /** OpenMM's own kernel for the particle arrays (ContextImpl's setters would also tell the integrator
+     *  that the state changed from outside, which a step's own update is not). */
+    OpenMM::UpdateStateDataKernel& stateData(OpenMM::ContextImpl& context) const;
+    /** The copies' positions (and velocities) into OpenMM's arrays. */
+    void sendParticles(OpenMM::ContextImpl& context, bool withVelocities) const;
+    mutable OpenMM::Kernel stateKernel;
+    mutable bool haveStateKernel = false;
 };
 
 } // namespace OpenMMLB

@@ -36,13 +36,11 @@ extern "C" OPENMM_EXPORT void registerKernelFactories() {
 
 namespace {
 
-const char* const notYet = "the OpenCL platform runs the fluid (walls, body force, fields, checkpoints) and fixed spheres, but not "
-                           "yet fibres, free spheres or other moving particles; use the CPU or Reference platform for them";
 
 /**
- * The core's integrator kernel, refusing particles that would move (the step leaves fixed ones where
- * they are). As every integrator's kernel on OpenMM's GPU platforms, it sets up the platform's
- * device contexts (their particle arrays) when it is initialised.
+ * The core's integrator kernel, with the particles' copies of OpenCLLBPlatform made for each step.
+ * As every integrator's kernel on OpenMM's GPU platforms, it sets up the platform's device contexts
+ * (their particle arrays) when it is initialised.
  */
 class OpenCLIntegrateFibreStepKernel : public CoreIntegrateFibreStepKernel {
 public:
@@ -61,13 +59,6 @@ public:
     }
     void initialize(ContextImpl& context, const System& system, const FibreIntegrator& integrator, const LBFluidForce* fluid) {
         cl.initializeContexts();
-        for (int i = 0; i < system.getNumParticles(); i++)
-            if (system.getParticleMass(i) != 0.0) {
-                stringstream msg;
-                msg << "FibreIntegrator: particle " << i << " has mass " << system.getParticleMass(i) << " Da; " << notYet
-                    << " (fixed spheres and the fluid's placeholder particle are massless)";
-                throw OpenMMException(msg.str());
-            }
         CoreIntegrateFibreStepKernel::initialize(context, system, integrator, fluid);
     }
 private:

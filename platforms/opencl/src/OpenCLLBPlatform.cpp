@@ -25,14 +25,46 @@ ParticleArrays OpenCLLBPlatform::particles(ContextImpl& context) const {
 }
 
 void OpenCLLBPlatform::beginStep(ContextImpl& context) const {
+    if (moving < 0) {
+        moving = 0;
+        for (int i = 0; i < context.getSystem().getNumParticles(); i++)
+            moving |= (context.getSystem().getParticleMass(i) != 0.0);
+    }
     copy(context);
     stepping = true;
 }
 
 void OpenCLLBPlatform::endStep(ContextImpl& context) const {
     stepping = false;
+    if (moving)
+        sendParticles(context, true);
     context.setTime(time);
     context.setStepCount(stepCount);
+}
+
+void OpenCLLBPlatform::beforeForcePass(ContextImpl& context) const {
+    if (stepping && moving)
+        sendParticles(context, false); // (a substep moved them)
+}
+
+void OpenCLLBPlatform::afterForcePass(ContextImpl& context) const {
+    if (stepping)
+        context.getForces(forces);
+}
+
+UpdateStateDataKernel& OpenCLLBPlatform::stateData(ContextImpl& context) const {
+    if (!haveStateKernel) {
+        stateKernel = context.getPlatform().createKernel(UpdateStateDataKernel::Name(), context);
+        stateKernel.getAs<UpdateStateDataKernel>().initialize(context.getSystem());
+        haveStateKernel = true;
+    }
+    return stateKernel.getAs<UpdateStateDataKernel>();
+}
+
+void OpenCLLBPlatform::sendParticles(ContextImpl& context, bool withVelocities) const {
+    stateData(context).setPositions(context, positions);
+    if (withVelocities)
+        stateData(context).setVelocities(context, velocities);
 }
 
 LBFluid* OpenCLLBPlatform::createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) const {

@@ -1,9 +1,9 @@
 /*
- * The shared bodies of TestLBFluidForce.h on the OpenCL platform (those without moving bodies); and the
- * OpenCL platform's own: the fluid, with and without fixed spheres, against the Reference platform after
- * 200 steps (bit for bit with double arithmetic, either storage; within the float arithmetic's rounding
- * with Precision single),
- * a checkpoint continued, a CPU run's fluid state continued, the kernel variant, and the scenes it refuses.
+ * The shared bodies of TestLBFluidForce.h on the OpenCL platform, and its own tests: the fluid, with
+ * and without fixed spheres, against the Reference platform after 200 steps (bit for bit with double
+ * arithmetic, either storage; within the float arithmetic's rounding with Precision single), a
+ * checkpoint continued, a CPU run's fluid state continued, and the kernel variant. (Fibres and free
+ * spheres against Reference: tests/python/test_opencl.py.)
  */
 #include "TestLBFluidForce.h"
 #include "PlatformComparison.h"
@@ -108,7 +108,7 @@ static void testCheckpointContinues(Platform& platform) {
     comparison::assertSame("a CPU run's fluid state continued on OpenCL", found, expected, 0.0);
 }
 
-static void testVariantAndRefusals(Platform& platform) {
+static void testVariant(Platform& platform) {
     scenes::Scene scene;
     scene.properties["Precision"] = "double";
     comparison::fluidScene<LBFluidForce::Linear, true, false>(scene, platform);
@@ -116,20 +116,10 @@ static void testVariantAndRefusals(Platform& platform) {
     for (const char* part : {"OpenCL on", "double-precision arithmetic", "linear equilibrium", "walls on x"})
         if (variant.find(part) == string::npos)
             throwException(__FILE__, __LINE__, "the OpenCL fluid runs '" + variant + "', without " + part);
-    // moving particles are not on the device yet: refused by name, not run wrong
-    {
-        System system;
-        system.addParticle(0.0);
-        system.addParticle(2.0);
-        system.setDefaultPeriodicBoxVectors(Vec3(8, 0, 0), Vec3(0, 8, 0), Vec3(0, 0, 8));
-        system.addForce(new LBFluidForce(8, 8, 8, 1.0));
-        FibreIntegrator integrator(1.0);
-        ASSERT_THROWS_WITH(Context(system, integrator, platform), "particle 1 has mass 2", "OpenCL platform", "CPU or Reference");
-    }
 }
 
 void runPlatformTests(Platform& platform) {
     testAgainstReference(platform);
     testCheckpointContinues(platform);
-    testVariantAndRefusals(platform);
+    testVariant(platform);
 }
