@@ -471,14 +471,16 @@ def test_a_fluid_only_system_needs_a_particle_and_says_so(platform):
     mm.Context(system, integrator, platform)
 
 
-def test_platforms_without_kernels_are_named():
+def test_platforms_without_kernels_are_named(monkeypatch):
     others = [mm.Platform.getPlatform(i) for i in range(mm.Platform.getNumPlatforms())
               if mm.Platform.getPlatform(i).getName() not in ("Reference", "CPU")]
     if not others:
         pytest.skip("OpenMM has no platform here beyond Reference and CPU")
+    # where openmm-lb's kernels for it are loaded (OpenCL), pretend they are not
+    monkeypatch.setattr(openmmlb, "platformNames", lambda: ["Reference", "CPU"])
     system, fluid, integrator = openmmlb.fluidBox((8, 8, 8), tau=1.0)
     system.addParticle(0.0)
-    with pytest.raises(mm.OpenMMException, match=r"openmm-lb has kernels for the Reference and CPU platforms only, not %s"
+    with pytest.raises(mm.OpenMMException, match=r"openmm-lb has kernels for the Reference, CPU platforms here, not %s"
                        % others[0].getName()):
         mm.Context(system, integrator, others[0])
 
