@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # The check to run on a machine with a GPU (about 5 minutes after the build): the OpenCL platform's tests
 # on the device, then its figures: the device's in-place bandwidth (device_bandwidth.cpp, in the same run)
-# and the 256^3 fluid in double and single storage (fluid_throughput.py --platform OpenCL). Spheres, fibres
-# and CUDA are not on the device yet, so the e1 and 100-fibre figures are not part of it.
+# and the 256^3 fluid in double and single storage (fluid_throughput.py --platform OpenCL). The spheres'
+# and fibres' passes still run on the host and there is no CUDA build yet, so the e1 and 100-fibre figures
+# would measure the host: they are not part of it.
 #   bash benchmarks/gpu_check.sh            # results in $OUT (default results/gpu_check), a summary on stdout
-# Needs .venv with openmmlb installed (bash scripts/run_tests.sh makes it) and the OpenCL loader's headers.
+#   SIZE=64 bash benchmarks/gpu_check.sh    # a smaller box (a dry run on PoCL)
+# Needs .venv with openmmlb installed and build/tests built (bash scripts/run_tests.sh makes both) and the
+# OpenCL loader's headers. The device machine reaches no network: carry .venv and build/tests to it.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-results/gpu_check}
+SIZE=${SIZE:-256}
 mkdir -p "$OUT"
 PY=.venv/bin/python
 status=0
@@ -19,26 +23,27 @@ lscpu | grep -E "Model name|Flags" | cut -c1-200 > "$OUT/host.txt"
 
 step "OpenCL C++ tests"
 if [ -x build/tests/tests/TestOpenCLLBFluidForce ]; then
-  timeout 300 build/tests/tests/TestOpenCLLBFluidForce > "$OUT/ctest_opencl.log" 2>&1 || status=1
-  tail -2 "$OUT/ctest_opencl.log"
+  timeout 300 build/tests/tests/TestOpenCLLBFluidForce > "$OUT/ctest_opencl.log" 2>&1
+  code=$?
+  [ $code -ne 0 ] && status=1
+  echo "TestOpenCLLBFluidForce: exit $code$([ $code -eq 124 ] && echo ' (timed out after 300 s)')"; grep -v WARNING "$OUT/ctest_opencl.log" | tail -2
 else
   echo "build/tests/tests/TestOpenCLLBFluidForce is missing: build with bash scripts/run_tests.sh first"; status=1
 fi
 
 step "OpenCL Python tests"
-timeout 300 $PY -m pytest -q -k OpenCL tests/python/test_opencl.py tests/python/test_fluid_flows.py tests/python/test_fluid_3d.py \
-  tests/python/test_wall_forces.py tests/python/test_fluid_api.py > "$OUT/pytest_opencl.log" 2>&1 || status=1
+timeout 300 $PY -m pytest -q -k OpenCL tests/python > "$OUT/pytest_opencl.log" 2>&1 || status=1
 tail -1 "$OUT/pytest_opencl.log"
 
 step "device bandwidth (in place, 1 GiB of doubles)"
 g++ -O2 -o "$OUT/device_bandwidth" benchmarks/device_bandwidth.cpp -lOpenCL && \
   timeout 120 "$OUT/device_bandwidth" 1024 10 | tee "$OUT/bandwidth.json" || status=1
 
-step "256^3 fluid on the OpenCL platform, double and single storage (arithmetic: double, then single)"
+step "${SIZE}^3 fluid on the OpenCL platform, double and single storage (arithmetic: double, then single)"
 for arithmetic in double single; do
   timeout 300 $PY benchmarks/fluid_throughput.py --platform OpenCL --device-precision $arithmetic --parts fluid --threads 1 \
-    --size 256 --precisions double single --repeats 3 --json "$OUT/fluid_256_$arithmetic.json" 2>&1 | grep -v WARNING \
-    | tee "$OUT/fluid_256_$arithmetic.txt" || status=1
+    --size $SIZE --precisions double single --repeats 3 --json "$OUT/fluid_${SIZE}_$arithmetic.json" 2>&1 | grep -v WARNING \
+    | tee "$OUT/fluid_${SIZE}_$arithmetic.txt" || status=1
 done
 echo "the roofline of each row: bandwidth_GBs in $OUT/bandwidth.json over 240 B (double) or 120 B (single) per node"
 exit $status
