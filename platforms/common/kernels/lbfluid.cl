@@ -189,3 +189,10 @@ __kernel void scatter(__global store* restrict g, __global const long* restrict 
     if (i < count)
         g[slots[i]] = values[i];
 }
+
+/* The solid map at the nodes a move turned from fluid to solid or back (the sweep and the walls need no more). */
+__kernel void setOwners(__global int* restrict owner, __global const int* restrict nodes, __global const int* restrict owners, int count) {
+    const int i = get_global_id(0);
+    if (i < count)
+        owner[nodes[i]] = owners[i];
+}

@@ -20,7 +20,8 @@ namespace OpenMMLB {
  * (double: the Reference platform's bits; mixed: double; single: float), the storage LBFluidForce's
  * precision. With spheres the core's host passes run as on the other platforms, on the populations
  * they touch, which are brought from the device and sent back: the sphere links' (coupling and
- * bounce-back) and the nodes of eq. 15; the solid map goes to the device for the sweep and the walls.
+ * bounce-back) and the nodes of eq. 15; the solid map goes to the device for the sweep and the walls
+ * (whole after a placement or a checkpoint, else at the nodes a move turned).
  */
 template <class Real>
 class OpenCLLBFluid : public LBFluidT<Real> {
@@ -53,7 +54,8 @@ private:
     void sphereLinkSlots(int side, std::vector<long long>& slots) const;
     /** The places eq. 15 reads at these nodes and their neighbours (all = true), or writes at these nodes. */
     void nodeSlots(const std::vector<long long>& nodes, bool neighbours, std::vector<long long>& slots) const;
-    /** The solid map on the device (for the sweep and the walls), if there are spheres. */
+    /** The solid map on the device (for the sweep and the walls), if there are spheres: whole when
+     *  stale (placement, checkpoints), else endNodeAccess has sent the nodes a move turned. */
     void uploadOwners();
     /** Bring the host copy up to date (after sweeps or bounce-backs on the device). */
     void toHost() const;
@@ -74,7 +76,9 @@ private:
     OpenMM::OpenCLArray populations, collision, trouble, owners;
     OpenMM::OpenCLArray wallSlots[2], wallShifts, wallBuffer, wallNodes;
     OpenMM::OpenCLArray exchangeSlots, exchangeValues; // for gatherToHost and scatterFromHost
-    cl::Kernel sweepKernel, wallReadKernel, wallWriteKernel, gatherKernel, scatterKernel;
+    cl::Kernel sweepKernel, wallReadKernel, wallWriteKernel, gatherKernel, scatterKernel, setOwnersKernel;
+    OpenMM::OpenCLArray turnedNodes, turnedOwners; // for the map's changes
+    bool ownersStale = true; // the whole map goes to the device before the next sweep
     bool nodeAccess = false; // within beginNodeAccess/endNodeAccess: the host copy holds those nodes
     int numWallLinks = 0;
     bool compiledQuadratic = false, compiledForce = false;

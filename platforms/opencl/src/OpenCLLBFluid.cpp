@@ -80,6 +80,7 @@ void OpenCLLBFluid<Real>::compile() {
     wallWriteKernel = cl::Kernel(program, "wallWrite");
     gatherKernel = cl::Kernel(program, "gather");
     scatterKernel = cl::Kernel(program, "scatter");
+    setOwnersKernel = cl::Kernel(program, "setOwners");
     sweepKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
     sweepKernel.setArg<cl::Buffer>(1, collision.getDeviceBuffer());
     sweepKernel.setArg<cl_int>(2, 0);
@@ -299,6 +300,34 @@ void OpenCLLBFluid<Real>::endNodeAccess(const vector<long long>& nodes) {
         nodeSlots(nodes, false, slots);
         scatterFromHost(slots);
     }
+    // the map: these nodes turned (the map commits their new owners next; other changes of owner,
+    // from one sphere to another, leave a node solid, which is all the device's passes ask)
+    if (ownersStale || nodes.empty())
+        return;
+    const int count = nodes.size();
+    vector<int> at(count), owner(count);
+    for (int i = 0; i < count; i++) {
+        at[i] = (int) nodes[i];
+        owner[i] = this->solid.proposedOwner(nodes[i]);
+    }
+    if (!turnedNodes.isInitialized() || (int) turnedNodes.getSize() < count) {
+        const int size = max(count, 1024);
+        if (turnedNodes.isInitialized()) {
+            turnedNodes.resize(size);
+            turnedOwners.resize(size);
+        }
+        else {
+            turnedNodes.initialize<int>(cl, size, "lbTurnedNodes");
+            turnedOwners.initialize<int>(cl, size, "lbTurnedOwners");
+        }
+    }
+    turnedNodes.uploadSubArray(at.data(), 0, count);
+    turnedOwners.uploadSubArray(owner.data(), 0, count);
+    setOwnersKernel.setArg<cl::Buffer>(0, owners.getDeviceBuffer());
+    setOwnersKernel.setArg<cl::Buffer>(1, turnedNodes.getDeviceBuffer());
+    setOwnersKernel.setArg<cl::Buffer>(2, turnedOwners.getDeviceBuffer());
+    setOwnersKernel.setArg<cl_int>(3, count);
+    launch(setOwnersKernel, count);
 }
 
 template <class Real>
@@ -354,13 +383,13 @@ void OpenCLLBFluid<Real>::scatterFromHost(const vector<long long>& slots) {
 
 template <class Real>
 void OpenCLLBFluid<Real>::uploadOwners() {
-    if (!this->solid.isKept())
+    if (!this->solid.isKept() || !ownersStale)
         return;
     const long long N = this->grid.numNodes();
-    if ((long long) owners.getSize() != N) {
+    if ((long long) owners.getSize() != N)
         owners.resize(N);
-    }
     owners.upload(this->solid.owners());
+    ownersStale = false;
 }
 
 template <class Real>
@@ -417,6 +446,7 @@ void OpenCLLBFluid<Real>::readPopulations(istream& stream) {
     toHost(); // a read that fails part-way leaves the rest of the host copy as it was
     LBFluidT<Real>::readPopulations(stream);
     deviceCurrent = false;
+    ownersStale = true; // the map is read next
 }
 
 template class OpenMMLB::OpenCLLBFluid<double>;
