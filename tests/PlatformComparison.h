@@ -27,13 +27,8 @@ struct Outcome {
     vector<int> solidField;
 };
 
-/** Build a scene (the builder adds fluid, particles and initial state), run it for steps on a platform. */
-inline Outcome run(const function<void(scenes::Scene&, Platform&)>& build, Platform& platform, int steps,
-                   const map<string, string>& properties = {}) {
-    scenes::Scene scene;
-    scene.properties = properties;
-    build(scene, platform);
-    scene.integrator.step(steps);
+/** What a scene's Context holds now. */
+inline Outcome outcomeOf(scenes::Scene& scene) {
     Outcome out;
     State state = scene.context->getState(State::Positions | State::Velocities | State::Forces);
     out.positions = state.getPositions();
@@ -46,6 +41,16 @@ inline Outcome run(const function<void(scenes::Scene&, Platform&)>& build, Platf
         scene.fluid->getSolidField(*scene.context, out.solidField);
     }
     return out;
+}
+
+/** Build a scene (the builder adds fluid, particles and initial state), run it for steps on a platform. */
+inline Outcome run(const function<void(scenes::Scene&, Platform&)>& build, Platform& platform, int steps,
+                   const map<string, string>& properties = {}) {
+    scenes::Scene scene;
+    scene.properties = properties;
+    build(scene, platform);
+    scene.integrator.step(steps);
+    return outcomeOf(scene);
 }
 
 /** max |a - b| relative to max |b| (0 for two zero arrays). */

@@ -172,6 +172,16 @@ void CoreIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreInte
             << "call context.reinitialize(True) after changing the step size";
         throw OpenMMException(msg.str());
     }
+    // the platform's particle arrays (or its copies of them) for the step; dropped if the step stops
+    struct Step {
+        const LBPlatform& seam;
+        bool ended = false;
+        ~Step() {
+            if (!ended)
+                seam.abortStep();
+        }
+    } step{*seam};
+    seam->beginStep(context);
     ParticleArrays data = seam->particles(context);
     vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
@@ -275,6 +285,7 @@ void CoreIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreInte
     *data.time += dt;
     (*data.stepCount)++;
     seam->endStep(context);
+    step.ended = true;
 }
 
 void CoreIntegrateFibreStepKernel::checkWalls(const vector<Vec3>& positions, const vector<Vec3>& velocities, const vector<Vec3>& systemForces,

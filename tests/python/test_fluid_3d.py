@@ -46,14 +46,9 @@ def box(shape, tau, precision=Double, equilibrium=Quadratic, acceleration=None):
 
 # ---- shear wave along z and Taylor-Green vortex: the vectorised rows -----------------------------
 
-@pytest.mark.parametrize("precision", PRECISIONS)
-@pytest.mark.parametrize("nz", [32, 64])
-def test_shear_wave_along_z_decays_at_the_lattice_rate(platform, precision, nz):
-    """u_x = A sin(2 pi z/L) along the CPU sweep's rows (in single precision nz = 32 is two vectors
-    of 16, nz = 64 adds two aligned inner ones) decays at the linear-BGK eigenvalue, nu k^2 (1 + O(k^2))."""
-    tau, A = 0.8, 1e-3
-    fluid = box((1, 1, nz), tau, precision)
-    context, integrator = fluid_context(fluid, platform)
+def shear_wave_along_z(fluid, context, integrator, nz, tau, A=1e-3):
+    """Start u_x = A sin(2 pi z/nz) in a (1, 1, nz) box and run a quarter, then half an e-folding time:
+    (its decay rate per step over the second run, its amplitude then, the velocity field then)."""
     k, z = 2 * np.pi / nz, node_coordinates(nz)
     u0 = np.zeros((1, 1, nz, 3))
     u0[0, 0, :, 0] = A * np.sin(k * z)
@@ -67,7 +62,19 @@ def test_shear_wave_along_z_decays_at_the_lattice_rate(platform, precision, nz):
     a1 = amplitude()
     integrator.step(2 * steps)
     a2 = amplitude()
-    rate = np.log(a1 / a2) / (2 * steps)
+    return np.log(a1 / a2) / (2 * steps), a2, fluid.getVelocityField(context)[0, 0]
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("nz", [32, 64])
+def test_shear_wave_along_z_decays_at_the_lattice_rate(platform, precision, nz):
+    """u_x = A sin(2 pi z/L) along the CPU sweep's rows (in single precision nz = 32 is two vectors
+    of 16, nz = 64 adds two aligned inner ones) decays at the linear-BGK eigenvalue, nu k^2 (1 + O(k^2))."""
+    tau = 0.8
+    fluid = box((1, 1, nz), tau, precision)
+    context, integrator = fluid_context(fluid, platform)
+    k, z = 2 * np.pi / nz, node_coordinates(nz)
+    rate, a2, u = shear_wave_along_z(fluid, context, integrator, nz, tau)
     exact = lattice_shear_rate([0, 0, k], tau)
     # The lattice's own dispersion: 2.1e-3 (nz = 32) and 5.1e-4 (nz = 64) above nu k^2.
     assert abs(exact / (tau_to_viscosity(tau) * k * k) - 1) < 3e-3
@@ -75,7 +82,6 @@ def test_shear_wave_along_z_decays_at_the_lattice_rate(platform, precision, nz):
     # 3e-6 (nz = 32) and 1e-5 (nz = 64) on the CPU (float arithmetic; its rounding bias per step is
     # ~1e-8 of the amplitude against a decay of 1e-3 per step). Bounds 3x the worst.
     assert abs(rate / exact - 1) < (2e-12 if precision == Double else 3e-5)
-    u = fluid.getVelocityField(context)[0, 0]
     noise = 1e-13 if precision == Double else 1e-6  # float rounding of the populations, ~1e-7 of A
     assert np.max(np.abs(u[:, 0] - a2 * np.sin(k * z))) < noise * a2  # still one pure sine
     assert np.max(np.abs(u[:, 1:])) < noise * a2

@@ -7,8 +7,8 @@ import openmm as mm
 import pytest
 
 import openmmlb
-from conftest import fluid_system, node_coordinates, tau_to_viscosity
-from test_fluid_3d import PRECISIONS, box, lattice_shear_rate
+from conftest import fluid_system, node_coordinates
+from test_fluid_3d import PRECISIONS, box, lattice_shear_rate, shear_wave_along_z
 
 pytestmark = pytest.mark.skipif("OpenCL" not in openmmlb.platformNames(),
                                 reason="no OpenCL runtime here (Debian: pocl-opencl-icd)")
@@ -27,27 +27,13 @@ def opencl_context(fluid, precision):
 def test_float_arithmetic_decays_a_shear_wave_at_the_lattice_rate(storage):
     """With the platform's Precision 'single' the sweep computes in float: a shear wave along z still decays
     at the linear-BGK eigenvalue, to the float rounding the CPU platform's float sweep shows (its bound, 3e-5)."""
-    tau, A, nz = 0.8, 1e-3, 32
+    tau, nz = 0.8, 32
     fluid = box((1, 1, nz), tau, storage)
     context, integrator = opencl_context(fluid, "single")
     assert "single-precision arithmetic" in fluid.getKernelVariant(context)
-    k, z = 2 * np.pi / nz, node_coordinates(nz)
-    u0 = np.zeros((1, 1, nz, 3))
-    u0[0, 0, :, 0] = A * np.sin(k * z)
-    fluid.setVelocityField(context, u0)
-    steps = int(0.25 / (tau_to_viscosity(tau) * k * k))
-
-    def amplitude():
-        return 2.0 / nz * np.sum(fluid.getVelocityField(context)[0, 0, :, 0] * np.sin(k * z))
-
-    integrator.step(steps)
-    a1 = amplitude()
-    integrator.step(2 * steps)
-    a2 = amplitude()
-    rate = np.log(a1 / a2) / (2 * steps)
-    assert abs(rate / lattice_shear_rate([0, 0, k], tau) - 1) < 3e-5
-    u = fluid.getVelocityField(context)[0, 0]
-    assert np.max(np.abs(u[:, 0] - a2 * np.sin(k * z))) < 1e-6 * a2
+    rate, a2, u = shear_wave_along_z(fluid, context, integrator, nz, tau)
+    assert abs(rate / lattice_shear_rate([0, 0, 2 * np.pi / nz], tau) - 1) < 3e-5
+    assert np.max(np.abs(u[:, 0] - a2 * np.sin(2 * np.pi / nz * node_coordinates(nz)))) < 1e-6 * a2
 
 
 def test_variant_names_the_device_and_the_arithmetic():

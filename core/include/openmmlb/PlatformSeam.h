@@ -10,7 +10,8 @@
  * supplies, through LBPlatform, only what depends on where the data live and how loops run:
  *
  *   particles()     the Context's positions, velocities, forces, time and step count, in the
- *                   platform's own storage (or copies of it, which endStep() writes back);
+ *                   platform's own storage (or copies of it, made by beginStep(), written back
+ *                   by endStep());
  *   createFluid()   the fluid with the platform's passes: an LBFluid subclass overriding the sweep
  *                   (collision and streaming), the link bounce-back, the coupling sums, the field
  *                   access and the population I/O (LBFluid's virtual functions; LBFluidT is the
@@ -64,10 +65,15 @@ public:
             task(f);
     }
     /**
-     * The end of an integrator step that changed particles()' time and step count (and positions and
-     * velocities): a platform whose particles() are copies of its own storage writes them back here.
+     * An integrator step begins, ends after changing particles()' time and step count (and positions
+     * and velocities), or stops with an error: a platform whose particles() are copies of its own
+     * storage makes them for the step, writes them back at its end, or drops them.
      */
+    virtual void beginStep(OpenMM::ContextImpl& context) const {
+    }
     virtual void endStep(OpenMM::ContextImpl& context) const {
+    }
+    virtual void abortStep() const {
     }
     /**
      * Around OpenMM's force pass within a step: a platform whose particles() are copies sends the

@@ -1,6 +1,7 @@
 #include "CpuLBKernelFactory.h"
 #include "CpuLBPlatform.h"
 #include "openmmlb/CoreKernels.h"
+#include "openmmlb/PluginSupport.h"
 #include "CpuPlatform.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/Platform.h"
@@ -23,14 +24,7 @@ extern "C" OPENMM_EXPORT void registerPlatforms() {
 
 /* The CPU platform's kernels, registered on the CPU platform only (found by name). */
 extern "C" OPENMM_EXPORT void registerKernelFactories() {
-    for (int i = 0; i < Platform::getNumPlatforms(); i++) {
-        Platform& platform = Platform::getPlatform(i);
-        if (platform.getName() == "CPU") {
-            CpuLBKernelFactory* factory = new CpuLBKernelFactory();
-            platform.registerKernelFactory(CalcLBFluidForceKernel::Name(), factory);
-            platform.registerKernelFactory(IntegrateFibreStepKernel::Name(), factory);
-        }
-    }
+    registerKernelFactoryOn("CPU", new CpuLBKernelFactory());
 }
 
 KernelImpl* CpuLBKernelFactory::createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const {
@@ -46,19 +40,7 @@ KernelImpl* CpuLBKernelFactory::createKernelImpl(std::string name, const Platfor
             << " hardware threads, at least 64)";
         throw OpenMMException(msg.str());
     }
-    shared_ptr<WorkerPool> threads;
-    {
-        static mutex poolsMutex;
-        static map<ContextImpl*, weak_ptr<WorkerPool> > pools;
-        lock_guard<mutex> lock(poolsMutex);
-        for (auto entry = pools.begin(); entry != pools.end(); )
-            entry = (entry->second.expired() ? pools.erase(entry) : next(entry));
-        threads = pools[&context].lock();
-        if (!threads) {
-            threads = make_shared<WorkerPool>(numThreads);
-            pools[&context] = threads;
-        }
-    }
+    const shared_ptr<WorkerPool> threads = sharedPerContext<WorkerPool>(context, [&]() { return make_shared<WorkerPool>(numThreads); });
     const shared_ptr<const LBPlatform> seam = make_shared<CpuLBPlatform>(threads);
     if (name == CalcLBFluidForceKernel::Name())
         return new CoreCalcLBFluidForceKernel(name, platform, seam);

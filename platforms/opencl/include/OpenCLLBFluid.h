@@ -48,8 +48,6 @@ private:
     /** Bring the device's populations at these places into the host copy, and the host copy's to the device. */
     void gatherToHost(const std::vector<long long>& slots);
     void scatterFromHost(const std::vector<long long>& slots);
-    /** Room for count values in the exchange arrays. */
-    void reserveExchange(int count);
     /** The places of the sphere links' populations: where the sweep put them (P) or where they go back to (1 - P). */
     void sphereLinkSlots(int side, std::vector<long long>& slots) const;
     /** The places eq. 15 reads at these nodes and their neighbours (all = true), or writes at these nodes. */
@@ -71,11 +69,10 @@ private:
     const bool doubleArithmetic;
     mutable bool hostCurrent = true;  // the host copy holds the latest populations
     bool deviceCurrent = false;       // the device holds them
-    /** Run a kernel on count work items (rounded up to whole groups of 64: the kernels check their index). */
-    void launch(cl::Kernel& kernel, int count);
     OpenMM::OpenCLArray populations, collision, trouble, owners;
     OpenMM::OpenCLArray wallSlots[2], wallShifts, wallBuffer, wallNodes;
     OpenMM::OpenCLArray exchangeSlots, exchangeValues; // for gatherToHost and scatterFromHost
+    std::vector<long long> linkSlots[2];               // the sphere links' places this step, by side
     cl::Kernel sweepKernel, wallReadKernel, wallWriteKernel, gatherKernel, scatterKernel, setOwnersKernel;
     OpenMM::OpenCLArray turnedNodes, turnedOwners; // for the map's changes
     bool ownersStale = true; // the whole map goes to the device before the next sweep

@@ -32,12 +32,12 @@ public:
     /** Copy the particles once for the step that begins. */
     void beginStep(OpenMM::ContextImpl& context) const;
     void endStep(OpenMM::ContextImpl& context) const;
-    void beforeForcePass(OpenMM::ContextImpl& context) const;
-    void afterForcePass(OpenMM::ContextImpl& context) const;
     /** A step that stopped with an error: the copies are no longer the step's. */
     void abortStep() const {
         stepping = false;
     }
+    void beforeForcePass(OpenMM::ContextImpl& context) const;
+    void afterForcePass(OpenMM::ContextImpl& context) const;
     LBFluid* createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) const;
     /** Into OpenMM's 64-bit fixed-point force accumulation on the device (the fluid's forces on its spheres). */
     void addForces(OpenMM::ContextImpl& context, const std::vector<int>& indices, const std::vector<OpenMM::Vec3>& values) const;
@@ -51,7 +51,7 @@ private:
     mutable long long stepCount = 0;
     mutable bool stepping = false;
     mutable int moving = -1; // whether any particle has mass (-1: not known yet)
-    void copy(OpenMM::ContextImpl& context) const;
+    void copy(OpenMM::ContextImpl& context, bool withForces) const;
     /** OpenMM's own kernel for the particle arrays (ContextImpl's setters would also tell the integrator
      *  that the state changed from outside, which a step's own update is not). */
     OpenMM::UpdateStateDataKernel& stateData(OpenMM::ContextImpl& context) const;

@@ -1,5 +1,6 @@
 #include "OpenCLLBFluid.h"
 #include "LBKernelSources.h"
+#include "OpenCLLBUtilities.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/opencl/OpenCLContext.h"
 #include <algorithm>
@@ -140,24 +141,6 @@ void OpenCLLBFluid<Real>::uploadParameters() {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::launch(cl::Kernel& kernel, int count) {
-    // One work item per node or link: OpenMM's executeKernel caps the work items at what the device
-    // runs at once and expects kernels to loop, which PoCL runs several times slower.
-    const int group = 64;
-    if (count == 0)
-        return;
-    try {
-        cl.getQueue().enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange((count + group - 1)/group*group), cl::NDRange(group));
-    }
-    catch (const cl::Error& error) {
-        stringstream msg;
-        msg << "LBFluidForce: the OpenCL kernel " << kernel.getInfo<CL_KERNEL_FUNCTION_NAME>() << " could not be launched on "
-            << count << " work items (OpenCL error " << error.err() << ")";
-        throw OpenMMException(msg.str());
-    }
-}
-
-template <class Real>
 string OpenCLLBFluid<Real>::describe() const {
     stringstream s;
     s << LBFluid::describe() << "; OpenCL on " << cl.getDevice().getInfo<CL_DEVICE_NAME>() << ", "
@@ -188,7 +171,7 @@ void OpenCLLBFluid<Real>::sweep() {
     sweepKernel.setArg<cl_int>(2, this->parity());
     sweepKernel.setArg<cl::Buffer>(4, owners.getDeviceBuffer());
     sweepKernel.setArg<cl_int>(5, this->solid.isKept() ? 1 : 0);
-    launch(sweepKernel, this->grid.numNodes());
+    launchKernel(cl, sweepKernel, this->grid.numNodes());
     hostCurrent = false;
     // one number back per step: the first unstable node, if any (the flag is reset only after one)
     int first;
@@ -221,11 +204,11 @@ void OpenCLLBFluid<Real>::reportUnstable(long long node) {
 
 template <class Real>
 void OpenCLLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
-    if (!hostCurrent && this->links.numSphereLinks > 0) {
-        vector<long long> slots;
-        sphereLinkSlots(this->parity(), slots);
-        gatherToHost(slots); // the post-collision populations the coupling reads
-    }
+    // the links' places, both sides, once for the step (the links change only when the spheres move)
+    for (int side = 0; side < 2; side++)
+        sphereLinkSlots(side, linkSlots[side]);
+    if (!hostCurrent)
+        gatherToHost(linkSlots[this->parity()]); // the post-collision populations the coupling reads
     LBFluidT<Real>::couple(couplings);
 }
 
@@ -239,7 +222,7 @@ void OpenCLLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
         wallReadKernel.setArg<cl::Buffer>(2, wallShifts.getDeviceBuffer());
         wallReadKernel.setArg<cl::Buffer>(3, wallBuffer.getDeviceBuffer());
         wallReadKernel.setArg<cl_int>(4, numWallLinks);
-        launch(wallReadKernel, numWallLinks);
+        launchKernel(cl, wallReadKernel, numWallLinks);
         wallWriteKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
         wallWriteKernel.setArg<cl::Buffer>(1, wallSlots[1-P].getDeviceBuffer());
         wallWriteKernel.setArg<cl::Buffer>(2, wallBuffer.getDeviceBuffer());
@@ -247,16 +230,12 @@ void OpenCLLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
         wallWriteKernel.setArg<cl::Buffer>(4, wallNodes.getDeviceBuffer());
         wallWriteKernel.setArg<cl::Buffer>(5, owners.getDeviceBuffer());
         wallWriteKernel.setArg<cl_int>(6, this->solid.isKept() ? 1 : 0);
-        launch(wallWriteKernel, numWallLinks);
+        launchKernel(cl, wallWriteKernel, numWallLinks);
         hostCurrent = false;
     }
     // the spheres' links on the host (from the populations couple() kept in the links), written back here
     this->bounceSpheres(movingSpheres);
-    if (this->links.numSphereLinks > 0) {
-        vector<long long> slots;
-        sphereLinkSlots(1 - this->parity(), slots);
-        scatterFromHost(slots);
-    }
+    scatterFromHost(linkSlots[1 - this->parity()]); // (couple() listed them)
     this->stepCount++;
     this->bouncedInPlace = true;
 }
@@ -310,39 +289,15 @@ void OpenCLLBFluid<Real>::endNodeAccess(const vector<long long>& nodes) {
         at[i] = (int) nodes[i];
         owner[i] = this->solid.proposedOwner(nodes[i]);
     }
-    if (!turnedNodes.isInitialized() || (int) turnedNodes.getSize() < count) {
-        const int size = max(count, 1024);
-        if (turnedNodes.isInitialized()) {
-            turnedNodes.resize(size);
-            turnedOwners.resize(size);
-        }
-        else {
-            turnedNodes.initialize<int>(cl, size, "lbTurnedNodes");
-            turnedOwners.initialize<int>(cl, size, "lbTurnedOwners");
-        }
-    }
+    reserveArray(cl, turnedNodes, count, sizeof(int), "lbTurnedNodes");
+    reserveArray(cl, turnedOwners, count, sizeof(int), "lbTurnedOwners");
     turnedNodes.uploadSubArray(at.data(), 0, count);
     turnedOwners.uploadSubArray(owner.data(), 0, count);
     setOwnersKernel.setArg<cl::Buffer>(0, owners.getDeviceBuffer());
     setOwnersKernel.setArg<cl::Buffer>(1, turnedNodes.getDeviceBuffer());
     setOwnersKernel.setArg<cl::Buffer>(2, turnedOwners.getDeviceBuffer());
     setOwnersKernel.setArg<cl_int>(3, count);
-    launch(setOwnersKernel, count);
-}
-
-template <class Real>
-void OpenCLLBFluid<Real>::reserveExchange(int count) {
-    if (exchangeSlots.isInitialized() && (int) exchangeSlots.getSize() >= count)
-        return;
-    const int size = max(max(count, 1024), exchangeSlots.isInitialized() ? 2*(int) exchangeSlots.getSize() : 0);
-    if (exchangeSlots.isInitialized()) {
-        exchangeSlots.resize(size);
-        exchangeValues.resize(size);
-    }
-    else {
-        exchangeSlots.initialize<long long>(cl, size, "lbExchangeSlots");
-        exchangeValues.initialize(cl, size, sizeof(Real), "lbExchangeValues");
-    }
+    launchKernel(cl, setOwnersKernel, count);
 }
 
 template <class Real>
@@ -350,13 +305,14 @@ void OpenCLLBFluid<Real>::gatherToHost(const vector<long long>& slots) {
     const int count = slots.size();
     if (count == 0)
         return;
-    reserveExchange(count);
+    reserveArray(cl, exchangeSlots, count, sizeof(long long), "lbExchangeSlots");
+    reserveArray(cl, exchangeValues, count, sizeof(Real), "lbExchangeValues");
     exchangeSlots.uploadSubArray(slots.data(), 0, count);
     gatherKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
     gatherKernel.setArg<cl::Buffer>(1, exchangeSlots.getDeviceBuffer());
     gatherKernel.setArg<cl::Buffer>(2, exchangeValues.getDeviceBuffer());
     gatherKernel.setArg<cl_int>(3, count);
-    launch(gatherKernel, count);
+    launchKernel(cl, gatherKernel, count);
     vector<Real> values(count);
     cl.getQueue().enqueueReadBuffer(exchangeValues.getDeviceBuffer(), CL_TRUE, 0, count*sizeof(Real), values.data());
     for (int i = 0; i < count; i++)
@@ -368,7 +324,8 @@ void OpenCLLBFluid<Real>::scatterFromHost(const vector<long long>& slots) {
     const int count = slots.size();
     if (count == 0)
         return;
-    reserveExchange(count);
+    reserveArray(cl, exchangeSlots, count, sizeof(long long), "lbExchangeSlots");
+    reserveArray(cl, exchangeValues, count, sizeof(Real), "lbExchangeValues");
     vector<Real> values(count);
     for (int i = 0; i < count; i++)
         values[i] = this->g[slots[i]];
@@ -378,7 +335,7 @@ void OpenCLLBFluid<Real>::scatterFromHost(const vector<long long>& slots) {
     scatterKernel.setArg<cl::Buffer>(1, exchangeSlots.getDeviceBuffer());
     scatterKernel.setArg<cl::Buffer>(2, exchangeValues.getDeviceBuffer());
     scatterKernel.setArg<cl_int>(3, count);
-    launch(scatterKernel, count);
+    launchKernel(cl, scatterKernel, count);
 }
 
 template <class Real>

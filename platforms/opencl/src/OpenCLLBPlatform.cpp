@@ -1,6 +1,7 @@
 #include "OpenCLLBPlatform.h"
 #include "OpenCLLBFluid.h"
 #include "LBKernelSources.h"
+#include "OpenCLLBUtilities.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include "openmm/opencl/OpenCLContext.h"
@@ -10,17 +11,20 @@ using namespace OpenMMLB;
 using namespace OpenMM;
 using namespace std;
 
-void OpenCLLBPlatform::copy(ContextImpl& context) const {
+void OpenCLLBPlatform::copy(ContextImpl& context, bool withForces) const {
     context.getPositions(positions);
     context.getVelocities(velocities);
-    context.getForces(forces);
+    if (withForces)
+        context.getForces(forces);
+    else
+        forces.resize(positions.size()); // a step computes them before it reads them
     time = context.getTime();
     stepCount = context.getStepCount();
 }
 
 ParticleArrays OpenCLLBPlatform::particles(ContextImpl& context) const {
     if (!stepping)
-        copy(context);
+        copy(context, true);
     return ParticleArrays{&positions, &velocities, &forces, &time, &stepCount};
 }
 
@@ -30,7 +34,7 @@ void OpenCLLBPlatform::beginStep(ContextImpl& context) const {
         for (int i = 0; i < context.getSystem().getNumParticles(); i++)
             moving |= (context.getSystem().getParticleMass(i) != 0.0);
     }
-    copy(context);
+    copy(context, false);
     stepping = true;
 }
 
@@ -80,18 +84,12 @@ void OpenCLLBPlatform::addForces(ContextImpl& context, const vector<int>& indice
         throw OpenMMException("LBFluidForce: the OpenCL device " + cl.getDevice().getInfo<CL_DEVICE_NAME>() +
                               " has no 64-bit atomics, so OpenMM keeps its forces in per-group buffers, which openmm-lb "
                               "does not add to yet; spheres need the CPU or Reference platform on it");
-    if (!forceIndices.isInitialized() || (int) forceIndices.getSize() < (int) indices.size()) {
-        if (forceIndices.isInitialized()) {
-            forceIndices.resize(indices.size());
-            forceValues.resize(3*indices.size());
-        }
-        else {
-            forceIndices.initialize<int>(cl, indices.size(), "lbForceIndices");
-            forceValues.initialize<long long>(cl, 3*indices.size(), "lbForceValues");
-            cl::Program program = cl.createProgram(lbKernelSources::forces, "");
-            addForcesKernel = cl::Kernel(program, "addForces");
-        }
+    if (!forceIndices.isInitialized()) {
+        cl::Program program = cl.createProgram(lbKernelSources::forces, "");
+        addForcesKernel = cl::Kernel(program, "addForces");
     }
+    reserveArray(cl, forceIndices, indices.size(), sizeof(int), "lbForceIndices");
+    reserveArray(cl, forceValues, 3*indices.size(), sizeof(long long), "lbForceValues");
     // the device holds the atoms in its own order (OpenMM reorders them): where each of ours is
     const vector<int>& order = cl.getAtomIndex();
     vector<int> where(order.size());
@@ -111,6 +109,5 @@ void OpenCLLBPlatform::addForces(ContextImpl& context, const vector<int>& indice
     addForcesKernel.setArg<cl::Buffer>(2, forceValues.getDeviceBuffer());
     addForcesKernel.setArg<cl_int>(3, (int) indices.size());
     addForcesKernel.setArg<cl_int>(4, cl.getPaddedNumAtoms());
-    const int group = 64, count = indices.size();
-    cl.getQueue().enqueueNDRangeKernel(addForcesKernel, cl::NullRange, cl::NDRange((count + group - 1)/group*group), cl::NDRange(group));
+    launchKernel(cl, addForcesKernel, indices.size());
 }

@@ -77,17 +77,8 @@ static void testCheckpointContinues(Platform& platform) {
     device.integrator.step(7); // state to be overwritten
     device.context->loadCheckpoint(checkpoint);
     device.integrator.step(80);
-    Outcome found;
-    State state = device.context->getState(State::Positions | State::Velocities | State::Forces);
-    found.positions = state.getPositions();
-    found.velocities = state.getVelocities();
-    found.forces = state.getForces();
-    device.integrator.getAngularVelocities(found.spins);
-    device.fluid->getVelocityField(*device.context, found.velocityField);
-    device.fluid->getDensityField(*device.context, found.densityField);
-    device.fluid->getSolidField(*device.context, found.solidField);
-    comparison::assertSame("an OpenCL checkpoint continued", found, expected, 0.0);
-    ASSERT_EQUAL_TOL(200.0, state.getTime(), 1e-12);
+    comparison::assertSame("an OpenCL checkpoint continued", comparison::outcomeOf(device), expected, 0.0);
+    ASSERT_EQUAL_TOL(200.0, device.context->getState(0).getTime(), 1e-12);
     ASSERT_EQUAL(200, (int) device.context->getStepCount());
     // a run moved here from the CPU platform (OpenMM loads a checkpoint only where it was written;
     // the fluid's state goes anywhere) ends the same
@@ -103,9 +94,7 @@ static void testCheckpointContinues(Platform& platform) {
     build(moved, platform);
     moved.fluid->loadFluidState(*moved.context, fluidState);
     moved.integrator.step(80);
-    moved.fluid->getVelocityField(*moved.context, found.velocityField);
-    moved.fluid->getDensityField(*moved.context, found.densityField);
-    comparison::assertSame("a CPU run's fluid state continued on OpenCL", found, expected, 0.0);
+    comparison::assertSame("a CPU run's fluid state continued on OpenCL", comparison::outcomeOf(moved), expected, 0.0);
 }
 
 static void testVariant(Platform& platform) {

@@ -1,6 +1,7 @@
 #include "ReferenceLBKernelFactory.h"
 #include "ReferenceLBPlatform.h"
 #include "openmmlb/CoreKernels.h"
+#include "openmmlb/PluginSupport.h"
 #include <memory>
 #include "openmm/OpenMMException.h"
 #include "openmm/Platform.h"
@@ -16,14 +17,7 @@ extern "C" OPENMM_EXPORT void registerPlatforms() {
  * from ReferencePlatform, and the CPU platform has kernels of its own (libOpenMMLBCPU).
  */
 extern "C" OPENMM_EXPORT void registerKernelFactories() {
-    for (int i = 0; i < Platform::getNumPlatforms(); i++) {
-        Platform& platform = Platform::getPlatform(i);
-        if (platform.getName() == "Reference") {
-            ReferenceLBKernelFactory* factory = new ReferenceLBKernelFactory();
-            platform.registerKernelFactory(CalcLBFluidForceKernel::Name(), factory);
-            platform.registerKernelFactory(IntegrateFibreStepKernel::Name(), factory);
-        }
-    }
+    registerKernelFactoryOn("Reference", new ReferenceLBKernelFactory());
 }
 
 KernelImpl* ReferenceLBKernelFactory::createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const {
