@@ -403,7 +403,8 @@ void testTorsionRotorFrequency(Platform& platform) {
  * Case e1 (Qi 2007, section 3.2): the 5-sphere fibre in a Couette cell 1.5 L x 2.1 L x 2.1 L tumbles;
  * the period is twice the time between its end-to-end vector passing 110 and 290 degrees. Returns T lambda.
  */
-static double tumblingPeriod(Platform& platform, double D, double tau, double U, bool rigid, double E = 37.5) {
+static double tumblingPeriod(Platform& platform, double D, double tau, double U, bool rigid) {
+    const double E = 37.5;
     const int n = 5;
     const double L = n*D;
     const int H = (int) round(1.5*L), W = (int) round(2.1*L);
@@ -454,11 +455,8 @@ void testTumblingLikeThePaper(Platform& platform) {
     ASSERT(jeffery <= rigid && rigid <= 1.05*33.5);
     ASSERT(0.95*35.16 <= flexible && flexible <= 1.05*35.16);
     ASSERT(0.025 <= flexible/rigid - 1 && flexible/rigid - 1 <= 0.075);
-    // A straight chain tumbles alike whatever its stiffness (measured E = 9.4 to 150 without substeps):
-    // at E = 1e3 (10 substeps) the period equals the one at E = 37.5 within 1%.
-    const double stiff = tumblingPeriod(platform, 4.0, 0.8, 0.06, false, 1e3);
-    std::cout << "e1 at D = 4, R = 16, E = 1e3: T lambda = " << stiff << std::endl;
-    ASSERT_EQUAL_TOL(flexible, stiff, 0.01);
+    // That a straight chain tumbles alike whatever its stiffness is testStiffFibresTakeSubsteps's
+    // (E = 37.5, 1e3, 1e4 turn alike within 1%; here E = 1e3 measured T lambda = 35.56, as E = 37.5).
 }
 
 /** N = 50: the block-tridiagonal solve keeps bonds and contacts exact on a long, kinked chain. */
@@ -618,21 +616,21 @@ void testMomentumOfFluidAndMovingFibre(Platform& platform) {
 }
 
 void runTests(Platform& platform) {
-    testPairRepulsionIsOpenMMs();
-    testStraightFibreStaysStraight(platform);
-    testBendingFibreKeepsBondsAndContacts(platform);
-    testDryFlexibleFibreConservesAsLeapFrogAllows(platform);
-    testSubstepsAreLeapFrogAtTheSubstep(platform);
-    testSubstepForcesWithAndWithoutTheForcePass(platform);
-    testDryRigidFibreRotatesAsOneBody(platform, Vec3(0, 0, 0.003), 0.0);
-    testDryRigidFibreRotatesAsOneBody(platform, Vec3(0.001, 0, 0.003), 0.0);
-    testDryRigidFibreRotatesAsOneBody(platform, Vec3(0, 0, 0.003), 0.4);
-    testTorsionRotorFrequency(platform);
-    testLongFibreKeepsConstraints(platform);
-    testTooStiffFibreStopsWithAMessage(platform);
-    testStiffFibresTakeSubsteps(platform);
-    testMomentumOfFluidAndMovingFibre(platform);
-    testTumblingLikeThePaper(platform);
+    TIMED(testPairRepulsionIsOpenMMs());
+    TIMED(testStraightFibreStaysStraight(platform));
+    TIMED(testBendingFibreKeepsBondsAndContacts(platform));
+    TIMED(testDryFlexibleFibreConservesAsLeapFrogAllows(platform));
+    TIMED(testSubstepsAreLeapFrogAtTheSubstep(platform));
+    TIMED(testSubstepForcesWithAndWithoutTheForcePass(platform));
+    TIMED(testDryRigidFibreRotatesAsOneBody(platform, Vec3(0, 0, 0.003), 0.0));
+    TIMED(testDryRigidFibreRotatesAsOneBody(platform, Vec3(0.001, 0, 0.003), 0.0));
+    TIMED(testDryRigidFibreRotatesAsOneBody(platform, Vec3(0, 0, 0.003), 0.4));
+    TIMED(testTorsionRotorFrequency(platform));
+    TIMED(testLongFibreKeepsConstraints(platform));
+    TIMED(testTooStiffFibreStopsWithAMessage(platform));
+    TIMED(testStiffFibresTakeSubsteps(platform));
+    TIMED(testMomentumOfFluidAndMovingFibre(platform));
+    TIMED(testTumblingLikeThePaper(platform));
 }
 
 #endif

@@ -10,6 +10,7 @@
 #include "OpenMMLB.h"
 #include "OpenMM.h"
 #include "openmm/internal/AssertionUtilities.h"
+#include <chrono>
 #include <iostream>
 #include <string>
 
@@ -17,6 +18,10 @@
 void runTests(OpenMM::Platform& platform);
 /** Tests of the runner's platform only (e.g. the CPU platform against Reference). */
 void runPlatformTests(OpenMM::Platform& platform);
+
+/** Run a test body and print its wall time, so the log shows where the suite's time goes. */
+#define TIMED(call) { const auto _t0_ = std::chrono::steady_clock::now(); call; \
+    std::cout << #call << ": " << std::chrono::duration<double>(std::chrono::steady_clock::now() - _t0_).count() << " s" << std::endl; }
 
 /** Assert |found - expected| <= tol, absolutely (ASSERT_EQUAL_TOL scales by max(|expected|, 1)). */
 #define ASSERT_ABS_TOL(expected, found, tol) {double _e_ = (expected), _f_ = (found); if (!(std::abs(_e_-_f_) <= (tol))) {std::stringstream details; details << "Expected " << _e_ << ", found " << _f_ << " (|difference| " << std::abs(_e_-_f_) << " > " << (tol) << ")"; OpenMM::throwException(__FILE__, __LINE__, details.str());}};

@@ -142,7 +142,7 @@ void testCollisionMoments() {
 
 /** Walls on x moving at -U and +U along y: from rest, the fluid converges to exactly u_y = lambda (x - H/2). */
 void testCouetteIsExact(Platform& platform, double tau, LBFluidForce::EquilibriumType equilibrium) {
-    const int H = 24;
+    const int H = 16; // the profile is exact at any width; the steps grow as H^2
     const double dx = 0.5, dt = 0.25, U = 0.05*dx/dt; // wall speed 0.05 in lattice units
     LBFluidForce* fluid = new LBFluidForce(H, 2, 1, dx);
     fluid->setViscosity(lattice::viscosityFromTau(tau)*dx*dx/dt);
@@ -585,30 +585,30 @@ void testSinglePrecisionMass(Platform& platform) {
 }
 
 void runTests(Platform& platform) {
-    testLatticeMoments();
-    testCollisionMoments();
-    testRelinkingIsARebuild();
+    TIMED(testLatticeMoments());
+    TIMED(testCollisionMoments());
+    TIMED(testRelinkingIsARebuild());
     for (double tau : {0.52, 0.6, 0.8, 1.0, 1.5})
-        testCouetteIsExact(platform, tau, LBFluidForce::Linear);
+        TIMED(testCouetteIsExact(platform, tau, LBFluidForce::Linear));
     for (double tau : {0.6, 1.0})
-        testCouetteIsExact(platform, tau, LBFluidForce::Quadratic);
-    testConservation(platform, LBFluidForce::Quadratic);
-    testConservation(platform, LBFluidForce::Linear);
+        TIMED(testCouetteIsExact(platform, tau, LBFluidForce::Quadratic));
+    TIMED(testConservation(platform, LBFluidForce::Quadratic));
+    TIMED(testConservation(platform, LBFluidForce::Linear));
     for (bool allMoving : {false, true}) {
-        testClosedBoxKeepsItsMass(platform, LBFluidForce::Quadratic, allMoving);
-        testClosedBoxKeepsItsMass(platform, LBFluidForce::Linear, allMoving);
+        TIMED(testClosedBoxKeepsItsMass(platform, LBFluidForce::Quadratic, allMoving));
+        TIMED(testClosedBoxKeepsItsMass(platform, LBFluidForce::Linear, allMoving));
     }
-    testSerialization();
-    testInstabilityIsReported(platform, 1);
-    testInstabilityIsReported(platform, 40);
-    testSinglePrecisionCouette(platform, LBFluidForce::Linear);
-    testSinglePrecisionCouette(platform, LBFluidForce::Quadratic);
-    testSinglePrecisionViscosity(platform);
-    testSinglePrecisionMass(platform);
-    testCheckpoint(platform);
-    testCheckpointWithSphere(platform);
-    testSphereMomentumConservation(platform);
-    testBadInput(platform);
+    TIMED(testSerialization());
+    TIMED(testInstabilityIsReported(platform, 1));
+    TIMED(testInstabilityIsReported(platform, 40));
+    TIMED(testSinglePrecisionCouette(platform, LBFluidForce::Linear));
+    TIMED(testSinglePrecisionCouette(platform, LBFluidForce::Quadratic));
+    TIMED(testSinglePrecisionViscosity(platform));
+    TIMED(testSinglePrecisionMass(platform));
+    TIMED(testCheckpoint(platform));
+    TIMED(testCheckpointWithSphere(platform));
+    TIMED(testSphereMomentumConservation(platform));
+    TIMED(testBadInput(platform));
 }
 
 #endif

@@ -111,7 +111,6 @@ def test_curved_fibre_is_built_at_rest_and_relaxes_back_in_fluid(platform):
     assert np.abs(joint_angles(relaxed) - rest).max() < 0.01 * max(rest)
 
 
-@pytest.mark.opencl
 @pytest.mark.parametrize("ratio", [0.01, 1.0])
 def test_light_fibre_turns_with_the_flow(platform, ratio):
     # A flexible 5-sphere fibre (D = 4, E = 37.5) in a Couette cell 8 D wide, from 69 degrees: its bonds

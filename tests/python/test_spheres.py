@@ -106,7 +106,6 @@ def test_sphere_cut_by_a_wall_has_no_nodes_beyond_it(platform):
     assert abs(F1[0]) < 1e-12 * abs(F1[1]) and abs(F2[0]) < 1e-12 * abs(F2[1])
 
 
-@pytest.mark.opencl
 def test_free_sphere_in_couette_rotates_at_half_the_shear_rate(platform):
     # Case b1: D = 8 at the centre of a 40^3 Couette cell, Stokes, rho_s = rho_f, symmetric placement.
     box, U = 40, 0.02

@@ -428,12 +428,15 @@ struct Row {
     /** The nodes zBegin .. zEnd-1, where nothing wraps. */
     void inside(int zBegin, int zEnd) {
         int z = zBegin;
-        if (owner == NULL && aligned)
+        // (shifted loads only in an odd sweep, by permutation only where the build does so: the aligned
+        // loops are not compiled where they cannot run, which keeps the build's time down)
+        constexpr bool permute = (OPENMMLB_SHIFT_BY_PERMUTE && Parity == 1);
+        if (permute && owner == NULL && aligned)
             for (; z+W <= zEnd; z += W) {
                 prefetchAhead(z);
                 collideVector<AlignedInside, true>(z, all);
             }
-        if (owner != NULL && aligned)
+        if (permute && owner != NULL && aligned)
             for (; z+W <= zEnd; z += W) {
                 prefetchAhead(z);
                 // a row with solid nodes: most of its vectors are still all fluid
@@ -569,16 +572,31 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
 }
 
 
+/** The variants in double arithmetic from stored floats (CpuLBFluid takes them for floats with spheres). */
+void fillWider(SweepKernels<float>& table) {
+    table.variants[1][0][0] = &sweepRows<float, false, false, true>;
+    table.variants[1][0][1] = &sweepRows<float, false, true, true>;
+    table.variants[1][1][0] = &sweepRows<float, true, false, true>;
+    table.variants[1][1][1] = &sweepRows<float, true, true, true>;
+}
+void fillWider(SweepKernels<double>&) {
+}
+
 template <class Real>
 void fill(SweepKernels<Real>& table) {
     table.variants[0][0][0] = &sweepRows<Real, false, false, false>;
     table.variants[0][0][1] = &sweepRows<Real, false, true, false>;
     table.variants[0][1][0] = &sweepRows<Real, true, false, false>;
     table.variants[0][1][1] = &sweepRows<Real, true, true, false>;
-    table.variants[1][0][0] = &sweepRows<Real, false, false, true>;
-    table.variants[1][0][1] = &sweepRows<Real, false, true, true>;
-    table.variants[1][1][0] = &sweepRows<Real, true, false, true>;
-    table.variants[1][1][1] = &sweepRows<Real, true, true, true>;
+    if (sizeof(Real) == sizeof(double)) {
+        // double is its own wider type: the same variants (not built twice, which cost a quarter of
+        // the build's time)
+        for (int quadratic = 0; quadratic < 2; quadratic++)
+            for (int force = 0; force < 2; force++)
+                table.variants[1][quadratic][force] = table.variants[0][quadratic][force];
+    }
+    else
+        fillWider(table);
     table.width = Vector<Real>::width;
 }
 

@@ -108,7 +108,7 @@ static void testVariant(Platform& platform) {
 }
 
 void runPlatformTests(Platform& platform) {
-    testAgainstReference(platform);
-    testCheckpointContinues(platform);
-    testVariant(platform);
+    TIMED(testAgainstReference(platform));
+    TIMED(testCheckpointContinues(platform));
+    TIMED(testVariant(platform));
 }
