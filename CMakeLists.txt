@@ -107,7 +107,7 @@ find_library(OPENMM_OPENCL_LIBRARY OpenMMOpenCL PATHS "${OPENMM_LIBS_DIR}/lib/pl
 set(OPENMMLB_HAS_OPENCL OFF)
 if(OPENMMLB_BUILD_OPENCL AND OPENCL_HEADERS_DIR AND OPENCL_LOADER AND OPENMM_OPENCL_LIBRARY)
   set(OPENMMLB_HAS_OPENCL ON)
-  file(GLOB DEVICE_KERNELS platforms/common/kernels/*.cl)
+  file(GLOB DEVICE_KERNELS platforms/common/kernels/*.cc)
   set(KERNEL_STRINGS "${CMAKE_BINARY_DIR}/generated/LBKernelSources.cpp")
   string(REPLACE ";" "," _kernel_list "${DEVICE_KERNELS}")
   add_custom_command(

@@ -29,3 +29,11 @@ foreach(src ${TEST_RUNNERS})
   endif()
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
+
+# The device kernels compiled as CUDA C++ where nvcc is found (cmake/CompileKernelsForCuda.cmake).
+find_program(NVCC_EXECUTABLE nvcc HINTS /usr/local/cuda/bin)
+if(NVCC_EXECUTABLE)
+  add_test(NAME CudaKernelsCompile
+           COMMAND ${CMAKE_COMMAND} -DNVCC=${NVCC_EXECUTABLE} -DKERNELS=${CMAKE_SOURCE_DIR}/platforms/common/kernels
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cuda_kernels -P ${CMAKE_SOURCE_DIR}/cmake/CompileKernelsForCuda.cmake)
+endif()

@@ -1,18 +1,13 @@
 /*
- * The fluid's passes on a compute device (OpenCL C): the AA in-place sweep of zero-centred D3Q15
+ * The fluid's passes on a compute device (OpenCL C or CUDA C++, in dialect.cc's words): the AA in-place sweep of zero-centred D3Q15
  * populations (eqs. 7-8 with Guo's forcing) and the wall links' bounce-back. The formulas are
  * core/include/openmmlb/D3Q15.h's, operation for operation and in the same order (the same fused
  * multiply-adds, no contraction), so with double arithmetic a step gives the Reference platform's bits.
  *
  * Defined when compiling: STORE (float or double: the populations), CALC (the arithmetic),
  * QUADRATIC and FORCE (0 or 1: the scene's equilibrium and forcing), NX, NY, NZ (fewer than 2^31 nodes)
- * and STRIDE (a long: the populations' offsets can pass 2^31).
+ * and STRIDE (64 bits: the populations' offsets can pass 2^31).
  */
-#pragma OPENCL FP_CONTRACT OFF
-#if CALC_IS_DOUBLE || STORE_IS_DOUBLE
-#pragma OPENCL EXTENSION cl_khr_fp64 : enable
-#endif
-
 typedef STORE store;
 typedef CALC calc;
 
@@ -58,16 +53,16 @@ typedef struct {
         SOURCE(c, cu, cF, plus, minus) }
 
 /* The opposite of q in our ordering (D3Q15.h): pairs side by side. */
-inline int opposite(int q) {
+DEVICE int opposite(int q) {
     return q == 0 ? 0 : ((q & 1) ? q+1 : q-1);
 }
 
-__constant int cx[15] = {0, 1, -1, 0, 0, 0, 0, 1, -1, 1, -1, 1, -1, -1, 1};
-__constant int cy[15] = {0, 0, 0, 1, -1, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1};
-__constant int cz[15] = {0, 0, 0, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1, 1, -1};
+CONSTANT_ARRAY int cx[15] = {0, 1, -1, 0, 0, 0, 0, 1, -1, 1, -1, 1, -1, -1, 1};
+CONSTANT_ARRAY int cy[15] = {0, 0, 0, 1, -1, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1};
+CONSTANT_ARRAY int cz[15] = {0, 0, 0, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1, 1, -1};
 
 /* The node at (i, j, l) + sign c_q, periodic on every axis (LBGrid::neighbour); grids have fewer than 2^31 nodes. */
-inline int neighbour(int i, int j, int l, int q, int sign) {
+DEVICE int neighbour(int i, int j, int l, int q, int sign) {
     int a = i + sign*cx[q], b = j + sign*cy[q], c = l + sign*cz[q];
     a = (a < 0 ? a + NX : (a >= NX ? a - NX : a));
     b = (b < 0 ? b + NY : (b >= NY ? b - NY : b));
@@ -81,10 +76,10 @@ inline int neighbour(int i, int j, int l, int q, int sign) {
  * and writes [q][x + c_q]. An unstable node (rho <= 0 or |rho u| >= c_s rho, or NaN) puts its index
  * into *trouble if smaller than what is there (the first in node order, as the CPU platform reports).
  */
-__kernel void sweep(__global store* restrict g, __constant Collision* k, int parity, __global int* trouble,
-                    __global const int* restrict owner, int solids) {
+KERNEL void sweep(GLOBAL store* RESTRICT g, CONSTANT_ARG Collision* k, int parity, GLOBAL int* trouble,
+                    GLOBAL const int* RESTRICT owner, int solids) {
     // one work item per node (the launch rounds the count up to whole work groups); no fluid inside spheres
-    const int x = get_global_id(0);
+    const int x = GLOBAL_ID;
     if (x < NX*NY*NZ && !(solids && owner[x] >= 0)) {
         const int l = x % NZ, j = (x/NZ) % NY, i = x/(NY*NZ);
         calc f[15];
@@ -152,7 +147,7 @@ __kernel void sweep(__global store* restrict g, __constant Collision* k, int par
         // D3Q15::stable: rho > 0 and |rho u|^2 < c_s^2 rho^2 (false for NaN)
         const calc cs2 = (calc) (1.0/3.0);
         if (!((rho > (calc) 0) && (mm < (cs2*rho)*rho)))
-            atomic_min(trouble, x);
+            ATOMIC_MIN(trouble, x);
         for (int q = 0; q < 15; q++)
             g[parity == 0 ? opposite(q)*STRIDE + x : q*STRIDE + neighbour(i, j, l, q, +1)] = (store) f[q];
     }
@@ -163,36 +158,36 @@ __kernel void sweep(__global store* restrict g, __constant Collision* k, int par
  * storage swap places, so the first pass reads every link's population less its wall shift and
  * the second writes them.
  */
-__kernel void wallRead(__global const store* restrict g, __global const long* restrict from, __global const calc* restrict shift,
-                       __global calc* restrict buffer, int count) {
-    const int l = get_global_id(0);
+KERNEL void wallRead(GLOBAL const store* RESTRICT g, GLOBAL const int64* RESTRICT from, GLOBAL const calc* RESTRICT shift,
+                       GLOBAL calc* RESTRICT buffer, int count) {
+    const int l = GLOBAL_ID;
     if (l < count)
         buffer[l] = (calc) g[from[l]] - shift[l];
 }
 
-__kernel void wallWrite(__global store* restrict g, __global const long* restrict to, __global const calc* restrict buffer, int count,
-                        __global const int* restrict node, __global const int* restrict owner, int solids) {
-    const int l = get_global_id(0);
+KERNEL void wallWrite(GLOBAL store* RESTRICT g, GLOBAL const int64* RESTRICT to, GLOBAL const calc* RESTRICT buffer, int count,
+                        GLOBAL const int* RESTRICT node, GLOBAL const int* RESTRICT owner, int solids) {
+    const int l = GLOBAL_ID;
     if (l < count && !(solids && owner[node[l]] >= 0)) // a link from a node inside a sphere carries no fluid
         g[to[l]] = (store) buffer[l];
 }
 
 /* The populations at the given places, to and from a compact array (the sphere links, the nodes of eq. 15). */
-__kernel void gather(__global const store* restrict g, __global const long* restrict slots, __global store* restrict values, int count) {
-    const int i = get_global_id(0);
+KERNEL void gather(GLOBAL const store* RESTRICT g, GLOBAL const int64* RESTRICT slots, GLOBAL store* RESTRICT values, int count) {
+    const int i = GLOBAL_ID;
     if (i < count)
         values[i] = g[slots[i]];
 }
 
-__kernel void scatter(__global store* restrict g, __global const long* restrict slots, __global const store* restrict values, int count) {
-    const int i = get_global_id(0);
+KERNEL void scatter(GLOBAL store* RESTRICT g, GLOBAL const int64* RESTRICT slots, GLOBAL const store* RESTRICT values, int count) {
+    const int i = GLOBAL_ID;
     if (i < count)
         g[slots[i]] = values[i];
 }
 
 /* The solid map at the nodes a move turned from fluid to solid or back (the sweep and the walls need no more). */
-__kernel void setOwners(__global int* restrict owner, __global const int* restrict nodes, __global const int* restrict owners, int count) {
-    const int i = get_global_id(0);
+KERNEL void setOwners(GLOBAL int* RESTRICT owner, GLOBAL const int* RESTRICT nodes, GLOBAL const int* RESTRICT owners, int count) {
+    const int i = GLOBAL_ID;
     if (i < count)
         owner[nodes[i]] = owners[i];
 }

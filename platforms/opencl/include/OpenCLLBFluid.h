@@ -13,7 +13,7 @@ namespace OpenMMLB {
 
 /**
  * The fluid on the OpenCL platform: the populations live on the device, where the sweep (collision
- * and streaming, platforms/common/kernels/lbfluid.cl) and the walls' bounce-back run; LBFluidT's
+ * and streaming, platforms/common/kernels/lbfluid.cc) and the walls' bounce-back run; LBFluidT's
  * host copy of the populations serves the queries, checkpoints and states set from outside, and is
  * brought up to date only when one of them asks (one download), and sent back before the next sweep
  * after one of them changed it. The arithmetic follows the OpenCL platform's Precision property

@@ -72,10 +72,10 @@ void OpenCLLBFluid<Real>::compile() {
     defines["NX"] = to_string(this->grid.n[0]);
     defines["NY"] = to_string(this->grid.n[1]);
     defines["NZ"] = to_string(this->grid.n[2]);
-    defines["STRIDE"] = to_string(this->stride) + "L";
+    defines["STRIDE"] = "((int64) " + to_string(this->stride) + ")";
     // No optimisation flags: OpenMM's defaults include -cl-fast-relaxed-math, which may reorder the
     // sums and assume there is no NaN (the stability check must see one).
-    cl::Program program = cl.createProgram(lbKernelSources::lbfluid, defines, "");
+    cl::Program program = cl.createProgram(lbKernelSources::dialect + lbKernelSources::lbfluid, defines, "");
     sweepKernel = cl::Kernel(program, "sweep");
     wallReadKernel = cl::Kernel(program, "wallRead");
     wallWriteKernel = cl::Kernel(program, "wallWrite");

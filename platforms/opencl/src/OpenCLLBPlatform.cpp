@@ -85,7 +85,7 @@ void OpenCLLBPlatform::addForces(ContextImpl& context, const vector<int>& indice
                               " has no 64-bit atomics, so OpenMM keeps its forces in per-group buffers, which openmm-lb "
                               "does not add to yet; spheres need the CPU or Reference platform on it");
     if (!forceIndices.isInitialized()) {
-        cl::Program program = cl.createProgram(lbKernelSources::forces, "");
+        cl::Program program = cl.createProgram(lbKernelSources::dialect + lbKernelSources::forces, "");
         addForcesKernel = cl::Kernel(program, "addForces");
     }
     reserveArray(cl, forceIndices, indices.size(), sizeof(int), "lbForceIndices");
