@@ -97,9 +97,37 @@ set_target_properties(OpenMMLBCPU PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
   INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
 
-# The OpenCL kernels: the fluid on a compute device, its kernels written once in platforms/common/kernels
-# (embedded as strings, compiled by OpenMM's OpenCL context at run time). Built when the OpenCL headers
-# and loader are found (Debian: opencl-c-headers, opencl-clhpp-headers, ocl-icd-opencl-dev).
+# The device platforms (OpenCL, CUDA): the fluid on a compute device. The kernels are written once in
+# platforms/common/kernels (embedded as strings, compiled by OpenMM's device context at run time) and so
+# is the host side (platforms/common/src, over OpenMM's ComputeContext); each backend adds a few lines
+# (platforms/opencl, platforms/cuda). OpenCL is built when the OpenCL headers and loader are found
+# (Debian: opencl-c-headers, opencl-clhpp-headers, ocl-icd-opencl-dev); CUDA when the CUDA toolkit's
+# headers and driver library (or its stub) are found, and libOpenMMCUDA (pip install openmm-cuda-12).
+file(GLOB DEVICE_KERNELS platforms/common/kernels/*.cc)
+file(GLOB COMMON_DEVICE_SOURCES platforms/common/src/*.cpp)
+set(KERNEL_STRINGS "${CMAKE_BINARY_DIR}/generated/LBKernelSources.cpp")
+string(REPLACE ";" "," _kernel_list "${DEVICE_KERNELS}")
+add_custom_command(
+  OUTPUT "${KERNEL_STRINGS}" "${CMAKE_BINARY_DIR}/generated/LBKernelSources.h"
+  COMMAND ${CMAKE_COMMAND} -DKERNELS=${_kernel_list} -DOUT=${KERNEL_STRINGS}
+          -DOUT_HEADER=${CMAKE_BINARY_DIR}/generated/LBKernelSources.h -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake"
+  DEPENDS ${DEVICE_KERNELS} "${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake"
+  COMMENT "Device kernels as C++ strings")
+# One device plugin: its backend's sources with the common ones, linked to OpenMM's platform library.
+function(add_device_plugin target backend_dir)
+  file(GLOB sources ${backend_dir}/src/*.cpp)
+  add_library(${target} SHARED ${sources} ${COMMON_DEVICE_SOURCES} "${KERNEL_STRINGS}")
+  target_include_directories(${target} PRIVATE ${backend_dir}/include platforms/common/include "${CMAKE_BINARY_DIR}/generated")
+  target_link_libraries(${target} PRIVATE OpenMMLB)
+  target_compile_options(${target} PRIVATE -O2 -ffp-contract=off)
+  # every symbol resolved at link time (the CUDA plugin is only linked where there is no GPU to load it)
+  target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  set_target_properties(${target} PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
+    INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
+  install(TARGETS ${target} LIBRARY DESTINATION openmmlb/plugins)
+endfunction()
+
 option(OPENMMLB_BUILD_OPENCL "Build the OpenCL platform's kernels when OpenCL is found" ON)
 find_path(OPENCL_HEADERS_DIR CL/opencl.h)
 find_library(OPENCL_LOADER OpenCL)
@@ -107,29 +135,27 @@ find_library(OPENMM_OPENCL_LIBRARY OpenMMOpenCL PATHS "${OPENMM_LIBS_DIR}/lib/pl
 set(OPENMMLB_HAS_OPENCL OFF)
 if(OPENMMLB_BUILD_OPENCL AND OPENCL_HEADERS_DIR AND OPENCL_LOADER AND OPENMM_OPENCL_LIBRARY)
   set(OPENMMLB_HAS_OPENCL ON)
-  file(GLOB DEVICE_KERNELS platforms/common/kernels/*.cc)
-  set(KERNEL_STRINGS "${CMAKE_BINARY_DIR}/generated/LBKernelSources.cpp")
-  string(REPLACE ";" "," _kernel_list "${DEVICE_KERNELS}")
-  add_custom_command(
-    OUTPUT "${KERNEL_STRINGS}" "${CMAKE_BINARY_DIR}/generated/LBKernelSources.h"
-    COMMAND ${CMAKE_COMMAND} -DKERNELS=${_kernel_list} -DOUT=${KERNEL_STRINGS}
-            -DOUT_HEADER=${CMAKE_BINARY_DIR}/generated/LBKernelSources.h -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake"
-    DEPENDS ${DEVICE_KERNELS} "${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake"
-    COMMENT "Device kernels as C++ strings")
-  file(GLOB OPENCL_SOURCES platforms/opencl/src/*.cpp)
-  add_library(OpenMMLBOpenCL SHARED ${OPENCL_SOURCES} "${KERNEL_STRINGS}")
-  target_include_directories(OpenMMLBOpenCL PRIVATE platforms/opencl/include "${CMAKE_BINARY_DIR}/generated"
-                             "${OPENMM_INCLUDE_DIR}/openmm/opencl" "${OPENCL_HEADERS_DIR}")
+  add_device_plugin(OpenMMLBOpenCL platforms/opencl)
+  target_include_directories(OpenMMLBOpenCL PRIVATE "${OPENMM_INCLUDE_DIR}/openmm/opencl" "${OPENCL_HEADERS_DIR}")
   target_compile_definitions(OpenMMLBOpenCL PRIVATE CL_TARGET_OPENCL_VERSION=300)
-  target_link_libraries(OpenMMLBOpenCL PRIVATE OpenMMLB "${OPENMM_OPENCL_LIBRARY}" "${OPENCL_LOADER}")
-  target_compile_options(OpenMMLBOpenCL PRIVATE -O2 -ffp-contract=off)
-  set_target_properties(OpenMMLBOpenCL PROPERTIES
-    LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/plugins"
-    INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../OpenMM.libs/lib;$ORIGIN/../../OpenMM.libs/lib/plugins")
-  install(TARGETS OpenMMLBOpenCL LIBRARY DESTINATION openmmlb/plugins)
+  target_link_libraries(OpenMMLBOpenCL PRIVATE "${OPENMM_OPENCL_LIBRARY}" "${OPENCL_LOADER}")
   message(STATUS "openmm-lb: building the OpenCL platform's kernels (${OPENCL_LOADER})")
 else()
   message(STATUS "openmm-lb: no OpenCL headers and loader found; the OpenCL platform's kernels are not built")
+endif()
+
+option(OPENMMLB_BUILD_CUDA "Build the CUDA platform's kernels when CUDA and libOpenMMCUDA are found" ON)
+find_package(CUDAToolkit QUIET)
+find_library(OPENMM_CUDA_LIBRARY OpenMMCUDA PATHS "${OPENMM_LIBS_DIR}/lib/plugins" NO_DEFAULT_PATH)
+set(OPENMMLB_HAS_CUDA OFF)
+if(OPENMMLB_BUILD_CUDA AND CUDAToolkit_FOUND AND TARGET CUDA::cuda_driver AND OPENMM_CUDA_LIBRARY)
+  set(OPENMMLB_HAS_CUDA ON)
+  add_device_plugin(OpenMMLBCUDA platforms/cuda)
+  target_include_directories(OpenMMLBCUDA PRIVATE "${OPENMM_INCLUDE_DIR}/openmm/cuda")
+  target_link_libraries(OpenMMLBCUDA PRIVATE "${OPENMM_CUDA_LIBRARY}" CUDA::cuda_driver)
+  message(STATUS "openmm-lb: building the CUDA platform's kernels (CUDA ${CUDAToolkit_VERSION}, ${OPENMM_CUDA_LIBRARY})")
+else()
+  message(STATUS "openmm-lb: no CUDA toolkit or no libOpenMMCUDA (pip install openmm-cuda-12) found; the CUDA platform's kernels are not built")
 endif()
 
 # The Python module (SWIG >= 4.4 from PyPI: its runtime must match openmm's).

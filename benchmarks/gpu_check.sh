@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The check to run on a machine with a GPU (about 5 minutes after the build): the OpenCL platform's tests
 # on the device, then its figures: the device's in-place bandwidth (device_bandwidth.cpp, in the same run)
-# and the 256^3 fluid in double and single storage (fluid_throughput.py --platform OpenCL). The spheres'
-# and fibres' passes still run on the host and there is no CUDA build yet, so the e1 and 100-fibre figures
-# would measure the host: they are not part of it.
+# and the 256^3 fluid in double and single storage (fluid_throughput.py --platform OpenCL), and the Python
+# tests on CUDA where OpenMM has that platform. The spheres' and fibres' passes still run on the host, so the
+# e1 and 100-fibre figures would measure the host: they are not part of it.
 #   bash benchmarks/gpu_check.sh            # results in $OUT (default results/gpu_check), a summary on stdout
 #   SIZE=64 bash benchmarks/gpu_check.sh    # a smaller box (a dry run on PoCL)
 # Needs .venv with openmmlb installed and build/tests built (bash scripts/run_tests.sh makes both) and the
@@ -31,9 +31,10 @@ else
   echo "build/tests/tests/TestOpenCLLBFluidForce is missing: build with bash scripts/run_tests.sh first"; status=1
 fi
 
-step "OpenCL Python tests"
-timeout 300 $PY -m pytest -q -k OpenCL tests/python > "$OUT/pytest_opencl.log" 2>&1 || status=1
-tail -1 "$OUT/pytest_opencl.log"
+step "OpenCL and CUDA Python tests (CUDA where OpenMM has it: openmm-cuda-12 with its runtime wheels)"
+$PY -c "import openmmlb; print('openmm-lb kernels on:', openmmlb.platformNames())"
+timeout 300 $PY -m pytest -q -k "OpenCL or CUDA or cuda" tests/python > "$OUT/pytest_device.log" 2>&1 || status=1
+tail -1 "$OUT/pytest_device.log"
 
 step "device bandwidth (in place, 1 GiB of doubles)"
 g++ -O2 -o "$OUT/device_bandwidth" benchmarks/device_bandwidth.cpp -lOpenCL && \

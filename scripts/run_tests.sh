@@ -23,6 +23,9 @@ fi
 export POCL_DEVICES="${POCL_DEVICES:-basic}"
 python3 -m venv .venv
 .venv/bin/pip install -q "openmm==8.6.1" "swig==4.5.1" "scikit-build-core>=0.10" ninja numpy pytest matplotlib mdtraj scipy "dask[distributed]"
+# OpenMM's CUDA library, so that the CUDA plugin is built and linked where the CUDA toolkit is (CI has no GPU;
+# without the CUDA runtime wheels, which only a GPU needs: users install openmm-cuda-12 with them).
+.venv/bin/pip install -q --no-deps "openmm-cuda-12==8.6.1"
 # Build and install the package; the same build folder holds the C++ test programs.
 .venv/bin/pip install -q --no-build-isolation -Cbuild-dir=build/tests -Ccmake.define.OPENMMLB_BUILD_TESTS=ON ".[test,cluster]"
 # The C++ tests run beside the Python tests (the longest C++ test, the Reference integrator's, would

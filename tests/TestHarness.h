@@ -44,8 +44,19 @@ int main(int argc, char* argv[]) {
 #ifdef OPENMMLB_TEST_OPENCL
         OpenMM::Platform::loadPluginLibrary(std::string(OPENMMLB_PLUGIN_DIR) + "/libOpenMMLBOpenCL.so");
 #endif
+#ifdef OPENMMLB_TEST_CUDA
+        // only where OpenMM has its CUDA platform (an NVIDIA GPU and driver); elsewhere skipped, not passed
+        try {
+            OpenMM::Platform::getPlatformByName("CUDA");
+            OpenMM::Platform::loadPluginLibrary(std::string(OPENMMLB_PLUGIN_DIR) + "/libOpenMMLBCUDA.so");
+        }
+        catch (const std::exception& e) {
+            std::cout << "skipped: no CUDA platform here (" << e.what() << ")" << std::endl;
+            return 77;
+        }
+#endif
         OpenMM::Platform& platform = OpenMM::Platform::getPlatformByName(OPENMMLB_TEST_PLATFORM);
-#ifdef OPENMMLB_TEST_OPENCL
+#if defined(OPENMMLB_TEST_OPENCL) || defined(OPENMMLB_TEST_CUDA)
         // the shared bodies hold the fluid to double precision's rounding; float arithmetic is tested on its own
         platform.setPropertyDefaultValue("Precision", "double");
 #endif

@@ -36,13 +36,17 @@ def _openmm_has(platform):
     return any(_openmm.Platform.getPlatform(i).getName() == platform for i in range(_openmm.Platform.getNumPlatforms()))
 
 
+_LIBRARIES = (("Reference", "libOpenMMLBReference.so"), ("CPU", "libOpenMMLBCPU.so"), ("OpenCL", "libOpenMMLBOpenCL.so"),
+              ("CUDA", "libOpenMMLBCUDA.so"))
+
+
 def _load_kernels():
-    # Each library registers kernels for its own platform only, so the order does not matter. The OpenCL
-    # kernels are built where OpenCL's headers were found, and loaded where OpenMM has its OpenCL platform
-    # (an OpenCL runtime is installed).
-    for name in ("libOpenMMLBReference.so", "libOpenMMLBCPU.so", "libOpenMMLBOpenCL.so"):
+    # Each library registers kernels for its own platform only, so the order does not matter. The OpenCL and
+    # CUDA kernels are built where their headers were found, and loaded where OpenMM has that platform (an
+    # OpenCL runtime is installed; openmm-cuda-12 and an NVIDIA driver are).
+    for platform, name in _LIBRARIES:
         path = _os.path.join(pluginDirectory(), name)
-        if name == "libOpenMMLBOpenCL.so" and not _openmm_has("OpenCL"):
+        if platform in ("OpenCL", "CUDA") and not _openmm_has(platform):
             continue
         if _os.path.exists(path):
             _openmm.Platform.loadPluginLibrary(path)
@@ -53,11 +57,10 @@ def _load_kernels():
 def platformNames():
     """The OpenMM platforms on which openmm-lb's kernels are loaded here, e.g. ``['Reference', 'CPU', 'OpenCL']``.
 
-    On the OpenCL platform the fluid runs on the device and the spheres' and fibres' passes on the host (correct,
-    not yet fast)."""
+    On the OpenCL and CUDA platforms the fluid runs on the device and the spheres' and fibres' passes on the host
+    (correct, not yet fast)."""
     names = []
-    for platform, library in (("Reference", "libOpenMMLBReference.so"), ("CPU", "libOpenMMLBCPU.so"),
-                              ("OpenCL", "libOpenMMLBOpenCL.so")):
+    for platform, library in _LIBRARIES:
         if _openmm_has(platform) and _os.path.exists(_os.path.join(pluginDirectory(), library)):
             names.append(platform)
     return names
@@ -107,7 +110,7 @@ def _checked_context_init(self, *args, **kwargs):
                 "LBFluidForce: openmm-lb has kernels for the %s platforms here, not %s; create the Context "
                 "with openmm.Platform.getPlatformByName('CPU')" % (", ".join(platformNames()), platform.getName()))
         if platform is None and "platform" not in kwargs and len(args) == 2:
-            # OpenMM would pick the OpenCL platform where it is installed, whose bodies' passes still run on the
+            # OpenMM would pick a GPU platform (OpenCL, CUDA) where it is installed, whose bodies' passes still run on the
             # host (slower than the CPU platform's): without a platform named, openmm-lb runs on the CPU one
             args = tuple(args) + (_openmm.Platform.getPlatformByName("CPU"),)
         properties = next((a for a in values if isinstance(a, dict)), None)

@@ -7,22 +7,23 @@ import pytest
 import openmmlb
 
 PLATFORMS = ["Reference", "CPU"]
-# The OpenCL platform (where an OpenCL runtime is installed: PoCL in CI, which is slow): the tests marked opencl
-# run on it too, in double precision (its Precision property; float arithmetic is tested on its own in
-# test_opencl.py).
-FLUID_PLATFORMS = PLATFORMS + [name for name in openmmlb.platformNames() if name == "OpenCL"]
-if "OpenCL" in FLUID_PLATFORMS:
-    mm.Platform.getPlatformByName("OpenCL").setPropertyDefaultValue("Precision", "double")
+# The device platforms (OpenCL where an OpenCL runtime is installed: PoCL in CI, which is slow; CUDA where OpenMM
+# has it, a GPU): the tests marked device run on them too, in double precision (their Precision property; float
+# arithmetic is tested on its own in test_opencl.py).
+DEVICE_PLATFORMS = [name for name in openmmlb.platformNames() if name in ("OpenCL", "CUDA")]
+FLUID_PLATFORMS = PLATFORMS + DEVICE_PLATFORMS
+for _name in DEVICE_PLATFORMS:
+    mm.Platform.getPlatformByName(_name).setPropertyDefaultValue("Precision", "double")
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "opencl: the test runs on the OpenCL platform too (chosen to cover it at a "
-                                       "cost PoCL can bear in CI)")
+    config.addinivalue_line("markers", "device: the test runs on the device platforms (OpenCL, CUDA) too (chosen to "
+                                       "cover them at a cost PoCL can bear in CI)")
 
 
 def pytest_generate_tests(metafunc):
     if "platform" in metafunc.fixturenames:
-        names = FLUID_PLATFORMS if metafunc.definition.get_closest_marker("opencl") else PLATFORMS
+        names = FLUID_PLATFORMS if metafunc.definition.get_closest_marker("device") else PLATFORMS
         metafunc.parametrize("platform", names, indirect=True)
 
 

@@ -77,7 +77,7 @@ def test_bending_force_is_the_gradient_of_the_energy(platform, theta, theta0):
     assert np.abs(forces - numeric).max() <= 1e-5 * scale
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_curved_fibre_is_built_at_rest_and_relaxes_back_in_fluid(platform):
     # Rest angles 0.3, 0, 0.5 (two forces): the builder places the spheres at rest (bonds D, joint
     # angles theta0, in the plane of direction and bend_toward, no elastic force); bent away from

@@ -22,7 +22,7 @@ def small_fluid(walls=True):
     return fluid
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_fields_are_numpy_in_openmm_units(platform):
     fluid = small_fluid()
     context, integrator = fluid_context(fluid, platform, dt=0.25)
@@ -54,7 +54,7 @@ def run_with_state_queries(platform, query):
     return fluid.getVelocityField(context)
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_force_queries_do_not_advance_the_fluid(platform):
     quiet = run_with_state_queries(platform, False)
     queried = run_with_state_queries(platform, True)
@@ -62,7 +62,7 @@ def test_force_queries_do_not_advance_the_fluid(platform):
     assert np.abs(quiet).max() > 0.0  # the walls and body force did drive the fluid
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_checkpoint_and_reinitialize_keep_the_fluid(platform):
     fluid = small_fluid()
     context, integrator = fluid_context(fluid, platform, dt=0.25)
@@ -111,7 +111,7 @@ def test_xml_round_trip_and_cast():
     assert openmmlb.FibreIntegrator.cast(restored).getStepSize() == 0.02 * unit.picosecond
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_update_parameters_in_context(platform):
     fluid = small_fluid()
     context, integrator = fluid_context(fluid, platform, dt=0.25)
@@ -130,7 +130,7 @@ def test_update_parameters_in_context(platform):
         fluid.updateParametersInContext(context)
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_viscosity_and_equilibrium_changes_reach_the_context(platform):
     # A shear wave u_y = A sin(kx) on a uniform flow u_x = U: its amplitude decays at nu k^2 and,
     # with the quadratic equilibrium only, its phase moves at -k U per step. Changing the viscosity
@@ -240,7 +240,7 @@ def test_errors_name_the_parameter_and_value(platform):
         mm.Context(system3, openmmlb.FibreIntegrator(1.0), platform)
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_unstable_fluid_stops_with_a_message(platform):
     fluid = openmmlb.LBFluidForce(8, 1, 1, 1.0)
     fluid.setViscosity(tau_to_viscosity(0.52))
@@ -264,7 +264,7 @@ def _sheared_box(platform_name):
     fluid.setViscosity(0.1)
     fluid.setWalls(0, mm.Vec3(0, -0.02, 0), mm.Vec3(0, 0.02, 0))
     fluid.setBodyAcceleration(mm.Vec3(0, 0, 1e-5))
-    properties = {"Precision": "double"} if platform_name == "OpenCL" else {}
+    properties = {"Precision": "double"} if platform_name in ("OpenCL", "CUDA") else {}
     system = fluid_system(fluid)
     integrator = openmmlb.FibreIntegrator(1.0)
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties)

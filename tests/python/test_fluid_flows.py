@@ -7,7 +7,7 @@ import pytest
 import openmmlb
 from conftest import fluid_context, node_coordinates, tau_to_viscosity
 
-pytestmark = pytest.mark.opencl  # no bodies: every test here runs on the OpenCL platform too
+pytestmark = pytest.mark.device  # no bodies: every test here runs on the device platforms too
 
 Linear, Quadratic = openmmlb.LBFluidForce.Linear, openmmlb.LBFluidForce.Quadratic
 

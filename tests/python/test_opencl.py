@@ -123,3 +123,4 @@ def test_a_context_over_several_devices_is_refused():
     system = fluid_system(box((4, 4, 4), 0.9))
     with pytest.raises(mm.OpenMMException, match=r"spans 2 OpenCL devices.*one DeviceIndex"):
         mm.Context(system, openmmlb.FibreIntegrator(1.0), mm.Platform.getPlatformByName("OpenCL"), {"DeviceIndex": "0,0"})
+

@@ -24,7 +24,7 @@ def sphere_scene(box, platform, diameter, density, position, walls=None, tau=1.0
     return fluid, integrator, context
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_solid_nodes_are_those_strictly_inside(platform):
     centre = np.array([7.3, 8.1, 6.6])
     fluid, integrator, context = sphere_scene(16, platform, 7.0, 1.0, centre)
@@ -42,7 +42,7 @@ def test_solid_nodes_are_those_strictly_inside(platform):
     assert np.abs(force).max() < 1e-13
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_a_node_inside_two_spheres_belongs_to_the_one_it_is_deeper_in(platform):
     system, fluid, integrator = openmmlb.fluidBox((16, 16, 16), tau=1.0)
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
@@ -80,7 +80,7 @@ def cut_sphere_wrench(platform, wall_speed, centre=(1.8, 8.0, 8.0), radius=3.0, 
     return force, np.array([t.x, t.y, t.z]), fluid.getTotalMass(context) / mass0 - 1, solid
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_sphere_cut_by_a_wall_has_no_nodes_beyond_it(platform):
     # A sphere of radius 3 whose centre is 1.8 nm from the wall at x = 0: its solid nodes are those
     # inside it and inside the box; links that cross the wall bounce back from the wall alone.
@@ -121,7 +121,7 @@ def test_free_sphere_in_couette_rotates_at_half_the_shear_rate(platform):
     assert np.abs(v).max() < 1e-3 * shear * 8.0
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_fields_and_kinetic_energy_see_the_spheres_rigid_motion(platform):
     # Inside a sphere the velocity field is its rigid motion U + Omega x (x - R) and the density 0;
     # the State's kinetic energy is (1/2) m U^2 + (1/2) I Omega^2 with I = (2/5) m a^2. Between steps
@@ -180,7 +180,7 @@ def test_fixed_sphere_drag_matches_hasimoto(platform):
     assert abs(radii[24] - radii[28]) <= 0.002
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_sphere_moving_with_the_fluid_feels_no_mean_force(platform):
     # Case g2 (Galilean check): fluid and sphere both at U = 0.02 along x, quadratic equilibrium.
     # Over 100 steps (two node crossings) the force averages to zero up to covering noise.
@@ -214,7 +214,7 @@ def test_light_spheres_spin_at_half_the_shear_rate(platform, diameter, ratio):
     assert drift < 1e-6  # the symmetric sphere stays put
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 @pytest.mark.parametrize("ratio", [0.01, 0.1])
 @pytest.mark.parametrize("diameter", [4.0, 6.0])
 def test_light_released_spheres_come_to_rest_with_the_fluid(platform, diameter, ratio):
@@ -238,7 +238,7 @@ def test_a_sphere_that_moves_more_than_a_node_per_step_is_an_error(platform):
     assert 1.0 < moved <= 1.5
 
 
-@pytest.mark.opencl
+@pytest.mark.device
 def test_checkpoint_with_spheres_and_spin_is_bit_identical(platform):
     box, U = 16, 0.02
     fluid, integrator, context = sphere_scene(box, platform, 5.0, 0.7, (7.7, 8.2, 8.4), walls=U)

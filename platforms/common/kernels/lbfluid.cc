@@ -53,16 +53,16 @@ typedef struct {
         SOURCE(c, cu, cF, plus, minus) }
 
 /* The opposite of q in our ordering (D3Q15.h): pairs side by side. */
-DEVICE int opposite(int q) {
+LB_DEVICE int opposite(int q) {
     return q == 0 ? 0 : ((q & 1) ? q+1 : q-1);
 }
 
-CONSTANT_ARRAY int cx[15] = {0, 1, -1, 0, 0, 0, 0, 1, -1, 1, -1, 1, -1, -1, 1};
-CONSTANT_ARRAY int cy[15] = {0, 0, 0, 1, -1, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1};
-CONSTANT_ARRAY int cz[15] = {0, 0, 0, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1, 1, -1};
+LB_CONSTANT_ARRAY int cx[15] = {0, 1, -1, 0, 0, 0, 0, 1, -1, 1, -1, 1, -1, -1, 1};
+LB_CONSTANT_ARRAY int cy[15] = {0, 0, 0, 1, -1, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1};
+LB_CONSTANT_ARRAY int cz[15] = {0, 0, 0, 0, 0, 1, -1, 1, -1, -1, 1, 1, -1, 1, -1};
 
 /* The node at (i, j, l) + sign c_q, periodic on every axis (LBGrid::neighbour); grids have fewer than 2^31 nodes. */
-DEVICE int neighbour(int i, int j, int l, int q, int sign) {
+LB_DEVICE int neighbour(int i, int j, int l, int q, int sign) {
     int a = i + sign*cx[q], b = j + sign*cy[q], c = l + sign*cz[q];
     a = (a < 0 ? a + NX : (a >= NX ? a - NX : a));
     b = (b < 0 ? b + NY : (b >= NY ? b - NY : b));
@@ -76,11 +76,12 @@ DEVICE int neighbour(int i, int j, int l, int q, int sign) {
  * and writes [q][x + c_q]. An unstable node (rho <= 0 or |rho u| >= c_s rho, or NaN) puts its index
  * into *trouble if smaller than what is there (the first in node order, as the CPU platform reports).
  */
-KERNEL void sweep(GLOBAL store* RESTRICT g, CONSTANT_ARG Collision* k, int parity, GLOBAL int* trouble,
-                    GLOBAL const int* RESTRICT owner, int solids) {
-    // one work item per node (the launch rounds the count up to whole work groups); no fluid inside spheres
-    const int x = GLOBAL_ID;
-    if (x < NX*NY*NZ && !(solids && owner[x] >= 0)) {
+LB_KERNEL void sweep(LB_GLOBAL store* LB_RESTRICT g, LB_CONSTANT_ARG Collision* k, int parity, LB_GLOBAL int* trouble,
+                    LB_GLOBAL const int* LB_RESTRICT owner, int solids) {
+    // each node once (one work item per node where the launch gives as many); no fluid inside spheres
+    for (int x = LB_GLOBAL_ID; x < NX*NY*NZ; x += LB_GLOBAL_SIZE) {
+        if (solids && owner[x] >= 0)
+            continue;
         const int l = x % NZ, j = (x/NZ) % NY, i = x/(NY*NZ);
         calc f[15];
         for (int q = 0; q < 15; q++)
@@ -147,7 +148,7 @@ KERNEL void sweep(GLOBAL store* RESTRICT g, CONSTANT_ARG Collision* k, int parit
         // D3Q15::stable: rho > 0 and |rho u|^2 < c_s^2 rho^2 (false for NaN)
         const calc cs2 = (calc) (1.0/3.0);
         if (!((rho > (calc) 0) && (mm < (cs2*rho)*rho)))
-            ATOMIC_MIN(trouble, x);
+            LB_ATOMIC_MIN(trouble, x);
         for (int q = 0; q < 15; q++)
             g[parity == 0 ? opposite(q)*STRIDE + x : q*STRIDE + neighbour(i, j, l, q, +1)] = (store) f[q];
     }
@@ -158,36 +159,32 @@ KERNEL void sweep(GLOBAL store* RESTRICT g, CONSTANT_ARG Collision* k, int parit
  * storage swap places, so the first pass reads every link's population less its wall shift and
  * the second writes them.
  */
-KERNEL void wallRead(GLOBAL const store* RESTRICT g, GLOBAL const int64* RESTRICT from, GLOBAL const calc* RESTRICT shift,
-                       GLOBAL calc* RESTRICT buffer, int count) {
-    const int l = GLOBAL_ID;
-    if (l < count)
+LB_KERNEL void wallRead(LB_GLOBAL const store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT from, LB_GLOBAL const calc* LB_RESTRICT shift,
+                       LB_GLOBAL calc* LB_RESTRICT buffer, int count) {
+    for (int l = LB_GLOBAL_ID; l < count; l += LB_GLOBAL_SIZE)
         buffer[l] = (calc) g[from[l]] - shift[l];
 }
 
-KERNEL void wallWrite(GLOBAL store* RESTRICT g, GLOBAL const int64* RESTRICT to, GLOBAL const calc* RESTRICT buffer, int count,
-                        GLOBAL const int* RESTRICT node, GLOBAL const int* RESTRICT owner, int solids) {
-    const int l = GLOBAL_ID;
-    if (l < count && !(solids && owner[node[l]] >= 0)) // a link from a node inside a sphere carries no fluid
-        g[to[l]] = (store) buffer[l];
+LB_KERNEL void wallWrite(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT to, LB_GLOBAL const calc* LB_RESTRICT buffer, int count,
+                        LB_GLOBAL const int* LB_RESTRICT node, LB_GLOBAL const int* LB_RESTRICT owner, int solids) {
+    for (int l = LB_GLOBAL_ID; l < count; l += LB_GLOBAL_SIZE)
+        if (!(solids && owner[node[l]] >= 0)) // a link from a node inside a sphere carries no fluid
+            g[to[l]] = (store) buffer[l];
 }
 
 /* The populations at the given places, to and from a compact array (the sphere links, the nodes of eq. 15). */
-KERNEL void gather(GLOBAL const store* RESTRICT g, GLOBAL const int64* RESTRICT slots, GLOBAL store* RESTRICT values, int count) {
-    const int i = GLOBAL_ID;
-    if (i < count)
+LB_KERNEL void gather(LB_GLOBAL const store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT slots, LB_GLOBAL store* LB_RESTRICT values, int count) {
+    for (int i = LB_GLOBAL_ID; i < count; i += LB_GLOBAL_SIZE)
         values[i] = g[slots[i]];
 }
 
-KERNEL void scatter(GLOBAL store* RESTRICT g, GLOBAL const int64* RESTRICT slots, GLOBAL const store* RESTRICT values, int count) {
-    const int i = GLOBAL_ID;
-    if (i < count)
+LB_KERNEL void scatter(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT slots, LB_GLOBAL const store* LB_RESTRICT values, int count) {
+    for (int i = LB_GLOBAL_ID; i < count; i += LB_GLOBAL_SIZE)
         g[slots[i]] = values[i];
 }
 
 /* The solid map at the nodes a move turned from fluid to solid or back (the sweep and the walls need no more). */
-KERNEL void setOwners(GLOBAL int* RESTRICT owner, GLOBAL const int* RESTRICT nodes, GLOBAL const int* RESTRICT owners, int count) {
-    const int i = GLOBAL_ID;
-    if (i < count)
+LB_KERNEL void setOwners(LB_GLOBAL int* LB_RESTRICT owner, LB_GLOBAL const int* LB_RESTRICT nodes, LB_GLOBAL const int* LB_RESTRICT owners, int count) {
+    for (int i = LB_GLOBAL_ID; i < count; i += LB_GLOBAL_SIZE)
         owner[nodes[i]] = owners[i];
 }

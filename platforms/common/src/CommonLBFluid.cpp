@@ -1,8 +1,6 @@
-#include "OpenCLLBFluid.h"
+#include "CommonLBFluid.h"
 #include "LBKernelSources.h"
-#include "OpenCLLBUtilities.h"
 #include "openmm/OpenMMException.h"
-#include "openmm/opencl/OpenCLContext.h"
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -16,31 +14,31 @@ using namespace std;
 namespace lattice = OpenMMLB::D3Q15;
 
 template <class Real>
-OpenCLLBFluid<Real>::OpenCLLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, OpenCLContext& cl, bool doubleArithmetic) :
-        LBFluidT<Real>(grid, parameters, NULL), cl(cl), doubleArithmetic(doubleArithmetic) {
+CommonLBFluid<Real>::CommonLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, const CommonLBBackend& backend, bool doubleArithmetic) :
+        LBFluidT<Real>(grid, parameters, NULL), backend(backend), cc(backend.context()), doubleArithmetic(doubleArithmetic) {
     if (grid.numNodes() >= INT_MAX) {
         stringstream msg;
-        msg << "LBFluidForce: the OpenCL platform takes grids of fewer than " << INT_MAX << " nodes; this one has " << grid.numNodes();
+        msg << "LBFluidForce: the " << backend.platformName() << " platform takes grids of fewer than " << INT_MAX << " nodes; this one has " << grid.numNodes();
         throw OpenMMException(msg.str());
     }
-    if ((doubleArithmetic || sizeof(Real) == sizeof(double)) && !cl.getSupportsDoublePrecision())
-        throw OpenMMException("LBFluidForce: the OpenCL device " + cl.getDevice().getInfo<CL_DEVICE_NAME>() +
+    if ((doubleArithmetic || sizeof(Real) == sizeof(double)) && !cc.getSupportsDoublePrecision())
+        throw OpenMMException("LBFluidForce: the " + backend.platformName() + " device " + backend.deviceName() +
                               " has no double precision; use the platform's Precision property 'single' and LBFluidForce.setPrecision(Single)");
     // the populations are one buffer: it must fit the device's largest allocation and its memory
-    const cl_ulong bytes = (cl_ulong) lattice::Q*this->stride*sizeof(Real);
-    const cl_ulong largest = cl.getDevice().getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>(), total = cl.getDevice().getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+    const long long bytes = (long long) lattice::Q*this->stride*sizeof(Real);
+    const long long largest = backend.largestBuffer(), total = backend.totalMemory();
     if (bytes > largest || bytes > total) {
         stringstream msg;
         msg << "LBFluidForce: the " << grid.n[0] << " x " << grid.n[1] << " x " << grid.n[2] << " grid's populations take " << bytes/1e9
-            << " GB in one buffer, but the OpenCL device " << cl.getDevice().getInfo<CL_DEVICE_NAME>() << " allocates at most "
+            << " GB in one buffer, but the " << backend.platformName() << " device " << backend.deviceName() << " allocates at most "
             << largest/1e9 << " GB at once (" << total/1e9 << " GB in all); use fewer nodes"
             << (sizeof(Real) == sizeof(double) ? ", or setPrecision(Single) to halve it" : "");
         throw OpenMMException(msg.str());
     }
-    populations.initialize(cl, lattice::Q*this->stride, sizeof(Real), "lbPopulations");
-    collision.initialize(cl, 19, doubleArithmetic ? sizeof(double) : sizeof(float), "lbCollision");
-    trouble.initialize<int>(cl, 1, "lbTrouble");
-    owners.initialize<int>(cl, 1, "lbOwners"); // the whole map once there are spheres
+    populations.initialize(cc, lattice::Q*this->stride, sizeof(Real), "lbPopulations");
+    collision.initialize(cc, 19, doubleArithmetic ? sizeof(double) : sizeof(float), "lbCollision");
+    trouble.initialize<int>(cc, 1, "lbTrouble");
+    owners.initialize<int>(cc, 1, "lbOwners"); // the whole map once there are spheres
     const int none = INT_MAX;
     trouble.upload(&none);
     compile();
@@ -48,11 +46,11 @@ OpenCLLBFluid<Real>::OpenCLLBFluid(const LBGrid& grid, const LBFluid::Parameters
 }
 
 template <class Real>
-OpenCLLBFluid<Real>::~OpenCLLBFluid() {
+CommonLBFluid<Real>::~CommonLBFluid() {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::setParameters(const LBFluid::Parameters& parameters) {
+void CommonLBFluid<Real>::setParameters(const LBFluid::Parameters& parameters) {
     LBFluid::setParameters(parameters);
     if (this->params.quadratic != compiledQuadratic || this->params.hasForce() != compiledForce)
         compile();
@@ -60,7 +58,7 @@ void OpenCLLBFluid<Real>::setParameters(const LBFluid::Parameters& parameters) {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::compile() {
+void CommonLBFluid<Real>::compile() {
     // The scene's equilibrium and forcing are compiled in (as the CPU platform's sweep variants).
     map<string, string> defines;
     defines["STORE"] = (sizeof(Real) == sizeof(double) ? "double" : "float");
@@ -72,26 +70,27 @@ void OpenCLLBFluid<Real>::compile() {
     defines["NX"] = to_string(this->grid.n[0]);
     defines["NY"] = to_string(this->grid.n[1]);
     defines["NZ"] = to_string(this->grid.n[2]);
-    defines["STRIDE"] = "((int64) " + to_string(this->stride) + ")";
-    // No optimisation flags: OpenMM's defaults include -cl-fast-relaxed-math, which may reorder the
-    // sums and assume there is no NaN (the stability check must see one).
-    cl::Program program = cl.createProgram(lbKernelSources::dialect + lbKernelSources::lbfluid, defines, "");
-    sweepKernel = cl::Kernel(program, "sweep");
-    wallReadKernel = cl::Kernel(program, "wallRead");
-    wallWriteKernel = cl::Kernel(program, "wallWrite");
-    gatherKernel = cl::Kernel(program, "gather");
-    scatterKernel = cl::Kernel(program, "scatter");
-    setOwnersKernel = cl::Kernel(program, "setOwners");
-    sweepKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
-    sweepKernel.setArg<cl::Buffer>(1, collision.getDeviceBuffer());
-    sweepKernel.setArg<cl_int>(2, 0);
-    sweepKernel.setArg<cl::Buffer>(3, trouble.getDeviceBuffer());
+    defines["STRIDE"] = "((lb_int64) " + to_string(this->stride) + ")";
+    ComputeProgram program = backend.compile(lbKernelSources::lbfluid, defines);
+    // each kernel with its arguments' places, all set before each launch (some arrays are made later)
+    auto kernel = [&](const char* name, int arguments) {
+        ComputeKernel k = program->createKernel(name);
+        for (int i = 0; i < arguments; i++)
+            k->addArg();
+        return k;
+    };
+    sweepKernel = kernel("sweep", 6);
+    wallReadKernel = kernel("wallRead", 5);
+    wallWriteKernel = kernel("wallWrite", 7);
+    gatherKernel = kernel("gather", 4);
+    scatterKernel = kernel("scatter", 4);
+    setOwnersKernel = kernel("setOwners", 4);
     compiledQuadratic = this->params.quadratic;
     compiledForce = this->params.hasForce();
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::uploadParameters() {
+void CommonLBFluid<Real>::uploadParameters() {
     // D3Q15::Collision in the arithmetic's type, in the order of the kernel's struct
     auto pack = [&](auto k, auto& values) {
         values.push_back(k.minusOmega);
@@ -118,7 +117,7 @@ void OpenCLLBFluid<Real>::uploadParameters() {
     for (int l = 0; l < numWallLinks; l++)
         nodes[l] = (int) wall[l].node;
     if (!wallNodes.isInitialized())
-        wallNodes.initialize<int>(cl, numWallLinks, "lbWallNodes");
+        wallNodes.initialize<int>(cc, numWallLinks, "lbWallNodes");
     wallNodes.upload(nodes);
     vector<long long> slots[2];
     for (int p = 0; p < 2; p++) {
@@ -126,13 +125,13 @@ void OpenCLLBFluid<Real>::uploadParameters() {
         for (int l = 0; l < numWallLinks; l++)
             slots[p][l] = wall[l].slot[p];
         if (!wallSlots[p].isInitialized())
-            wallSlots[p].initialize<long long>(cl, numWallLinks, "lbWallSlots");
+            wallSlots[p].initialize<long long>(cc, numWallLinks, "lbWallSlots");
         wallSlots[p].upload(slots[p]);
     }
     const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
     if (!wallShifts.isInitialized()) {
-        wallShifts.initialize(cl, numWallLinks, calcSize, "lbWallShifts");
-        wallBuffer.initialize(cl, numWallLinks, calcSize, "lbWallBuffer");
+        wallShifts.initialize(cc, numWallLinks, calcSize, "lbWallShifts");
+        wallBuffer.initialize(cc, numWallLinks, calcSize, "lbWallBuffer");
     }
     vector<double> shifts(numWallLinks);
     for (int l = 0; l < numWallLinks; l++)
@@ -141,15 +140,15 @@ void OpenCLLBFluid<Real>::uploadParameters() {
 }
 
 template <class Real>
-string OpenCLLBFluid<Real>::describe() const {
+string CommonLBFluid<Real>::describe() const {
     stringstream s;
-    s << LBFluid::describe() << "; OpenCL on " << cl.getDevice().getInfo<CL_DEVICE_NAME>() << ", "
+    s << LBFluid::describe() << "; " << backend.platformName() << " on " << backend.deviceName() << ", "
       << (doubleArithmetic ? "double" : "single") << "-precision arithmetic";
     return s.str();
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::toHost() const {
+void CommonLBFluid<Real>::toHost() const {
     if (hostCurrent)
         return;
     populations.download(this->g);
@@ -157,7 +156,7 @@ void OpenCLLBFluid<Real>::toHost() const {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::toDevice() {
+void CommonLBFluid<Real>::toDevice() {
     if (deviceCurrent)
         return;
     populations.upload(this->g);
@@ -165,13 +164,16 @@ void OpenCLLBFluid<Real>::toDevice() {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::sweep() {
+void CommonLBFluid<Real>::sweep() {
     toDevice();
     uploadOwners();
-    sweepKernel.setArg<cl_int>(2, this->parity());
-    sweepKernel.setArg<cl::Buffer>(4, owners.getDeviceBuffer());
-    sweepKernel.setArg<cl_int>(5, this->solid.isKept() ? 1 : 0);
-    launchKernel(cl, sweepKernel, this->grid.numNodes());
+    sweepKernel->setArg(0, populations);
+    sweepKernel->setArg(1, collision);
+    sweepKernel->setArg(2, (int) this->parity());
+    sweepKernel->setArg(3, trouble);
+    sweepKernel->setArg(4, owners);
+    sweepKernel->setArg(5, (int) this->solid.isKept() ? 1 : 0);
+    launch(sweepKernel, this->grid.numNodes());
     hostCurrent = false;
     // one number back per step: the first unstable node, if any (the flag is reset only after one)
     int first;
@@ -184,7 +186,7 @@ void OpenCLLBFluid<Real>::sweep() {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::reportUnstable(long long node) {
+void CommonLBFluid<Real>::reportUnstable(long long node) {
     // The sweep overwrote the node's populations with post-collision ones, which keep its density
     // and momentum (but for the body force's impulse rho a): the message's rho and speed from them.
     toHost();
@@ -203,7 +205,7 @@ void OpenCLLBFluid<Real>::reportUnstable(long long node) {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
+void CommonLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
     // the links' places, both sides, once for the step (the links change only when the spheres move)
     for (int side = 0; side < 2; side++)
         sphereLinkSlots(side, linkSlots[side]);
@@ -213,24 +215,24 @@ void OpenCLLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSpheres) {
+void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSpheres) {
     toDevice();
     if (numWallLinks > 0) {
         const int P = this->parity();
-        wallReadKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
-        wallReadKernel.setArg<cl::Buffer>(1, wallSlots[P].getDeviceBuffer());
-        wallReadKernel.setArg<cl::Buffer>(2, wallShifts.getDeviceBuffer());
-        wallReadKernel.setArg<cl::Buffer>(3, wallBuffer.getDeviceBuffer());
-        wallReadKernel.setArg<cl_int>(4, numWallLinks);
-        launchKernel(cl, wallReadKernel, numWallLinks);
-        wallWriteKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
-        wallWriteKernel.setArg<cl::Buffer>(1, wallSlots[1-P].getDeviceBuffer());
-        wallWriteKernel.setArg<cl::Buffer>(2, wallBuffer.getDeviceBuffer());
-        wallWriteKernel.setArg<cl_int>(3, numWallLinks);
-        wallWriteKernel.setArg<cl::Buffer>(4, wallNodes.getDeviceBuffer());
-        wallWriteKernel.setArg<cl::Buffer>(5, owners.getDeviceBuffer());
-        wallWriteKernel.setArg<cl_int>(6, this->solid.isKept() ? 1 : 0);
-        launchKernel(cl, wallWriteKernel, numWallLinks);
+        wallReadKernel->setArg(0, populations);
+        wallReadKernel->setArg(1, wallSlots[P]);
+        wallReadKernel->setArg(2, wallShifts);
+        wallReadKernel->setArg(3, wallBuffer);
+        wallReadKernel->setArg(4, (int) numWallLinks);
+        launch(wallReadKernel, numWallLinks);
+        wallWriteKernel->setArg(0, populations);
+        wallWriteKernel->setArg(1, wallSlots[1-P]);
+        wallWriteKernel->setArg(2, wallBuffer);
+        wallWriteKernel->setArg(3, (int) numWallLinks);
+        wallWriteKernel->setArg(4, wallNodes);
+        wallWriteKernel->setArg(5, owners);
+        wallWriteKernel->setArg(6, (int) this->solid.isKept() ? 1 : 0);
+        launch(wallWriteKernel, numWallLinks);
         hostCurrent = false;
     }
     // the spheres' links on the host (from the populations couple() kept in the links), written back here
@@ -241,7 +243,7 @@ void OpenCLLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::sphereLinkSlots(int side, vector<long long>& slots) const {
+void CommonLBFluid<Real>::sphereLinkSlots(int side, vector<long long>& slots) const {
     slots.clear();
     slots.reserve(this->links.numSphereLinks);
     for (const auto& sphere : this->links.sphere)
@@ -250,7 +252,7 @@ void OpenCLLBFluid<Real>::sphereLinkSlots(int side, vector<long long>& slots) co
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::nodeSlots(const vector<long long>& nodes, bool neighbours, vector<long long>& slots) const {
+void CommonLBFluid<Real>::nodeSlots(const vector<long long>& nodes, bool neighbours, vector<long long>& slots) const {
     const PopulationLayout layout = this->layout(this->parity());
     slots.clear();
     for (long long node : nodes)
@@ -262,7 +264,7 @@ void OpenCLLBFluid<Real>::nodeSlots(const vector<long long>& nodes, bool neighbo
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::beginNodeAccess(const vector<long long>& nodes) {
+void CommonLBFluid<Real>::beginNodeAccess(const vector<long long>& nodes) {
     if (!hostCurrent && !nodes.empty()) {
         vector<long long> slots;
         nodeSlots(nodes, true, slots);
@@ -272,7 +274,7 @@ void OpenCLLBFluid<Real>::beginNodeAccess(const vector<long long>& nodes) {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::endNodeAccess(const vector<long long>& nodes) {
+void CommonLBFluid<Real>::endNodeAccess(const vector<long long>& nodes) {
     nodeAccess = false;
     if (deviceCurrent && !nodes.empty()) {
         vector<long long> slots;
@@ -289,57 +291,57 @@ void OpenCLLBFluid<Real>::endNodeAccess(const vector<long long>& nodes) {
         at[i] = (int) nodes[i];
         owner[i] = this->solid.proposedOwner(nodes[i]);
     }
-    reserveArray(cl, turnedNodes, count, sizeof(int), "lbTurnedNodes");
-    reserveArray(cl, turnedOwners, count, sizeof(int), "lbTurnedOwners");
+    reserveArray(backend, turnedNodes, count, sizeof(int), "lbTurnedNodes");
+    reserveArray(backend, turnedOwners, count, sizeof(int), "lbTurnedOwners");
     turnedNodes.uploadSubArray(at.data(), 0, count);
     turnedOwners.uploadSubArray(owner.data(), 0, count);
-    setOwnersKernel.setArg<cl::Buffer>(0, owners.getDeviceBuffer());
-    setOwnersKernel.setArg<cl::Buffer>(1, turnedNodes.getDeviceBuffer());
-    setOwnersKernel.setArg<cl::Buffer>(2, turnedOwners.getDeviceBuffer());
-    setOwnersKernel.setArg<cl_int>(3, count);
-    launchKernel(cl, setOwnersKernel, count);
+    setOwnersKernel->setArg(0, owners);
+    setOwnersKernel->setArg(1, turnedNodes);
+    setOwnersKernel->setArg(2, turnedOwners);
+    setOwnersKernel->setArg(3, (int) count);
+    launch(setOwnersKernel, count);
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::gatherToHost(const vector<long long>& slots) {
+void CommonLBFluid<Real>::gatherToHost(const vector<long long>& slots) {
     const int count = slots.size();
     if (count == 0)
         return;
-    reserveArray(cl, exchangeSlots, count, sizeof(long long), "lbExchangeSlots");
-    reserveArray(cl, exchangeValues, count, sizeof(Real), "lbExchangeValues");
+    reserveArray(backend, exchangeSlots, count, sizeof(long long), "lbExchangeSlots");
+    reserveArray(backend, exchangeValues, count, sizeof(Real), "lbExchangeValues");
     exchangeSlots.uploadSubArray(slots.data(), 0, count);
-    gatherKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
-    gatherKernel.setArg<cl::Buffer>(1, exchangeSlots.getDeviceBuffer());
-    gatherKernel.setArg<cl::Buffer>(2, exchangeValues.getDeviceBuffer());
-    gatherKernel.setArg<cl_int>(3, count);
-    launchKernel(cl, gatherKernel, count);
-    vector<Real> values(count);
-    cl.getQueue().enqueueReadBuffer(exchangeValues.getDeviceBuffer(), CL_TRUE, 0, count*sizeof(Real), values.data());
+    gatherKernel->setArg(0, populations);
+    gatherKernel->setArg(1, exchangeSlots);
+    gatherKernel->setArg(2, exchangeValues);
+    gatherKernel->setArg(3, (int) count);
+    launch(gatherKernel, count);
+    vector<Real> values(exchangeValues.getSize()); // (the array may be longer than count)
+    exchangeValues.download(values.data());
     for (int i = 0; i < count; i++)
         this->g[slots[i]] = values[i];
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::scatterFromHost(const vector<long long>& slots) {
+void CommonLBFluid<Real>::scatterFromHost(const vector<long long>& slots) {
     const int count = slots.size();
     if (count == 0)
         return;
-    reserveArray(cl, exchangeSlots, count, sizeof(long long), "lbExchangeSlots");
-    reserveArray(cl, exchangeValues, count, sizeof(Real), "lbExchangeValues");
+    reserveArray(backend, exchangeSlots, count, sizeof(long long), "lbExchangeSlots");
+    reserveArray(backend, exchangeValues, count, sizeof(Real), "lbExchangeValues");
     vector<Real> values(count);
     for (int i = 0; i < count; i++)
         values[i] = this->g[slots[i]];
     exchangeSlots.uploadSubArray(slots.data(), 0, count);
     exchangeValues.uploadSubArray(values.data(), 0, count);
-    scatterKernel.setArg<cl::Buffer>(0, populations.getDeviceBuffer());
-    scatterKernel.setArg<cl::Buffer>(1, exchangeSlots.getDeviceBuffer());
-    scatterKernel.setArg<cl::Buffer>(2, exchangeValues.getDeviceBuffer());
-    scatterKernel.setArg<cl_int>(3, count);
-    launchKernel(cl, scatterKernel, count);
+    scatterKernel->setArg(0, populations);
+    scatterKernel->setArg(1, exchangeSlots);
+    scatterKernel->setArg(2, exchangeValues);
+    scatterKernel->setArg(3, (int) count);
+    launch(scatterKernel, count);
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::uploadOwners() {
+void CommonLBFluid<Real>::uploadOwners() {
     if (!this->solid.isKept() || !ownersStale)
         return;
     const long long N = this->grid.numNodes();
@@ -350,39 +352,39 @@ void OpenCLLBFluid<Real>::uploadOwners() {
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::nodeMoments(long long node, double& rho, double u[3]) const {
+void CommonLBFluid<Real>::nodeMoments(long long node, double& rho, double u[3]) const {
     if (!nodeAccess)
         toHost();
     LBFluidT<Real>::nodeMoments(node, rho, u);
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::setVelocities(const vector<double>& u) {
+void CommonLBFluid<Real>::setVelocities(const vector<double>& u) {
     toHost();
     LBFluidT<Real>::setVelocities(u);
     deviceCurrent = false;
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::totals(double& mass, double momentum[3]) const {
+void CommonLBFluid<Real>::totals(double& mass, double momentum[3]) const {
     toHost();
     LBFluidT<Real>::totals(mass, momentum);
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::wallForces(double forces[3][2][3]) const {
+void CommonLBFluid<Real>::wallForces(double forces[3][2][3]) const {
     toHost();
     LBFluidT<Real>::wallForces(forces);
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& stresslets) const {
+void CommonLBFluid<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& stresslets) const {
     toHost();
     LBFluidT<Real>::sphereLinkMoments(forces, stresslets);
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::setNodeEquilibrium(long long node, double rho, const double u[3]) {
+void CommonLBFluid<Real>::setNodeEquilibrium(long long node, double rho, const double u[3]) {
     if (nodeAccess) {
         LBFluidT<Real>::setNodeEquilibrium(node, rho, u); // endNodeAccess sends it
         return;
@@ -393,18 +395,18 @@ void OpenCLLBFluid<Real>::setNodeEquilibrium(long long node, double rho, const d
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::writePopulations(ostream& stream) const {
+void CommonLBFluid<Real>::writePopulations(ostream& stream) const {
     toHost();
     LBFluidT<Real>::writePopulations(stream);
 }
 
 template <class Real>
-void OpenCLLBFluid<Real>::readPopulations(istream& stream) {
+void CommonLBFluid<Real>::readPopulations(istream& stream) {
     toHost(); // a read that fails part-way leaves the rest of the host copy as it was
     LBFluidT<Real>::readPopulations(stream);
     deviceCurrent = false;
     ownersStale = true; // the map is read next
 }
 
-template class OpenMMLB::OpenCLLBFluid<double>;
-template class OpenMMLB::OpenCLLBFluid<float>;
+template class OpenMMLB::CommonLBFluid<double>;
+template class OpenMMLB::CommonLBFluid<float>;

@@ -1,17 +1,15 @@
-#include "OpenCLLBPlatform.h"
-#include "OpenCLLBFluid.h"
+#include "CommonLBPlatform.h"
+#include "CommonLBFluid.h"
 #include "LBKernelSources.h"
-#include "OpenCLLBUtilities.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
-#include "openmm/opencl/OpenCLContext.h"
 #include <cmath>
 
 using namespace OpenMMLB;
 using namespace OpenMM;
 using namespace std;
 
-void OpenCLLBPlatform::copy(ContextImpl& context, bool withForces) const {
+void CommonLBPlatform::copy(ContextImpl& context, bool withForces) const {
     context.getPositions(positions);
     context.getVelocities(velocities);
     if (withForces)
@@ -22,13 +20,13 @@ void OpenCLLBPlatform::copy(ContextImpl& context, bool withForces) const {
     stepCount = context.getStepCount();
 }
 
-ParticleArrays OpenCLLBPlatform::particles(ContextImpl& context) const {
+ParticleArrays CommonLBPlatform::particles(ContextImpl& context) const {
     if (!stepping)
         copy(context, true);
     return ParticleArrays{&positions, &velocities, &forces, &time, &stepCount};
 }
 
-void OpenCLLBPlatform::beginStep(ContextImpl& context) const {
+void CommonLBPlatform::beginStep(ContextImpl& context) const {
     if (moving < 0) {
         moving = 0;
         for (int i = 0; i < context.getSystem().getNumParticles(); i++)
@@ -38,7 +36,7 @@ void OpenCLLBPlatform::beginStep(ContextImpl& context) const {
     stepping = true;
 }
 
-void OpenCLLBPlatform::endStep(ContextImpl& context) const {
+void CommonLBPlatform::endStep(ContextImpl& context) const {
     stepping = false;
     if (moving)
         sendParticles(context, true);
@@ -46,17 +44,17 @@ void OpenCLLBPlatform::endStep(ContextImpl& context) const {
     context.setStepCount(stepCount);
 }
 
-void OpenCLLBPlatform::beforeForcePass(ContextImpl& context) const {
+void CommonLBPlatform::beforeForcePass(ContextImpl& context) const {
     if (stepping && moving)
         sendParticles(context, false); // (a substep moved them)
 }
 
-void OpenCLLBPlatform::afterForcePass(ContextImpl& context) const {
+void CommonLBPlatform::afterForcePass(ContextImpl& context) const {
     if (stepping)
         context.getForces(forces);
 }
 
-UpdateStateDataKernel& OpenCLLBPlatform::stateData(ContextImpl& context) const {
+UpdateStateDataKernel& CommonLBPlatform::stateData(ContextImpl& context) const {
     if (!haveStateKernel) {
         stateKernel = context.getPlatform().createKernel(UpdateStateDataKernel::Name(), context);
         stateKernel.getAs<UpdateStateDataKernel>().initialize(context.getSystem());
@@ -65,33 +63,35 @@ UpdateStateDataKernel& OpenCLLBPlatform::stateData(ContextImpl& context) const {
     return stateKernel.getAs<UpdateStateDataKernel>();
 }
 
-void OpenCLLBPlatform::sendParticles(ContextImpl& context, bool withVelocities) const {
+void CommonLBPlatform::sendParticles(ContextImpl& context, bool withVelocities) const {
     stateData(context).setPositions(context, positions);
     if (withVelocities)
         stateData(context).setVelocities(context, velocities);
 }
 
-LBFluid* OpenCLLBPlatform::createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) const {
+LBFluid* CommonLBPlatform::createFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, bool single) const {
     if (single)
-        return new OpenCLLBFluid<float>(grid, parameters, cl, doubleArithmetic);
-    return new OpenCLLBFluid<double>(grid, parameters, cl, doubleArithmetic);
+        return new CommonLBFluid<float>(grid, parameters, *backend, doubleArithmetic);
+    return new CommonLBFluid<double>(grid, parameters, *backend, doubleArithmetic);
 }
 
-void OpenCLLBPlatform::addForces(ContextImpl& context, const vector<int>& indices, const vector<Vec3>& values) const {
+void CommonLBPlatform::addForces(ContextImpl& context, const vector<int>& indices, const vector<Vec3>& values) const {
     if (indices.empty())
         return;
-    if (!cl.getSupports64BitGlobalAtomics())
-        throw OpenMMException("LBFluidForce: the OpenCL device " + cl.getDevice().getInfo<CL_DEVICE_NAME>() +
+    ComputeContext& cc = backend->context();
+    if (!cc.getSupports64BitGlobalAtomics())
+        throw OpenMMException("LBFluidForce: the " + backend->platformName() + " device " + backend->deviceName() +
                               " has no 64-bit atomics, so OpenMM keeps its forces in per-group buffers, which openmm-lb "
                               "does not add to yet; spheres need the CPU or Reference platform on it");
     if (!forceIndices.isInitialized()) {
-        cl::Program program = cl.createProgram(lbKernelSources::dialect + lbKernelSources::forces, "");
-        addForcesKernel = cl::Kernel(program, "addForces");
+        addForcesKernel = backend->compile(lbKernelSources::forces, {})->createKernel("addForces");
+        for (int i = 0; i < 5; i++)
+            addForcesKernel->addArg();
     }
-    reserveArray(cl, forceIndices, indices.size(), sizeof(int), "lbForceIndices");
-    reserveArray(cl, forceValues, 3*indices.size(), sizeof(long long), "lbForceValues");
+    reserveArray(*backend, forceIndices, indices.size(), sizeof(int), "lbForceIndices");
+    reserveArray(*backend, forceValues, 3*indices.size(), sizeof(long long), "lbForceValues");
     // the device holds the atoms in its own order (OpenMM reorders them): where each of ours is
-    const vector<int>& order = cl.getAtomIndex();
+    const vector<int>& order = cc.getAtomIndex();
     vector<int> where(order.size());
     for (size_t i = 0; i < order.size(); i++)
         where[order[i]] = i;
@@ -104,10 +104,10 @@ void OpenCLLBPlatform::addForces(ContextImpl& context, const vector<int>& indice
     }
     forceIndices.uploadSubArray(at.data(), 0, at.size());
     forceValues.uploadSubArray(fixed.data(), 0, fixed.size());
-    addForcesKernel.setArg<cl::Buffer>(0, cl.getLongForceBuffer().getDeviceBuffer());
-    addForcesKernel.setArg<cl::Buffer>(1, forceIndices.getDeviceBuffer());
-    addForcesKernel.setArg<cl::Buffer>(2, forceValues.getDeviceBuffer());
-    addForcesKernel.setArg<cl_int>(3, (int) indices.size());
-    addForcesKernel.setArg<cl_int>(4, cl.getPaddedNumAtoms());
-    launchKernel(cl, addForcesKernel, indices.size());
+    addForcesKernel->setArg(0, cc.getLongForceBuffer());
+    addForcesKernel->setArg(1, forceIndices);
+    addForcesKernel->setArg(2, forceValues);
+    addForcesKernel->setArg(3, (int) indices.size());
+    addForcesKernel->setArg(4, cc.getPaddedNumAtoms());
+    launch(addForcesKernel, indices.size());
 }

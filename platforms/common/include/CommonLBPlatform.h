@@ -1,22 +1,20 @@
-#ifndef OPENMMLB_OPENCLLBPLATFORM_H_
-#define OPENMMLB_OPENCLLBPLATFORM_H_
+#ifndef OPENMMLB_COMMONLBPLATFORM_H_
+#define OPENMMLB_COMMONLBPLATFORM_H_
 
 #include "openmmlb/PlatformSeam.h"
 #include "openmm/Vec3.h"
 #include "openmm/Kernel.h"
 #include "openmm/kernels.h"
-#include "openmm/opencl/OpenCLArray.h"
+#include "CommonLBBackend.h"
+#include "openmm/common/ComputeArray.h"
+#include <memory>
 #include <vector>
-
-namespace OpenMM {
-class OpenCLContext;
-}
 
 namespace OpenMMLB {
 
 /**
- * The OpenCL platform's side of the seam (one per Context, shared by its two kernels). The fluid
- * lives on the device (OpenCLLBFluid); the particles stay in OpenMM's OpenCL arrays, and particles()
+ * A compute device's side of the seam (OpenCL or CUDA, written once; one per Context, shared by its
+ * two kernels). The fluid lives on the device (CommonLBFluid); the particles stay in OpenMM's arrays, and particles()
  * gives copies of them (downloaded, in the System's order): within a step the copies made by
  * beginStep(), which the core's fibre and particle update changes on the host; the positions go to
  * the device before each of the step's force passes and the forces come back after it, and
@@ -24,9 +22,11 @@ namespace OpenMMLB {
  * gives fresh copies. The fluid's forces on its spheres go into OpenMM's force accumulation on the
  * device (addForces).
  */
-class OpenCLLBPlatform : public LBPlatform {
+class CommonLBPlatform : public LBPlatform {
 public:
-    OpenCLLBPlatform(OpenMM::OpenCLContext& cl, bool doubleArithmetic) : cl(cl), doubleArithmetic(doubleArithmetic) {
+    /** The backend (kept alive with the seam) and the arithmetic (the platform's Precision). */
+    CommonLBPlatform(std::unique_ptr<const CommonLBBackend> backend, bool doubleArithmetic) :
+            backend(std::move(backend)), doubleArithmetic(doubleArithmetic) {
     }
     ParticleArrays particles(OpenMM::ContextImpl& context) const;
     /** Copy the particles once for the step that begins. */
@@ -42,9 +42,9 @@ public:
     /** Into OpenMM's 64-bit fixed-point force accumulation on the device (the fluid's forces on its spheres). */
     void addForces(OpenMM::ContextImpl& context, const std::vector<int>& indices, const std::vector<OpenMM::Vec3>& values) const;
 private:
-    mutable cl::Kernel addForcesKernel;
-    mutable OpenMM::OpenCLArray forceIndices, forceValues;
-    OpenMM::OpenCLContext& cl;
+    mutable OpenMM::ComputeKernel addForcesKernel;
+    mutable OpenMM::ComputeArray forceIndices, forceValues;
+    const std::unique_ptr<const CommonLBBackend> backend;
     const bool doubleArithmetic;
     mutable std::vector<OpenMM::Vec3> positions, velocities, forces;
     mutable double time = 0;

@@ -1,22 +1,20 @@
-#ifndef OPENMMLB_OPENCLLBFLUID_H_
-#define OPENMMLB_OPENCLLBFLUID_H_
+#ifndef OPENMMLB_COMMONLBFLUID_H_
+#define OPENMMLB_COMMONLBFLUID_H_
 
 #include "openmmlb/LBFluid.h"
-#include "openmm/opencl/OpenCLArray.h"
+#include "CommonLBBackend.h"
+#include "openmm/common/ComputeArray.h"
 #include <string>
-
-namespace OpenMM {
-class OpenCLContext;
-}
 
 namespace OpenMMLB {
 
 /**
- * The fluid on the OpenCL platform: the populations live on the device, where the sweep (collision
+ * The fluid on a compute device (OpenCL or CUDA, through CommonLBBackend and OpenMM's ComputeContext;
+ * written once for both): the populations live on the device, where the sweep (collision
  * and streaming, platforms/common/kernels/lbfluid.cc) and the walls' bounce-back run; LBFluidT's
  * host copy of the populations serves the queries, checkpoints and states set from outside, and is
  * brought up to date only when one of them asks (one download), and sent back before the next sweep
- * after one of them changed it. The arithmetic follows the OpenCL platform's Precision property
+ * after one of them changed it. The arithmetic follows the platform's Precision property
  * (double: the Reference platform's bits; mixed: double; single: float), the storage LBFluidForce's
  * precision. With spheres the core's host passes run as on the other platforms, on the populations
  * they touch, which are brought from the device and sent back: the sphere links' (coupling and
@@ -24,10 +22,10 @@ namespace OpenMMLB {
  * (whole after a placement or a checkpoint, else at the nodes a move turned).
  */
 template <class Real>
-class OpenCLLBFluid : public LBFluidT<Real> {
+class CommonLBFluid : public LBFluidT<Real> {
 public:
-    OpenCLLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, OpenMM::OpenCLContext& cl, bool doubleArithmetic);
-    ~OpenCLLBFluid();
+    CommonLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, const CommonLBBackend& backend, bool doubleArithmetic);
+    ~CommonLBFluid();
     void setParameters(const LBFluid::Parameters& parameters);
     std::string describe() const;
     void sweep();
@@ -65,16 +63,17 @@ private:
     void uploadParameters();
     /** The error of an unstable node found by the sweep just run (from its post-collision moments). */
     void reportUnstable(long long node);
-    OpenMM::OpenCLContext& cl;
+    const CommonLBBackend& backend;
+    OpenMM::ComputeContext& cc;
     const bool doubleArithmetic;
     mutable bool hostCurrent = true;  // the host copy holds the latest populations
     bool deviceCurrent = false;       // the device holds them
-    OpenMM::OpenCLArray populations, collision, trouble, owners;
-    OpenMM::OpenCLArray wallSlots[2], wallShifts, wallBuffer, wallNodes;
-    OpenMM::OpenCLArray exchangeSlots, exchangeValues; // for gatherToHost and scatterFromHost
+    OpenMM::ComputeArray populations, collision, trouble, owners;
+    OpenMM::ComputeArray wallSlots[2], wallShifts, wallBuffer, wallNodes;
+    OpenMM::ComputeArray exchangeSlots, exchangeValues; // for gatherToHost and scatterFromHost
     std::vector<long long> linkSlots[2];               // the sphere links' places this step, by side
-    cl::Kernel sweepKernel, wallReadKernel, wallWriteKernel, gatherKernel, scatterKernel, setOwnersKernel;
-    OpenMM::OpenCLArray turnedNodes, turnedOwners; // for the map's changes
+    OpenMM::ComputeKernel sweepKernel, wallReadKernel, wallWriteKernel, gatherKernel, scatterKernel, setOwnersKernel;
+    OpenMM::ComputeArray turnedNodes, turnedOwners; // for the map's changes
     bool ownersStale = true; // the whole map goes to the device before the next sweep
     bool nodeAccess = false; // within beginNodeAccess/endNodeAccess: the host copy holds those nodes
     int numWallLinks = 0;
