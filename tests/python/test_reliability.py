@@ -184,10 +184,16 @@ def test_ctrl_c_ends_a_long_step_and_leaves_the_context_usable(platform):
     fluid.setWalls(0, mm.Vec3(0, -0.05, 0), mm.Vec3(0, 0.05, 0))
     fluid.updateParametersInContext(context)
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    # Python's own handler, even where the shell started the tests with SIGINT ignored (a background job
+    # without job control), which would otherwise leave this step running for hours
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     start = time.monotonic()
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        integrator.step(10**8)  # hours
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            integrator.step(10**8)  # hours
+    finally:
+        signal.signal(signal.SIGINT, previous)
     elapsed = time.monotonic() - start
     timer.join()
     assert 0.5 <= elapsed < 3.0
