@@ -75,20 +75,22 @@ void LBFluidT<Real>::sweep() {
     const lattice::Collision<double> k(params.tau, params.acceleration);
     const bool quadratic = params.quadratic, force = params.hasForce();
     for (int i = 0; i < grid.n[0]; i++)
-        for (int j = 0; j < grid.n[1]; j++)
+        for (int j = 0; j < grid.n[1]; j++) {
+            const PopulationLayout::Row row = layout.row(i, j); // layout.pre() and post() for this row
             for (int z = 0; z < grid.n[2]; z++) {
                 const long long x = grid.index(i, j, z);
                 if (getOwner(x) >= 0)
                     continue; // no fluid inside spheres
                 double f[lattice::Q], rho, mm;
                 for (int q = 0; q < lattice::Q; q++)
-                    f[q] = g[layout.pre(q, x, i, j, z)];
+                    f[q] = g[row.pre(q, z)];
                 collideNode(f, k, quadratic, force, rho, mm); // eqs. 7-8 with Guo's forcing
                 if (!lattice::stable<double>(rho, mm))
                     stopUnstable(x, rho, sqrt(mm)/fabs(rho));
                 for (int q = 0; q < lattice::Q; q++)
-                    g[layout.post(q, x, i, j, z)] = (Real) f[q];
+                    g[row.post(q, z)] = (Real) f[q];
             }
+        }
 }
 
 template <class Real>

@@ -96,6 +96,42 @@ struct PopulationLayout {
     long long bounced(int q, long long x, int i, int j, int k) const {
         return parity == 0 ? q*N + grid->neighbour(i, j, k, q, +1) : D3Q15::opposite(q)*N + x;
     }
+    /**
+     * pre() and post() for the nodes (i, j, 0 .. nz-1) of one row, with the row's part of the arithmetic
+     * done once: the place at z is the row's place for q plus z shifted by -c_z (pre) or +c_z (post),
+     * wrapped, in an odd sweep (an even one reads and writes the node's own places).
+     */
+    struct Row {
+        long long preBase[D3Q15::Q], postBase[D3Q15::Q];
+        int shift[D3Q15::Q], nz;
+        long long pre(int q, int z) const {
+            return preBase[q] + wrap(z - shift[q]);
+        }
+        long long post(int q, int z) const {
+            return postBase[q] + wrap(z + shift[q]);
+        }
+        int wrap(int z) const {
+            return z < 0 ? z + nz : (z >= nz ? z - nz : z);
+        }
+    };
+    Row row(int i, int j) const {
+        Row r;
+        r.nz = grid->n[2];
+        for (int q = 0; q < D3Q15::Q; q++) {
+            const int cx = D3Q15::c[q][0], cy = D3Q15::c[q][1];
+            if (parity == 0) {
+                r.preBase[q] = q*N + grid->index(i, j, 0);
+                r.postBase[q] = D3Q15::opposite(q)*N + grid->index(i, j, 0);
+                r.shift[q] = 0;
+            }
+            else {
+                r.preBase[q] = D3Q15::opposite(q)*N + grid->index(grid->wrap(i - cx, 0), grid->wrap(j - cy, 1), 0);
+                r.postBase[q] = q*N + grid->index(grid->wrap(i + cx, 0), grid->wrap(j + cy, 1), 0);
+                r.shift[q] = D3Q15::c[q][2];
+            }
+        }
+        return r;
+    }
     long long pre(int q, long long x) const {
         int c[3];
         grid->coordinates(x, c);
