@@ -81,13 +81,29 @@ struct PopulationLayout {
         const long long page = 4096/valueSize;
         return (grid.numNodes() + page - 1)/page*page + 256/valueSize;
     }
+    /**
+     * Where the sweep of this parity reads population q for the row (i, j) (preRow) and writes it
+     * (postRow), at z = 0: the node's own places in an even sweep; in an odd one the rows (i, j) - c_q
+     * and + c_q, the place along z then shifted by -c_z and +c_z (zShift), wrapped.
+     */
+    long long preRow(int q, int i, int j) const {
+        return parity == 0 ? q*N + grid->index(i, j, 0)
+                           : D3Q15::opposite(q)*N + grid->index(grid->wrap(i - D3Q15::c[q][0], 0), grid->wrap(j - D3Q15::c[q][1], 1), 0);
+    }
+    long long postRow(int q, int i, int j) const {
+        return parity == 0 ? D3Q15::opposite(q)*N + grid->index(i, j, 0)
+                           : q*N + grid->index(grid->wrap(i + D3Q15::c[q][0], 0), grid->wrap(j + D3Q15::c[q][1], 1), 0);
+    }
+    int zShift(int q) const {
+        return parity == 0 ? 0 : D3Q15::c[q][2];
+    }
     /** The pre-collision population q of node x = (i, j, k), as the sweep of this parity reads it. */
     long long pre(int q, long long x, int i, int j, int k) const {
-        return parity == 0 ? q*N + x : D3Q15::opposite(q)*N + grid->neighbour(i, j, k, q, -1);
+        return preRow(q, i, j) + grid->wrap(k - zShift(q), 2);
     }
     /** Where the sweep of this parity put the post-collision population q of node x = (i, j, k). */
     long long post(int q, long long x, int i, int j, int k) const {
-        return parity == 0 ? D3Q15::opposite(q)*N + x : q*N + grid->neighbour(i, j, k, q, +1);
+        return postRow(q, i, j) + grid->wrap(k + zShift(q), 2);
     }
     /**
      * Where a population that bounces back at the far end of the link from x along c_q must go,
@@ -96,21 +112,18 @@ struct PopulationLayout {
     long long bounced(int q, long long x, int i, int j, int k) const {
         return parity == 0 ? q*N + grid->neighbour(i, j, k, q, +1) : D3Q15::opposite(q)*N + x;
     }
-    /**
-     * pre() and post() for the nodes (i, j, 0 .. nz-1) of one row, with the row's part of the arithmetic
-     * done once: the place at z is the row's place for q plus z shifted by -c_z (pre) or +c_z (post),
-     * wrapped, in an odd sweep (an even one reads and writes the node's own places).
-     */
+    /** pre() and post() for the nodes (i, j, 0 .. nz-1) of one row, with the row's part done once
+     *  (nz kept here: the Reference sweep reads every population through it). */
     struct Row {
         long long preBase[D3Q15::Q], postBase[D3Q15::Q];
         int shift[D3Q15::Q], nz;
         long long pre(int q, int z) const {
-            return preBase[q] + wrap(z - shift[q]);
+            return preBase[q] + wrapZ(z - shift[q]);
         }
         long long post(int q, int z) const {
-            return postBase[q] + wrap(z + shift[q]);
+            return postBase[q] + wrapZ(z + shift[q]);
         }
-        int wrap(int z) const {
+        int wrapZ(int z) const {
             return z < 0 ? z + nz : (z >= nz ? z - nz : z);
         }
     };
@@ -118,17 +131,9 @@ struct PopulationLayout {
         Row r;
         r.nz = grid->n[2];
         for (int q = 0; q < D3Q15::Q; q++) {
-            const int cx = D3Q15::c[q][0], cy = D3Q15::c[q][1];
-            if (parity == 0) {
-                r.preBase[q] = q*N + grid->index(i, j, 0);
-                r.postBase[q] = D3Q15::opposite(q)*N + grid->index(i, j, 0);
-                r.shift[q] = 0;
-            }
-            else {
-                r.preBase[q] = D3Q15::opposite(q)*N + grid->index(grid->wrap(i - cx, 0), grid->wrap(j - cy, 1), 0);
-                r.postBase[q] = q*N + grid->index(grid->wrap(i + cx, 0), grid->wrap(j + cy, 1), 0);
-                r.shift[q] = D3Q15::c[q][2];
-            }
+            r.preBase[q] = preRow(q, i, j);
+            r.postBase[q] = postRow(q, i, j);
+            r.shift[q] = zShift(q);
         }
         return r;
     }
