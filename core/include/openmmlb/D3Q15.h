@@ -127,12 +127,25 @@ struct FusedMultiplyAdd {
         return r;
     }
 };
+/** a as a T: itself if it is one, else a number in every lane (no arithmetic, so -0 stays -0). */
+template <class T, class A>
+OPENMMLB_LATTICE_INLINE T splat(const A& a) {
+    if constexpr (std::is_same<A, T>::value)
+        return a;
+    else {
+        T v;
+#pragma GCC unroll 16
+        for (int l = 0; l < (int) (sizeof(T)/sizeof(v[0])); l++)
+            v[l] = a;
+        return v;
+    }
+}
 template <class A, class T>
 OPENMMLB_LATTICE_INLINE T mulAdd(const A& a, const T& b, const T& c) {
     if constexpr (std::is_floating_point<T>::value)
         return std::fma(a, b, c);
     else
-        return FusedMultiplyAdd<T>::apply(a + T{}, b, c);
+        return FusedMultiplyAdd<T>::apply(splat<T>(a), b, c);
 }
 
 /** The class of population q: 0 rest, 1 axis, 2 body diagonal (its weight, Guo's prefactor). */
@@ -163,6 +176,7 @@ struct Collision {
     R prefactor[3];        // Guo's (1 - 1/(2 tau)) w_q
     R prefactor3[3];       // 3 (1 - 1/(2 tau)) w_q
     R halfA[3], a[3];      // a/2 and a
+    Collision() = default;
     Collision(double tau, const double acceleration[3]) {
         const double forcing = 1.0 - 0.5/tau;
         minusOmega = R(-1.0/tau);
@@ -200,8 +214,8 @@ struct NodeMoments {
  * The first half of the collision: the moments of a node's populations and Guo's half-force
  * velocity u = j/rho + a/2 (one reciprocal of rho); returns |rho u|^2 for the stability check.
  */
-template <class R, class T, bool Quadratic, bool Force>
-OPENMMLB_LATTICE_INLINE void prepare(const T g[Q], const Collision<R>& k, NodeMoments<T>& s, T& mm) {
+template <class R, class T, bool Quadratic, bool Force, class C = R>
+OPENMMLB_LATTICE_INLINE void prepare(const T g[Q], const Collision<C>& k, NodeMoments<T>& s, T& mm) {
     T j[3];
     moments(g, s.drho, j);
     s.rho = R(1) + s.drho;
@@ -213,7 +227,7 @@ OPENMMLB_LATTICE_INLINE void prepare(const T g[Q], const Collision<R>& k, NodeMo
     if (Quadratic) {
         const T rhoInverse = R(1)/s.rho;
         for (int d = 0; d < 3; d++)
-            s.u[d] = (Force ? mulAdd(j[d], rhoInverse, k.halfA[d] + T{}) : j[d]*rhoInverse);
+            s.u[d] = (Force ? mulAdd(j[d], rhoInverse, splat<T>(k.halfA[d])) : j[d]*rhoInverse);
         s.isotropic = R(-1.5)*mulAdd(s.u[2], s.u[2], mulAdd(s.u[1], s.u[1], s.u[0]*s.u[0]));
         for (int c = 0; c < 3; c++)
             s.wr[c] = k.weight[c]*s.rho;
@@ -227,8 +241,8 @@ OPENMMLB_LATTICE_INLINE void prepare(const T g[Q], const Collision<R>& k, NodeMo
 }
 
 /** The second half for the rest population (c_0 = 0): eq. 7 with eq. 8 and Guo's term. */
-template <class R, class T, bool Quadratic, bool Force>
-OPENMMLB_LATTICE_INLINE T relaxRest(const T& g0, const NodeMoments<T>& s, const Collision<R>& k) {
+template <class R, class T, bool Quadratic, bool Force, class C = R>
+OPENMMLB_LATTICE_INLINE T relaxRest(const T& g0, const NodeMoments<T>& s, const Collision<C>& k) {
     const T equilibrium = (Quadratic ? mulAdd(s.wr[0], s.isotropic, s.wd[0]) : s.wd[0]);
     const T post = mulAdd(k.minusOmega, g0 - equilibrium, g0);
     if (Force && Quadratic)
@@ -240,8 +254,8 @@ OPENMMLB_LATTICE_INLINE T relaxRest(const T& g0, const NodeMoments<T>& s, const 
  * The second half for an opposite pair q, q+1 (odd q): both from one c_q.m (and c_q.u), since
  * c_{q+1} = -c_q and the signed sums of cdot make c_{q+1}.v = -(c_q.v) to the bit.
  */
-template <class R, class T, bool Quadratic, bool Force>
-OPENMMLB_LATTICE_INLINE void relaxPair(int q, T& plus, T& minus, const NodeMoments<T>& s, const Collision<R>& k) {
+template <class R, class T, bool Quadratic, bool Force, class C = R>
+OPENMMLB_LATTICE_INLINE void relaxPair(int q, T& plus, T& minus, const NodeMoments<T>& s, const Collision<C>& k) {
     const int c = weightClass(q);
     const T cm = cdot(q, s.m[0], s.m[1], s.m[2]);
     T even = s.wd[c]; // the part of g^eq even in c_q
@@ -273,8 +287,8 @@ OPENMMLB_LATTICE_INLINE void relaxPair(int q, T& plus, T& minus, const NodeMomen
  * populations (eqs. 7-8 with Guo's forcing): prepare(), then the rest population and each
  * opposite pair. Returns rho and |rho u|^2 for the stability check.
  */
-template <class R, class T, bool Quadratic, bool Force>
-OPENMMLB_LATTICE_INLINE void collide(T g[Q], const Collision<R>& k, T& rho, T& mm) {
+template <class R, class T, bool Quadratic, bool Force, class C = R>
+OPENMMLB_LATTICE_INLINE void collide(T g[Q], const Collision<C>& k, T& rho, T& mm) {
     NodeMoments<T> s;
     prepare<R, T, Quadratic, Force>(g, k, s, mm);
     rho = s.rho;

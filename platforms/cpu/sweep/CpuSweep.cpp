@@ -238,6 +238,23 @@ namespace {
 
 using lattice::Collision;
 
+/** The constants of a collision in every lane of a vector: made once a row, so that the loop over the
+ *  row's vectors reads them from registers or the stack, not as numbers to broadcast again each time. */
+template <class V, class Real>
+Collision<V> splatted(const Collision<Real>& k) {
+    Collision<V> v;
+    v.minusOmega = lattice::splat<V>(k.minusOmega);
+    for (int c = 0; c < 3; c++) {
+        v.weight[c] = lattice::splat<V>(k.weight[c]);
+        v.three[c] = lattice::splat<V>(k.three[c]);
+        v.prefactor[c] = lattice::splat<V>(k.prefactor[c]);
+        v.prefactor3[c] = lattice::splat<V>(k.prefactor3[c]);
+        v.halfA[c] = lattice::splat<V>(k.halfA[c]);
+        v.a[c] = lattice::splat<V>(k.a[c]);
+    }
+    return v;
+}
+
 
 /**
  * One row of the grid (fixed i, j; z = 0 .. nz-1) for one parity: the row's 15 input and output
@@ -249,8 +266,13 @@ struct Row {
     typedef typename Vector<Real>::type V;
     static constexpr int W = Vector<Real>::width;
     static constexpr unsigned all = (1u << W) - 1;
-    const Real* in[lattice::Q];
-    Real* out[lattice::Q];
+    // In both parities the row's output stream q is its input stream opposite(q) (the AA layout: even,
+    // g_q read and f*_q written at the node's opposite place; odd, the same rows and arrays with c
+    // reversed), so 15 pointers serve both, which the registers of AVX2 and SSE2 nearly hold.
+    Real* in[lattice::Q];
+    Real* out(int q) const {
+        return in[lattice::opposite(q)];
+    }
     int nz;
     const int* owner;   // of this row's nodes, or NULL if the row has no solid node
     Real* rhoRow;
@@ -300,9 +322,9 @@ struct Row {
      * lanes, all fluid (plain loads and stores).
      */
     template <int Edge, bool Full>
-    inline __attribute__((always_inline)) void collideVector(int z0, unsigned lanes) {
+    inline __attribute__((always_inline)) void collideVector(int z0, unsigned lanes, const Collision<V>& kv) {
         if (OPENMMLB_TWO_PASS && Full && Edge == Inside && !Wider) {
-            twoPass(z0);
+            twoPass(z0, kv);
             return;
         }
         const unsigned fluid = (Full ? all : fluidLanes(z0, lanes));
@@ -334,7 +356,7 @@ struct Row {
                 f[q] = loadMasked(p, fluid);
         }
         V rho, mm;
-        collide(f, rho, mm);
+        collide(f, rho, mm, kv);
         // NaN included (inactive lanes hold the fluid at rest)
         bad |= (Mask) ~lattice::stable<Real>(rho, mm);
         if (Full && Edge == Inside) {
@@ -347,14 +369,14 @@ struct Row {
         }
 #pragma GCC unroll 15
         for (int q = 0; q < lattice::Q; q++) {
-            Real* p = out[q] + z0 + shift(q);
+            Real* p = out(q) + z0 + shift(q);
             if (Edge == RowStart && shift(q) == -1) {
                 storeMasked(p, f[q], lanes & ~1u);
-                out[q][nz-1] = firstLane(f[q]);
+                out(q)[nz-1] = firstLane(f[q]);
             }
             else if (Edge == RowEnd && shift(q) == 1) {
                 storeMasked(p, f[q], lanes & ~(1u << (W-1)));
-                out[q][0] = lastLane(f[q]);
+                out(q)[0] = lastLane(f[q]);
             }
             else if (Full)
                 store(p, f[q]);
@@ -367,25 +389,25 @@ struct Row {
      * populations, then each pair loaded again (from L1) and collided. The same functions as
      * collide() in the same order, so the same bits; only fewer registers live at once.
      */
-    inline __attribute__((always_inline)) void twoPass(int z0) {
+    inline __attribute__((always_inline)) void twoPass(int z0, const Collision<V>& kv) {
         V f[lattice::Q], mm;
 #pragma GCC unroll 15
         for (int q = 0; q < lattice::Q; q++)
             f[q] = load<V>(in[q] + z0 - shift(q));
         lattice::NodeMoments<V> s;
-        lattice::prepare<Real, V, Quadratic, Force>(f, *k, s, mm);
+        lattice::prepare<Real, V, Quadratic, Force>(f, kv, s, mm);
         bad |= (Mask) ~lattice::stable<Real>(s.rho, mm);
         store(rhoRow + z0, s.rho);
         store(mmRow + z0, mm);
         // a pair's two outputs go where its two inputs were read (the AA layout), so each pair is
         // read again before it is written and after the pairs before it are
-        store(out[0] + z0, lattice::relaxRest<Real, V, Quadratic, Force>(load<V>(reloaded(in[0] + z0)), s, *k));
+        store(out(0) + z0, lattice::relaxRest<Real, V, Quadratic, Force>(load<V>(reloaded(in[0] + z0)), s, kv));
 #pragma GCC unroll 7
         for (int q = 1; q < lattice::Q; q += 2) {
             V plus = load<V>(reloaded(in[q] + z0 - shift(q))), minus = load<V>(reloaded(in[q+1] + z0 - shift(q+1)));
-            lattice::relaxPair<Real, V, Quadratic, Force>(q, plus, minus, s, *k);
-            store(out[q] + z0 + shift(q), plus);
-            store(out[q+1] + z0 + shift(q+1), minus);
+            lattice::relaxPair<Real, V, Quadratic, Force>(q, plus, minus, s, kv);
+            store(out(q) + z0 + shift(q), plus);
+            store(out(q+1) + z0 + shift(q+1), minus);
         }
     }
     /**
@@ -393,10 +415,10 @@ struct Row {
      * stored floats, rounded once, as LBFluidT::sweep does; so the fluid's momentum changes only by the
      * unbiased rounding of its stored populations, bit for bit as on the Reference platform.
      */
-    template <class T>
-    inline __attribute__((always_inline)) void collide(T f[lattice::Q], T& rho, T& mm) {
+    template <class T, class K>
+    inline __attribute__((always_inline)) void collide(T f[lattice::Q], T& rho, T& mm, const K& kv) {
         if (!Wider) {
-            lattice::collide<Real, T, Quadratic, Force>(f, *k, rho, mm); // the Reference platform's function
+            lattice::collide<Real, T, Quadratic, Force>(f, kv, rho, mm); // the Reference platform's function
             return;
         }
         typedef Wide<T> W;
@@ -427,6 +449,7 @@ struct Row {
     }
     /** The nodes zBegin .. zEnd-1, where nothing wraps. */
     void inside(int zBegin, int zEnd) {
+        const Collision<V> kv = splatted<V>(*k);
         int z = zBegin;
         // (shifted loads only in an odd sweep, by permutation only where the build does so: the aligned
         // loops are not compiled where they cannot run, which keeps the build's time down)
@@ -434,32 +457,32 @@ struct Row {
         if (permute && owner == NULL && aligned)
             for (; z+W <= zEnd; z += W) {
                 prefetchAhead(z);
-                collideVector<AlignedInside, true>(z, all);
+                collideVector<AlignedInside, true>(z, all, kv);
             }
         if (permute && owner != NULL && aligned)
             for (; z+W <= zEnd; z += W) {
                 prefetchAhead(z);
                 // a row with solid nodes: most of its vectors are still all fluid
                 if (fluidLanes(z, all) == all)
-                    collideVector<AlignedInside, true>(z, all);
+                    collideVector<AlignedInside, true>(z, all, kv);
                 else
-                    collideVector<Inside, false>(z, all);
+                    collideVector<Inside, false>(z, all, kv);
             }
         if (owner == NULL)
             for (; z+W <= zEnd; z += W) {
                 prefetchAhead(z);
-                collideVector<Inside, true>(z, all);
+                collideVector<Inside, true>(z, all, kv);
             }
         for (; z+W <= zEnd; z += W) {
             prefetchAhead(z);
             // a row with solid nodes: most of its vectors are still all fluid
             if (fluidLanes(z, all) == all)
-                collideVector<Inside, true>(z, all);
+                collideVector<Inside, true>(z, all, kv);
             else
-                collideVector<Inside, false>(z, all);
+                collideVector<Inside, false>(z, all, kv);
         }
         if (z < zEnd)
-            collideVector<Inside, false>(z, (1u << (zEnd-z)) - 1);
+            collideVector<Inside, false>(z, (1u << (zEnd-z)) - 1, kv);
     }
     /** One node (rows too short for vectors). */
     void node(int z) {
@@ -468,29 +491,30 @@ struct Row {
         for (int q = 0; q < lattice::Q; q++)
             f[q] = fluid ? in[q][((z - shift(q)) % nz + nz) % nz] : Real(0);
         Real rho, mm;
-        collide(f, rho, mm);
+        collide(f, rho, mm, *k);
         rhoRow[z] = rho;
         mmRow[z] = mm;
         if (!lattice::stable<Real>(rho, mm))
             bad[0] = -1;
         for (int q = 0; q < lattice::Q; q++)
-            out[q][((z + shift(q)) % nz + nz) % nz] = f[q];
+            out(q)[((z + shift(q)) % nz + nz) % nz] = f[q];
     }
     /** Run the row; returns whether it met an unstable node. */
     bool run() {
         bad = Mask{};
+        const Collision<V> kv = splatted<V>(*k);
         if (Parity == 0)
             inside(0, nz);
         else if (nz >= 2*W) {
             if (fluidLanes(0, all) == all)
-                collideVector<RowStart, true>(0, all);
+                collideVector<RowStart, true>(0, all, kv);
             else
-                collideVector<RowStart, false>(0, all);
+                collideVector<RowStart, false>(0, all, kv);
             inside(W, nz-W);
             if (fluidLanes(nz-W, all) == all)
-                collideVector<RowEnd, true>(nz-W, all);
+                collideVector<RowEnd, true>(nz-W, all, kv);
             else
-                collideVector<RowEnd, false>(nz-W, all);
+                collideVector<RowEnd, false>(nz-W, all, kv);
         }
         else
             for (int z = 0; z < nz; z++)
@@ -539,7 +563,6 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
         if (parity == 0) {
             for (int q = 0; q < lattice::Q; q++) {
                 even.in[q] = g + q*N + base;
-                even.out[q] = g + lattice::opposite(q)*N + base;
             }
             even.owner = solid;
             unstableRow = even.run();
@@ -552,8 +575,7 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
                     rowAt[a+1][b+1] = ((long long) grid.wrap(i + a, 0)*ny + grid.wrap(j + b, 1))*nz;
             for (int q = 0; q < lattice::Q; q++) {
                 const int cx = lattice::c[q][0], cy = lattice::c[q][1];
-                odd.in[q] = g + lattice::opposite(q)*N + rowAt[1-cx][1-cy];
-                odd.out[q] = g + q*N + rowAt[1+cx][1+cy];
+                odd.in[q] = g + lattice::opposite(q)*N + rowAt[1-cx][1-cy]; // and out(opposite(q)): c reversed
             }
             odd.owner = solid;
             unstableRow = odd.run();
