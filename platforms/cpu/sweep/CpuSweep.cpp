@@ -448,8 +448,7 @@ struct Row {
             __builtin_prefetch(in[q] + z0 + OPENMMLB_PREFETCH_LINES*perLine, 0, 3);
     }
     /** The nodes zBegin .. zEnd-1, where nothing wraps. */
-    void inside(int zBegin, int zEnd) {
-        const Collision<V> kv = splatted<V>(*k);
+    void inside(int zBegin, int zEnd, const Collision<V>& kv) {
         int z = zBegin;
         // (shifted loads only in an odd sweep, by permutation only where the build does so: the aligned
         // loops are not compiled where they cannot run, which keeps the build's time down)
@@ -504,13 +503,13 @@ struct Row {
         bad = Mask{};
         const Collision<V> kv = splatted<V>(*k);
         if (Parity == 0)
-            inside(0, nz);
+            inside(0, nz, kv);
         else if (nz >= 2*W) {
             if (fluidLanes(0, all) == all)
                 collideVector<RowStart, true>(0, all, kv);
             else
                 collideVector<RowStart, false>(0, all, kv);
-            inside(W, nz-W);
+            inside(W, nz-W, kv);
             if (fluidLanes(nz-W, all) == all)
                 collideVector<RowEnd, true>(nz-W, all, kv);
             else
