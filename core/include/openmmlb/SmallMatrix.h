@@ -147,16 +147,39 @@ struct Mat6 {
             x[i] = s/a[i][i];
         }
     }
-    /** The inverse, column by column. */
+    /**
+     * The inverse: solve() for the six columns of the identity at once, one elimination of A carrying
+     * all six right-hand sides (the same pivots and operations on each column as six calls of
+     * solve(), so the same bits, for a sixth of the elimination).
+     */
     Mat6 inverse() const {
-        Mat6 inv;
-        for (int j = 0; j < 6; j++) {
-            double e[6] = {0, 0, 0, 0, 0, 0}, x[6];
-            e[j] = 1;
-            solve(e, x);
-            for (int i = 0; i < 6; i++)
-                inv.m[i][j] = x[i];
+        double a[6][12];
+        for (int i = 0; i < 6; i++)
+            for (int j = 0; j < 12; j++)
+                a[i][j] = (j < 6 ? m[i][j] : (j - 6 == i ? 1.0 : 0.0));
+        for (int col = 0; col < 6; col++) {
+            int pivot = col;
+            for (int row = col+1; row < 6; row++)
+                if (std::fabs(a[row][col]) > std::fabs(a[pivot][col]))
+                    pivot = row;
+            if (!(std::fabs(a[pivot][col]) > 0))
+                throw OpenMM::OpenMMException("FibreIntegrator: singular 6x6 mass matrix");
+            for (int j = 0; j < 12; j++)
+                std::swap(a[col][j], a[pivot][j]);
+            for (int row = col+1; row < 6; row++) {
+                const double factor = a[row][col]/a[col][col];
+                for (int j = col; j < 12; j++)
+                    a[row][j] -= factor*a[col][j];
+            }
         }
+        Mat6 inv;
+        for (int k = 0; k < 6; k++)
+            for (int i = 5; i >= 0; i--) {
+                double s = a[i][6+k];
+                for (int j = i+1; j < 6; j++)
+                    s -= a[i][j]*inv.m[j][k];
+                inv.m[i][k] = s/a[i][i];
+            }
         return inv;
     }
 };
