@@ -117,13 +117,19 @@ struct Mat6 {
                 b.m[i][j] = m[3*bi+i][3*bj+j];
         return b;
     }
-    /** Solve A x = b by Gaussian elimination with partial pivoting (A is SPD here). */
-    void solve(const double b[6], double x[6]) const {
-        double a[6][7];
+    /**
+     * Solve A X = B for K right-hand sides at once by Gaussian elimination with partial pivoting (A
+     * is SPD here): one elimination of A carries all K columns of B, each getting the same pivots and
+     * operations as it would alone. b is K columns, row-major (b[i*K + k]); x the same.
+     */
+    template <int K>
+    void solveMany(const double* b, double* x) const {
+        double a[6][6+K];
         for (int i = 0; i < 6; i++) {
             for (int j = 0; j < 6; j++)
                 a[i][j] = m[i][j];
-            a[i][6] = b[i];
+            for (int k = 0; k < K; k++)
+                a[i][6+k] = b[i*K + k];
         }
         for (int col = 0; col < 6; col++) {
             int pivot = col;
@@ -132,54 +138,33 @@ struct Mat6 {
                     pivot = row;
             if (!(std::fabs(a[pivot][col]) > 0))
                 throw OpenMM::OpenMMException("FibreIntegrator: singular 6x6 mass matrix");
-            for (int j = 0; j < 7; j++)
+            for (int j = 0; j < 6+K; j++)
                 std::swap(a[col][j], a[pivot][j]);
             for (int row = col+1; row < 6; row++) {
                 const double factor = a[row][col]/a[col][col];
-                for (int j = col; j < 7; j++)
+                for (int j = col; j < 6+K; j++)
                     a[row][j] -= factor*a[col][j];
             }
         }
-        for (int i = 5; i >= 0; i--) {
-            double s = a[i][6];
-            for (int j = i+1; j < 6; j++)
-                s -= a[i][j]*x[j];
-            x[i] = s/a[i][i];
-        }
-    }
-    /**
-     * The inverse: solve() for the six columns of the identity at once, one elimination of A carrying
-     * all six right-hand sides (the same pivots and operations on each column as six calls of
-     * solve(), so the same bits, for a sixth of the elimination).
-     */
-    Mat6 inverse() const {
-        double a[6][12];
-        for (int i = 0; i < 6; i++)
-            for (int j = 0; j < 12; j++)
-                a[i][j] = (j < 6 ? m[i][j] : (j - 6 == i ? 1.0 : 0.0));
-        for (int col = 0; col < 6; col++) {
-            int pivot = col;
-            for (int row = col+1; row < 6; row++)
-                if (std::fabs(a[row][col]) > std::fabs(a[pivot][col]))
-                    pivot = row;
-            if (!(std::fabs(a[pivot][col]) > 0))
-                throw OpenMM::OpenMMException("FibreIntegrator: singular 6x6 mass matrix");
-            for (int j = 0; j < 12; j++)
-                std::swap(a[col][j], a[pivot][j]);
-            for (int row = col+1; row < 6; row++) {
-                const double factor = a[row][col]/a[col][col];
-                for (int j = col; j < 12; j++)
-                    a[row][j] -= factor*a[col][j];
-            }
-        }
-        Mat6 inv;
-        for (int k = 0; k < 6; k++)
+        for (int k = 0; k < K; k++)
             for (int i = 5; i >= 0; i--) {
                 double s = a[i][6+k];
                 for (int j = i+1; j < 6; j++)
-                    s -= a[i][j]*inv.m[j][k];
-                inv.m[i][k] = s/a[i][i];
+                    s -= a[i][j]*x[j*K + k];
+                x[i*K + k] = s/a[i][i];
             }
+    }
+    /** Solve A x = b (A is SPD here). */
+    void solve(const double b[6], double x[6]) const {
+        solveMany<1>(b, x);
+    }
+    /** The inverse: A X = I for the six columns at once (the same bits as six calls of solve()). */
+    Mat6 inverse() const {
+        double identity[36] = {};
+        for (int i = 0; i < 6; i++)
+            identity[i*6 + i] = 1.0;
+        Mat6 inv;
+        solveMany<6>(identity, &inv.m[0][0]);
         return inv;
     }
 };
