@@ -194,6 +194,21 @@ struct Collision {
             halfA[d] = R(0.5*acceleration[d]);
         }
     }
+    /** The same constants in every lane of a vector type V (the CPU sweep makes this once a row). */
+    template <class V>
+    Collision<V> splatted() const {
+        Collision<V> v;
+        v.minusOmega = splat<V>(minusOmega);
+        for (int c = 0; c < 3; c++) {
+            v.weight[c] = splat<V>(weight[c]);
+            v.three[c] = splat<V>(three[c]);
+            v.prefactor[c] = splat<V>(prefactor[c]);
+            v.prefactor3[c] = splat<V>(prefactor3[c]);
+            v.halfA[c] = splat<V>(halfA[c]);
+            v.a[c] = splat<V>(a[c]);
+        }
+        return v;
+    }
 };
 
 /** What the collision of a node needs besides its populations: its moments and velocity terms. */

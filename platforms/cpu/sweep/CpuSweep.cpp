@@ -238,23 +238,6 @@ namespace {
 
 using lattice::Collision;
 
-/** The constants of a collision in every lane of a vector: made once a row, so that the loop over the
- *  row's vectors reads them from registers or the stack, not as numbers to broadcast again each time. */
-template <class V, class Real>
-Collision<V> splatted(const Collision<Real>& k) {
-    Collision<V> v;
-    v.minusOmega = lattice::splat<V>(k.minusOmega);
-    for (int c = 0; c < 3; c++) {
-        v.weight[c] = lattice::splat<V>(k.weight[c]);
-        v.three[c] = lattice::splat<V>(k.three[c]);
-        v.prefactor[c] = lattice::splat<V>(k.prefactor[c]);
-        v.prefactor3[c] = lattice::splat<V>(k.prefactor3[c]);
-        v.halfA[c] = lattice::splat<V>(k.halfA[c]);
-        v.a[c] = lattice::splat<V>(k.a[c]);
-    }
-    return v;
-}
-
 
 /**
  * One row of the grid (fixed i, j; z = 0 .. nz-1) for one parity: the row's 15 input and output
@@ -501,7 +484,7 @@ struct Row {
     /** Run the row; returns whether it met an unstable node. */
     bool run() {
         bad = Mask{};
-        const Collision<V> kv = splatted<V>(*k);
+        const Collision<V> kv = k->template splatted<V>(); // once a row: the loop reads them, not re-broadcasts
         if (Parity == 0)
             inside(0, nz, kv);
         else if (nz >= 2*W) {
