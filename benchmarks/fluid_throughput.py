@@ -23,7 +23,8 @@ suspension: a 128^3 Couette cell with 100 flexible 5-sphere fibres of D = 4 plac
 coupling: the fluid-only step of the e1 Couette cell (60 x 84 x 84) against the same cell with one
           5-sphere fibre of D = 8 (rigid, and flexible with E = 37.5), and a 96^3 Couette cell with
           20 flexible 5-sphere fibres of D = 4; the overhead is the ratio of step times minus 1, the
-          scenes of a comparison timed in turn.
+          scenes of a comparison timed in turn; the last two columns are the same in the process's CPU
+          time per step (all threads), which the host's other tenants move less than the wall clock.
 
 Machines are shared and noisy: every figure is the median of several repeats, and ratios (to the
 roofline, between thread counts, with and without fibres) are taken between measurements made next
@@ -36,6 +37,7 @@ import json
 import math
 import os
 import platform as _platform
+import resource
 import statistics
 import subprocess
 import tempfile
@@ -175,20 +177,32 @@ def run_scene(build, platform, threads, repeats, couette=None):
     return median, rates, scene["variant"]
 
 
+def cpu_seconds():
+    """CPU time of this process so far, all its threads (what another tenant's load on the host takes
+    from the wall clock does not count here)."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
 def interleaved(scenes, repeats, seconds=1.0):
     """Median MLUPS of each scene, timed in turn (one repeat of each, then the next round), so that
-    the machine's changing load falls on all of them alike."""
+    the machine's changing load falls on all of them alike; with each scene's median CPU time per
+    step (ms) in scene["cpu_ms"]."""
     steps = []
     for scene in scenes:
         t0 = time.perf_counter()
         scene["integrator"].step(2)
         steps.append(max(2, 2 * int(seconds / max(time.perf_counter() - t0, 1e-6))))
     rates = [[] for _ in scenes]
+    cpu = [[] for _ in scenes]
     for _ in range(repeats):
-        for scene, n, r in zip(scenes, steps, rates):
-            t0 = time.perf_counter()
+        for scene, n, r, c in zip(scenes, steps, rates, cpu):
+            t0, c0 = time.perf_counter(), cpu_seconds()
             scene["integrator"].step(n)
             r.append(scene["nodes"] * n / (time.perf_counter() - t0) / 1e6)
+            c.append(1e3 * (cpu_seconds() - c0) / n)
+    for scene, c in zip(scenes, cpu):
+        scene["cpu_ms"] = statistics.median(c)
     return [(statistics.median(r), r) for r in rates]
 
 
@@ -260,13 +274,16 @@ def overheads(part, group, platform, threads, repeats, results):
     others' overhead (ratio of step times minus 1) is taken against."""
     scenes = [make_scene(build, platform, threads, couette=0.05) for _, build, _ in group]
     measured = interleaved(scenes, repeats)
-    base = measured[0][0]
+    base, baseCpu = measured[0][0], scenes[0]["cpu_ms"]
     for index, ((label, _, shape), scene, (median, rates)) in enumerate(zip(group, scenes, measured)):
         overhead = base / median - 1 if index else None
+        overheadCpu = scene["cpu_ms"] / baseCpu - 1 if index else None
         print(f"{threads:>7} {label:>34} {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
-              f"{'' if overhead is None else f'{overhead:.1%}':>9}", flush=True)
+              f"{'' if overhead is None else f'{overhead:.1%}':>9} {scene['cpu_ms']:>10.2f} "
+              f"{'' if overheadCpu is None else f'{overheadCpu:.1%}':>9}", flush=True)
         results.append(dict(part=part, threads=threads, scene=label.strip(), grid=list(shape), mlups=median,
-                            mlups_repeats=rates, overhead=overhead, variant=scene["variant"]))
+                            mlups_repeats=rates, overhead=overhead, cpu_ms_per_step=scene["cpu_ms"],
+                            overhead_cpu=overheadCpu, variant=scene["variant"]))
 
 
 def suspension_part(args, platform, results):
@@ -307,7 +324,8 @@ def main():
         fluid_part(args, platform, probe, results)
     for part, run in (("coupling", coupling_part), ("suspension", suspension_part)):
         if part in args.parts:
-            print(f"{'threads':>7} {'scene':>34} {'MLUPS':>8} {'min..max':>15} {'overhead':>9}")
+            print(f"{'threads':>7} {'scene':>34} {'MLUPS':>8} {'min..max':>15} {'overhead':>9} {'CPU ms/step':>10} "
+                  f"{'(overhead)':>9}")
             run(args, platform, results)
     if args.json:
         with open(args.json, "w") as handle:
