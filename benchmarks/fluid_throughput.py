@@ -186,8 +186,8 @@ def cpu_seconds():
 
 def interleaved(scenes, repeats, seconds=1.0):
     """Median MLUPS of each scene, timed in turn (one repeat of each, then the next round), so that
-    the machine's changing load falls on all of them alike; with each scene's median CPU time per
-    step (ms) in scene["cpu_ms"]."""
+    the machine's changing load falls on all of them alike; with the rates, each scene's median CPU
+    time per step (ms)."""
     steps = []
     for scene in scenes:
         t0 = time.perf_counter()
@@ -201,9 +201,7 @@ def interleaved(scenes, repeats, seconds=1.0):
             scene["integrator"].step(n)
             r.append(scene["nodes"] * n / (time.perf_counter() - t0) / 1e6)
             c.append(1e3 * (cpu_seconds() - c0) / n)
-    for scene, c in zip(scenes, cpu):
-        scene["cpu_ms"] = statistics.median(c)
-    return [(statistics.median(r), r) for r in rates]
+    return [(statistics.median(r), r, statistics.median(c)) for r, c in zip(rates, cpu)]
 
 
 def fluid_part(args, platform, probe, results):
@@ -274,15 +272,15 @@ def overheads(part, group, platform, threads, repeats, results):
     others' overhead (ratio of step times minus 1) is taken against."""
     scenes = [make_scene(build, platform, threads, couette=0.05) for _, build, _ in group]
     measured = interleaved(scenes, repeats)
-    base, baseCpu = measured[0][0], scenes[0]["cpu_ms"]
-    for index, ((label, _, shape), scene, (median, rates)) in enumerate(zip(group, scenes, measured)):
+    base, _, baseCpu = measured[0]
+    for index, ((label, _, shape), scene, (median, rates, cpuMs)) in enumerate(zip(group, scenes, measured)):
         overhead = base / median - 1 if index else None
-        overheadCpu = scene["cpu_ms"] / baseCpu - 1 if index else None
+        overheadCpu = cpuMs / baseCpu - 1 if index else None
         print(f"{threads:>7} {label:>34} {median:>8.1f} {min(rates):>7.1f}..{max(rates):<7.1f} "
-              f"{'' if overhead is None else f'{overhead:.1%}':>9} {scene['cpu_ms']:>10.2f} "
+              f"{'' if overhead is None else f'{overhead:.1%}':>9} {cpuMs:>10.2f} "
               f"{'' if overheadCpu is None else f'{overheadCpu:.1%}':>9}", flush=True)
         results.append(dict(part=part, threads=threads, scene=label.strip(), grid=list(shape), mlups=median,
-                            mlups_repeats=rates, overhead=overhead, cpu_ms_per_step=scene["cpu_ms"],
+                            mlups_repeats=rates, overhead=overhead, cpu_ms_per_step=cpuMs,
                             overhead_cpu=overheadCpu, variant=scene["variant"]))
 
 

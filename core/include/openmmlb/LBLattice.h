@@ -82,17 +82,13 @@ struct PopulationLayout {
         return (grid.numNodes() + page - 1)/page*page + 256/valueSize;
     }
     /**
-     * Where the sweep of this parity reads population q for the row (i, j) (preRow) and writes it
-     * (postRow), at z = 0: the node's own places in an even sweep; in an odd one the rows (i, j) - c_q
-     * and + c_q, the place along z then shifted by -c_z and +c_z (zShift), wrapped.
+     * Where the sweep of this parity reads population q for the row (i, j), at z = 0: the node's own
+     * place in an even sweep; in an odd one the row (i, j) - c_q, the place along z then shifted by
+     * -c_z (zShift), wrapped.
      */
     long long preRow(int q, int i, int j) const {
         return parity == 0 ? q*N + grid->index(i, j, 0)
                            : D3Q15::opposite(q)*N + grid->index(grid->wrap(i - D3Q15::c[q][0], 0), grid->wrap(j - D3Q15::c[q][1], 1), 0);
-    }
-    long long postRow(int q, int i, int j) const {
-        return parity == 0 ? D3Q15::opposite(q)*N + grid->index(i, j, 0)
-                           : q*N + grid->index(grid->wrap(i + D3Q15::c[q][0], 0), grid->wrap(j + D3Q15::c[q][1], 1), 0);
     }
     int zShift(int q) const {
         return parity == 0 ? 0 : D3Q15::c[q][2];
@@ -101,9 +97,12 @@ struct PopulationLayout {
     long long pre(int q, long long x, int i, int j, int k) const {
         return preRow(q, i, j) + grid->wrap(k - zShift(q), 2);
     }
-    /** Where the sweep of this parity put the post-collision population q of node x = (i, j, k). */
+    /**
+     * Where the sweep of this parity put the post-collision population q of node x = (i, j, k): where
+     * it read population opposite(q) (the AA layout; even, [opp q][x]; odd, [q][x + c_q]).
+     */
     long long post(int q, long long x, int i, int j, int k) const {
-        return postRow(q, i, j) + grid->wrap(k + zShift(q), 2);
+        return pre(D3Q15::opposite(q), x, i, j, k);
     }
     /**
      * Where a population that bounces back at the far end of the link from x along c_q must go,
@@ -115,13 +114,13 @@ struct PopulationLayout {
     /** pre() and post() for the nodes (i, j, 0 .. nz-1) of one row, with the row's part done once
      *  (nz kept here: the Reference sweep reads every population through it). */
     struct Row {
-        long long preBase[D3Q15::Q], postBase[D3Q15::Q];
+        long long preBase[D3Q15::Q];
         int shift[D3Q15::Q], nz;
         long long pre(int q, int z) const {
             return preBase[q] + wrapZ(z - shift[q]);
         }
         long long post(int q, int z) const {
-            return postBase[q] + wrapZ(z + shift[q]);
+            return pre(D3Q15::opposite(q), z); // as PopulationLayout::post
         }
         int wrapZ(int z) const {
             return z < 0 ? z + nz : (z >= nz ? z - nz : z);
@@ -132,7 +131,6 @@ struct PopulationLayout {
         r.nz = grid->n[2];
         for (int q = 0; q < D3Q15::Q; q++) {
             r.preBase[q] = preRow(q, i, j);
-            r.postBase[q] = postRow(q, i, j);
             r.shift[q] = zShift(q);
         }
         return r;

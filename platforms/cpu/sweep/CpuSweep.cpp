@@ -522,6 +522,7 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
     const Collision<Real> k(call.tau, call.acceleration);
     const Collision<double> kDouble(call.tau, call.acceleration);
     const int parity = call.parity;
+    const PopulationLayout layout(grid, parity, N);
     scratch.resize(2*nz);
     Row<Real, Quadratic, Force, 0, Wider> even;
     Row<Real, Quadratic, Force, 1, Wider> odd;
@@ -541,27 +542,14 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
         const int i = (int) (row/ny), j = (int) (row%ny);
         const long long base = row*nz;
         const int* solid = (owner != NULL && rows[row] > 0 ? owner + base : NULL);
-        bool unstableRow;
-        if (parity == 0) {
-            for (int q = 0; q < lattice::Q; q++) {
-                even.in[q] = g + q*N + base;
-            }
-            even.owner = solid;
-            unstableRow = even.run();
-        }
-        else {
-            // the rows (i + a, j + b), a, b = -1, 0, 1, wrapped
-            long long rowAt[3][3];
-            for (int a = -1; a <= 1; a++)
-                for (int b = -1; b <= 1; b++)
-                    rowAt[a+1][b+1] = ((long long) grid.wrap(i + a, 0)*ny + grid.wrap(j + b, 1))*nz;
-            for (int q = 0; q < lattice::Q; q++) {
-                const int cx = lattice::c[q][0], cy = lattice::c[q][1];
-                odd.in[q] = g + lattice::opposite(q)*N + rowAt[1-cx][1-cy]; // and out(opposite(q)): c reversed
-            }
-            odd.owner = solid;
-            unstableRow = odd.run();
-        }
+        // the row's streams where PopulationLayout puts them (its output stream q is input stream opposite(q))
+        auto runRow = [&](auto& r) {
+            for (int q = 0; q < lattice::Q; q++)
+                r.in[q] = g + layout.preRow(q, i, j);
+            r.owner = solid;
+            return r.run();
+        };
+        const bool unstableRow = (parity == 0 ? runRow(even) : runRow(odd));
         const Real* rhoRow = scratch.data();
         const Real* mmRow = scratch.data() + nz;
         if (unstableRow && trouble.node < 0)
