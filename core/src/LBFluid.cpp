@@ -141,5 +141,6 @@ void LBFluid::readState(istream& stream) {
     solid.assign(owners, spheres.size());
     bounceVelocities = spheres; // as the fluid holds them: the last bounce-back's unless changed since
     links.buildSpheres(grid, solid, spheres, stride);
+    sphereLinksVersion++;
 }
 

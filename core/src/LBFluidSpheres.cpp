@@ -28,6 +28,59 @@ void LBFluid::setSphereVelocities(const vector<Sphere>& moving) {
         }
 }
 
+void LBFluid::finishCoupling(int s, const double F[3], const double T[3], Coupling& coupling) const {
+    // Eq. 14 per link, with U_b = U + Omega x r = J (U, Omega), J = (c, r x c):
+    //   dP = 2 c (g* - 3 w c.U_b) = 2 g* c - 6 w c (J . (U, Omega)),
+    // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega). The torque sum about the centre R
+    // from the links' arms about the anchor A (r x c = arm - (R - A) x c): sum e r x c = T_A - (R - A) x F.
+    double delta[3], torque[3];
+    for (int d = 0; d < 3; d++)
+        delta[d] = spheres[s].centre[d] - links.moments[s].anchor[d];
+    cross(delta, F, torque);
+    for (int d = 0; d < 3; d++) {
+        // with the covering/uncovering impulses of the last move (eq. 15)
+        coupling.wrench[d] = pending[s].w[d] + F[d];
+        coupling.wrench[3+d] = pending[s].w[3+d] + (T[d] - torque[d]);
+    }
+    BoundaryLinks::drag(links.moments[s], spheres[s].centre, coupling.drag);
+}
+
+void LBFluid::consumePending() {
+    applied = pending;
+    pending.assign(spheres.size(), Wrench());
+}
+
+void LBFluid::setBounceVelocities(const vector<Sphere>& movingSpheres) {
+    setSphereVelocities(movingSpheres);
+    bounceVelocities = spheres; // what sphereLinkMoments recomputes the exchange with
+}
+
+void LBFluid::anchorVelocity(int s, double V[3]) const {
+    // U_b = V + Omega x (b - A) with V = U + Omega x (A - R)
+    double toAnchor[3];
+    for (int d = 0; d < 3; d++)
+        toAnchor[d] = links.moments[s].anchor[d] - spheres[s].centre[d];
+    rigidVelocity(spheres[s], toAnchor, V);
+}
+
+void LBFluid::finishBounce(int s, const double F[3], const double T[3], const double roundF[3], const double roundT[3]) {
+    // sum r x dP = T_A - (R - A) x F = T_A + (A - R) x F
+    double toAnchor[3], torque[3];
+    for (int d = 0; d < 3; d++)
+        toAnchor[d] = links.moments[s].anchor[d] - spheres[s].centre[d];
+    cross(toAnchor, F, torque);
+    for (int d = 0; d < 3; d++) {
+        applied[s].w[d] += F[d];
+        applied[s].w[3+d] += T[d] + torque[d];
+    }
+    // the rounding of single-precision storage goes to the sphere with the next step's impulses
+    cross(toAnchor, roundF, torque);
+    for (int d = 0; d < 3; d++) {
+        pending[s].w[d] += roundF[d];
+        pending[s].w[3+d] += roundT[d] + torque[d];
+    }
+}
+
 void LBFluid::solidVelocity(long long node, double u[3]) const {
     int x[3];
     grid.coordinates(node, x);
@@ -85,9 +138,16 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
         for (int a = 0; a < 6; a++)
             pending[s].w[a] += impulse[s].w[a];
     // The links follow the map: a sphere changes only those at its changed nodes.
-    if (resized || links.sphere.size() != spheres.size())
+    if (resized || links.sphere.size() != spheres.size()) {
         links.buildSpheres(grid, solid, spheres, stride);
+        sphereLinksVersion++;
+    }
     else {
+        for (size_t s = 0; s < spheres.size(); s++)
+            if (!changedNodes[s].empty()) {
+                sphereLinksVersion++;
+                break;
+            }
         const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
         forRanges(spheres.size(), [&](long long begin, long long end) {
             for (long long s = begin; s < end; s++) {

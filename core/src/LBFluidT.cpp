@@ -95,10 +95,8 @@ void LBFluidT<Real>::sweep() {
 
 template <class Real>
 void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
-    // Eq. 14 per link, with U_b = U + Omega x r = J (U, Omega), J = (c, r x c):
-    //   dP = 2 c (g* - 3 w c.U_b) = 2 g* c - 6 w c (J . (U, Omega)),
-    // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega). The torque sum about the centre R
-    // from the links' arms about the anchor A (r x c = arm - (R - A) x c): sum e r x c = T_A - (R - A) x F.
+    // Eq. 14 per link at rest (the part linear in the sphere's twist is its drag): e = 2 g*, summed
+    // as F = sum e c and T_A = sum e arm about the anchor (LBFluid::finishCoupling).
     const int P = parity();
     couplings.resize(spheres.size());
     const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
@@ -114,20 +112,10 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
                     T[d] += exchanged*link.arm[d];
                 }
             }
-            double delta[3], torque[3];
-            for (int d = 0; d < 3; d++)
-                delta[d] = spheres[s].centre[d] - links.moments[s].anchor[d];
-            cross(delta, F, torque);
-            for (int d = 0; d < 3; d++) {
-                // with the covering/uncovering impulses of the last move (eq. 15)
-                coupling.wrench[d] = pending[s].w[d] + F[d];
-                coupling.wrench[3+d] = pending[s].w[3+d] + (T[d] - torque[d]);
-            }
-            BoundaryLinks::drag(links.moments[s], spheres[s].centre, coupling.drag);
+            finishCoupling(s, F, T, coupling);
         }
     }, grain);
-    applied = pending;
-    pending.assign(spheres.size(), Wrench());
+    consumePending();
 }
 
 template <class Real>
@@ -160,16 +148,13 @@ void LBFluidT<Real>::bounceSpheres(const vector<Sphere>& movingSpheres) {
     // (eq. 14) and its torque r x dP (eqs. 16-17). About the anchor A of the links' arms: the surface
     // moves at U_b = V + Omega x (b - A), V = U + Omega x (A - R), so c.U_b = c.V + Omega.arm; and
     // sum r x dP = T_A - (R - A) x F as in couple().
-    setSphereVelocities(movingSpheres);
-    bounceVelocities = spheres; // what sphereLinkMoments recomputes the exchange with
+    setBounceVelocities(movingSpheres);
     const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
             const Sphere& sphere = spheres[s];
-            double toAnchor[3], V[3];
-            for (int d = 0; d < 3; d++)
-                toAnchor[d] = links.moments[s].anchor[d] - sphere.centre[d];
-            rigidVelocity(sphere, toAnchor, V);
+            double V[3];
+            anchorVelocity(s, V);
             double F[3] = {0, 0, 0}, T[3] = {0, 0, 0}, roundF[3] = {0, 0, 0}, roundT[3] = {0, 0, 0};
             for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
                 const double cu = lattice::cdot(link.q, V) + (sphere.angularVelocity[0]*link.arm[0] + sphere.angularVelocity[1]*link.arm[1] +
@@ -191,19 +176,7 @@ void LBFluidT<Real>::bounceSpheres(const vector<Sphere>& movingSpheres) {
                         roundT[d] += rounding*link.arm[d];
                     }
             }
-            double torque[3];
-            cross(toAnchor, F, torque); // (A - R) x F = -(R - A) x F
-            for (int d = 0; d < 3; d++) {
-                applied[s].w[d] += F[d];
-                applied[s].w[3+d] += T[d] + torque[d];
-            }
-            if (sizeof(Real) < sizeof(double)) {
-                cross(toAnchor, roundF, torque);
-                for (int d = 0; d < 3; d++) {
-                    pending[s].w[d] += roundF[d];
-                    pending[s].w[3+d] += roundT[d] + torque[d];
-                }
-            }
+            finishBounce(s, F, T, roundF, roundT);
         }
     }, grain);
 }

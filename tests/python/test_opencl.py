@@ -68,8 +68,7 @@ def fixed_spheres(platform_name, storage, properties):
 
 @pytest.mark.parametrize("storage", PRECISIONS)
 def test_fixed_spheres_match_the_reference_platform(storage):
-    """Fixed spheres: the solid map on the device, the links' populations brought to the host passes and back,
-    the hydrodynamic forces into OpenMM's force accumulation. The fluid to the bit (double arithmetic); the
+    """Fixed spheres: the solid map on the device, the links' sums on the device, the hydrodynamic forces into OpenMM's force accumulation. The fluid to the bit (double arithmetic); the
     State's forces to the fixed-point rounding of OpenMM's accumulation, 2^-32 kJ/mol/nm."""
     expected = fixed_spheres("Reference", storage, {})
     found = fixed_spheres("OpenCL", storage, {"Precision": "double"})
@@ -79,6 +78,42 @@ def test_fixed_spheres_match_the_reference_platform(storage):
     assert np.abs(expected[2]).max() > 0.1  # the sheared fluid drags the spheres
     assert np.abs(found[2] - expected[2]).max() < 1e-9
     assert np.array_equal(found[3], expected[3]) and np.array_equal(found[4], expected[4])
+
+
+def free_sphere(platform_name, storage, properties):
+    """A free sphere of D = 5 in a periodic 28 x 22 x 22 box with a body force and a sheared start, 120 steps (it
+    moves 0.9 nm and spins, so its links are rebuilt and nodes covered and uncovered): (positions, velocities,
+    spins, velocity field, sphere torques, stresslets). No OpenMM force acts, so nothing passes through OpenMM's
+    fixed-point accumulation."""
+    system, fluid, integrator = openmmlb.fluidBox((28, 22, 22), tau=0.9, precision=storage)
+    fluid.setBodyAcceleration(mm.Vec3(2e-5, 1e-4, -3e-5))
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.addSphere((14.1, 8.2, 11.3), 5.0, 1.0)
+    assert system.getNumForces() == 1
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties)
+    context.setPositions(builder.getPositions())
+    x = node_coordinates(28)[:, None, None] * np.ones((1, 22, 22))
+    u = np.zeros((28, 22, 22, 3))
+    u[..., 1] = 0.04 * np.sin(2 * np.pi * x / 28)
+    u[..., 2] = 0.01 * np.cos(2 * np.pi * x / 28)
+    fluid.setVelocityField(context, u)
+    integrator.step(120)
+    state = context.getState(getPositions=True, getVelocities=True)
+    spins = np.array([[w.x, w.y, w.z] for w in integrator.getAngularVelocities()])
+    torques = np.array([[t.x, t.y, t.z] for t in fluid.getSphereTorques(context)])
+    return (state.getPositions(asNumpy=True)._value, state.getVelocities(asNumpy=True)._value, spins,
+            fluid.getVelocityField(context), torques, fluid.getParticleStresslets(context))
+
+
+@pytest.mark.parametrize("storage", PRECISIONS)
+def test_a_free_sphere_follows_the_reference_platform_to_the_bit(storage):
+    """The moving sphere's links on the device (eq. 14's sums and eq. 13 from the moving surface, one work item per
+    sphere in the links' order), its moves in the core: with double arithmetic every number is the Reference's."""
+    expected = free_sphere("Reference", storage, {})
+    found = free_sphere("OpenCL", storage, {"Precision": "double"})
+    assert np.abs(expected[0][0] - [14.1, 8.2, 11.3]).max() > 0.5 and np.abs(expected[2]).max() > 1e-3
+    for a, b in zip(found, expected):
+        assert np.array_equal(a, b)
 
 
 def moving_bodies(platform_name, properties, rigid):

@@ -167,6 +167,20 @@ protected:
     }
     virtual void endNodeAccess(const std::vector<long long>& nodes) {
     }
+    /**
+     * The per-sphere parts of couple() and bounceBack() around their sums over the links, which a
+     * platform computes where its populations are. couple(): with F = sum e c and T_A = sum e arm over
+     * a sphere's links (e = exchangedMomentum at rest, arms about the anchor A), finishCoupling gives
+     * its wrench about the centre, with the pending impulses of the last move, and its drag; then
+     * consumePending(). bounceBack(): setBounceVelocities(), then per sphere the surface velocity V at
+     * its anchor (c.U_b = c.V + Omega.arm), and finishBounce adds the links' F and T_A at U_b (and in
+     * single precision those of the stored values' rounding) to the sphere's wrenches.
+     */
+    void finishCoupling(int sphere, const double F[3], const double T[3], Coupling& coupling) const;
+    void consumePending();
+    void setBounceVelocities(const std::vector<Sphere>& movingSpheres);
+    void anchorVelocity(int sphere, double V[3]) const;
+    void finishBounce(int sphere, const double F[3], const double T[3], const double roundF[3], const double roundT[3]);
     /** Throw the error of an unstable fluid at a node. */
     void stopUnstable(long long node, double rho, double speed) const;
     int parity() const {
@@ -190,6 +204,7 @@ protected:
      *  or links from outside (setVelocities, placeSpheres). */
     bool bouncedInPlace = false;
     std::vector<Sphere> bounceVelocities; // the spheres as the last bounce-back saw them
+    long long sphereLinksVersion = 0;     // counts the changes of the sphere links (for platforms that copy them)
 private:
     std::vector<long long> changes;                   // the nodes whose owner a move changes
     std::vector<long long> turned;                    // those that turn from fluid to solid or back

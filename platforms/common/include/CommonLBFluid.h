@@ -16,10 +16,12 @@ namespace OpenMMLB {
  * brought up to date only when one of them asks (one download), and sent back before the next sweep
  * after one of them changed it. The arithmetic follows the platform's Precision property
  * (double: the Reference platform's bits; mixed: double; single: float), the storage LBFluidForce's
- * precision. With spheres the core's host passes run as on the other platforms, on the populations
- * they touch, which are brought from the device and sent back: the sphere links' (coupling and
- * bounce-back) and the nodes of eq. 15; the solid map goes to the device for the sweep and the walls
- * (whole after a placement or a checkpoint, else at the nodes a move turned).
+ * precision. With spheres the sphere links' sums (coupling and bounce-back, eqs. 13-14) run on the
+ * device from a copy of the core's links (sent when they change), the rest of each sphere's coupling
+ * on the host (LBFluid::finishCoupling, finishBounce); the moves (solid map, eq. 15, relinking) run
+ * in the core on the host, on the populations of eq. 15's nodes brought from the device and sent
+ * back; the solid map goes to the device for the sweep and the walls (whole after a placement or a
+ * checkpoint, else at the nodes a move turned).
  */
 template <class Real>
 class CommonLBFluid : public LBFluidT<Real> {
@@ -46,8 +48,10 @@ private:
     /** Bring the device's populations at these places into the host copy, and the host copy's to the device. */
     void gatherToHost(const std::vector<long long>& slots);
     void scatterFromHost(const std::vector<long long>& slots);
-    /** The places of the sphere links' populations: where the sweep put them (P) or where they go back to (1 - P). */
-    void sphereLinkSlots(int side, std::vector<long long>& slots) const;
+    /** The core's sphere links on the device, if they changed since they were sent. */
+    void uploadSphereLinks();
+    /** The per-sphere sums of the last sphere kernel (12 per sphere), as doubles. */
+    void downloadSphereSums(std::vector<double>& sums) const;
     /** The places eq. 15 reads at these nodes and their neighbours (all = true), or writes at these nodes. */
     void nodeSlots(const std::vector<long long>& nodes, bool neighbours, std::vector<long long>& slots) const;
     /** The solid map on the device (for the sweep and the walls), if there are spheres: whole when
@@ -71,8 +75,11 @@ private:
     OpenMM::ComputeArray populations, collision, trouble, owners;
     OpenMM::ComputeArray wallSlots[2], wallShifts, wallBuffer, wallNodes;
     OpenMM::ComputeArray exchangeSlots, exchangeValues; // for gatherToHost and scatterFromHost
-    std::vector<long long> linkSlots[2];               // the sphere links' places this step, by side
-    OpenMM::ComputeKernel sweepKernel, wallReadKernel, wallWriteKernel, gatherKernel, scatterKernel, setOwnersKernel;
+    // the sphere links, per sphere in order (start: numSpheres + 1 offsets): direction, places by side, arm, g*
+    OpenMM::ComputeArray linkStart, linkDirections, linkSlots[2], linkArms, linkPosts, sphereSums, sphereMotion;
+    long long linksOnDevice = -1; // the core's sphereLinksVersion they hold
+    OpenMM::ComputeKernel sweepKernel, wallReadKernel, wallWriteKernel, sphereCoupleKernel, sphereBounceKernel, gatherKernel, scatterKernel,
+        setOwnersKernel;
     OpenMM::ComputeArray turnedNodes, turnedOwners; // for the map's changes
     bool ownersStale = true; // the whole map goes to the device before the next sweep
     bool nodeAccess = false; // within beginNodeAccess/endNodeAccess: the host copy holds those nodes

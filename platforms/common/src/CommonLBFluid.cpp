@@ -82,6 +82,8 @@ void CommonLBFluid<Real>::compile() {
     sweepKernel = kernel("sweep", 6);
     wallReadKernel = kernel("wallRead", 5);
     wallWriteKernel = kernel("wallWrite", 7);
+    sphereCoupleKernel = kernel("sphereCouple", 8);
+    sphereBounceKernel = kernel("sphereBounce", 9);
     gatherKernel = kernel("gather", 4);
     scatterKernel = kernel("scatter", 4);
     setOwnersKernel = kernel("setOwners", 4);
@@ -204,14 +206,102 @@ void CommonLBFluid<Real>::reportUnstable(long long node) {
     this->stopUnstable(node, rho, sqrt(mm)/fabs(rho));
 }
 
+/** Copy values into a device array of the arithmetic's type (double or float), from offset 0. */
+static void uploadCalc(ComputeArray& array, const vector<double>& values, bool doubleArithmetic) {
+    if (values.empty())
+        return;
+    if (doubleArithmetic) {
+        array.uploadSubArray(values.data(), 0, values.size());
+        return;
+    }
+    vector<float> single(values.begin(), values.end());
+    array.uploadSubArray(single.data(), 0, single.size());
+}
+
+template <class Real>
+void CommonLBFluid<Real>::uploadSphereLinks() {
+    if (linksOnDevice == this->sphereLinksVersion)
+        return;
+    // per sphere its links in their order: direction, both places and the arm about the anchor
+    const int numSpheres = this->links.sphere.size();
+    const long long count = this->links.numSphereLinks;
+    if (count >= INT_MAX) {
+        stringstream msg;
+        msg << "LBFluidForce: the " << backend.platformName() << " platform takes fewer than " << INT_MAX << " sphere links; the spheres have " << count;
+        throw OpenMMException(msg.str());
+    }
+    vector<int> start(numSpheres+1), dir(count);
+    vector<long long> slots[2] = {vector<long long>(count), vector<long long>(count)};
+    vector<double> arms(3*count);
+    int l = 0;
+    for (int s = 0; s < numSpheres; s++) {
+        start[s] = l;
+        for (const BoundaryLinks::SphereLink& link : this->links.sphere[s]) {
+            dir[l] = link.q;
+            for (int side = 0; side < 2; side++)
+                slots[side][l] = link.slot[side];
+            for (int d = 0; d < 3; d++)
+                arms[3*l+d] = link.arm[d];
+            l++;
+        }
+    }
+    start[numSpheres] = l;
+    const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
+    reserveArray(backend, linkStart, numSpheres+1, sizeof(int), "lbSphereLinkStart");
+    reserveArray(backend, linkDirections, count, sizeof(int), "lbSphereLinkDirections");
+    reserveArray(backend, linkSlots[0], count, sizeof(long long), "lbSphereLinkSlots");
+    reserveArray(backend, linkSlots[1], count, sizeof(long long), "lbSphereLinkSlots");
+    reserveArray(backend, linkArms, 3*count, calcSize, "lbSphereLinkArms");
+    reserveArray(backend, linkPosts, count, calcSize, "lbSphereLinkPosts");
+    reserveArray(backend, sphereSums, 12*numSpheres, calcSize, "lbSphereSums");
+    reserveArray(backend, sphereMotion, 6*numSpheres, calcSize, "lbSphereMotion");
+    linkStart.uploadSubArray(start.data(), 0, numSpheres+1);
+    if (count > 0) {
+        linkDirections.uploadSubArray(dir.data(), 0, count);
+        for (int side = 0; side < 2; side++)
+            linkSlots[side].uploadSubArray(slots[side].data(), 0, count);
+    }
+    uploadCalc(linkArms, arms, doubleArithmetic);
+    linksOnDevice = this->sphereLinksVersion;
+}
+
+template <class Real>
+void CommonLBFluid<Real>::downloadSphereSums(vector<double>& sums) const {
+    // (the array may be longer than 12 per sphere)
+    if (doubleArithmetic) {
+        sums.resize(sphereSums.getSize());
+        sphereSums.download(sums.data());
+        return;
+    }
+    vector<float> single(sphereSums.getSize());
+    sphereSums.download(single.data());
+    sums.assign(single.begin(), single.end());
+}
+
 template <class Real>
 void CommonLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
-    // the links' places, both sides, once for the step (the links change only when the spheres move)
-    for (int side = 0; side < 2; side++)
-        sphereLinkSlots(side, linkSlots[side]);
-    if (!hostCurrent)
-        gatherToHost(linkSlots[this->parity()]); // the post-collision populations the coupling reads
-    LBFluidT<Real>::couple(couplings);
+    // The links' sums of eq. 14 on the device (one work item per sphere, in the links' order), the rest
+    // as the core's couple() does it (LBFluid::finishCoupling).
+    const int numSpheres = this->spheres.size();
+    couplings.resize(numSpheres);
+    if (numSpheres > 0) {
+        toDevice();
+        uploadSphereLinks();
+        sphereCoupleKernel->setArg(0, populations);
+        sphereCoupleKernel->setArg(1, linkStart);
+        sphereCoupleKernel->setArg(2, linkDirections);
+        sphereCoupleKernel->setArg(3, linkSlots[this->parity()]);
+        sphereCoupleKernel->setArg(4, linkArms);
+        sphereCoupleKernel->setArg(5, linkPosts);
+        sphereCoupleKernel->setArg(6, sphereSums);
+        sphereCoupleKernel->setArg(7, numSpheres);
+        launch(sphereCoupleKernel, numSpheres);
+        vector<double> sums;
+        downloadSphereSums(sums);
+        for (int s = 0; s < numSpheres; s++)
+            this->finishCoupling(s, &sums[12*s], &sums[12*s+3], couplings[s]);
+    }
+    this->consumePending();
 }
 
 template <class Real>
@@ -235,20 +325,36 @@ void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
         launch(wallWriteKernel, numWallLinks);
         hostCurrent = false;
     }
-    // the spheres' links on the host (from the populations couple() kept in the links), written back here
-    this->bounceSpheres(movingSpheres);
-    scatterFromHost(linkSlots[1 - this->parity()]); // (couple() listed them)
+    // the spheres' links on the device, from the populations sphereCouple kept (the links are couple()'s)
+    const int numSpheres = this->spheres.size();
+    this->setBounceVelocities(movingSpheres);
+    if (numSpheres > 0) {
+        uploadSphereLinks(); // (sent by couple(), unless bounceBack comes first)
+        vector<double> motion(6*numSpheres);
+        for (int s = 0; s < numSpheres; s++) {
+            this->anchorVelocity(s, &motion[6*s]);
+            for (int d = 0; d < 3; d++)
+                motion[6*s+3+d] = this->spheres[s].angularVelocity[d];
+        }
+        uploadCalc(sphereMotion, motion, doubleArithmetic);
+        sphereBounceKernel->setArg(0, populations);
+        sphereBounceKernel->setArg(1, linkStart);
+        sphereBounceKernel->setArg(2, linkDirections);
+        sphereBounceKernel->setArg(3, linkSlots[1 - this->parity()]);
+        sphereBounceKernel->setArg(4, linkArms);
+        sphereBounceKernel->setArg(5, linkPosts);
+        sphereBounceKernel->setArg(6, sphereMotion);
+        sphereBounceKernel->setArg(7, sphereSums);
+        sphereBounceKernel->setArg(8, numSpheres);
+        launch(sphereBounceKernel, numSpheres);
+        hostCurrent = false;
+        vector<double> sums;
+        downloadSphereSums(sums);
+        for (int s = 0; s < numSpheres; s++)
+            this->finishBounce(s, &sums[12*s], &sums[12*s+3], &sums[12*s+6], &sums[12*s+9]);
+    }
     this->stepCount++;
     this->bouncedInPlace = true;
-}
-
-template <class Real>
-void CommonLBFluid<Real>::sphereLinkSlots(int side, vector<long long>& slots) const {
-    slots.clear();
-    slots.reserve(this->links.numSphereLinks);
-    for (const auto& sphere : this->links.sphere)
-        for (const BoundaryLinks::SphereLink& link : sphere)
-            slots.push_back(link.slot[side]);
 }
 
 template <class Real>
