@@ -118,13 +118,7 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
     for (long long node : changes)
         if ((solid.ownerOf(node) < 0) != (solid.proposedOwner(node) < 0))
             turned.push_back(node);
-    turnedImpulse.assign(turned.size(), Wrench());
-    beginNodeAccess(turned);
-    forRanges(turned.size(), [&](long long begin, long long end) {
-        for (long long i = begin; i < end; i++)
-            coverOrUncover(turned[i], solid.ownerOf(turned[i]), solid.proposedOwner(turned[i]), newSpheres, impulses, turnedImpulse[i]);
-    }, 64);
-    endNodeAccess(turned);
+    coverAndUncover(turned, newSpheres, impulses, turnedImpulse);
     for (size_t i = 0; i < turned.size(); i++) {
         const int payer = max(solid.ownerOf(turned[i]), solid.proposedOwner(turned[i]));
         for (int a = 0; a < 6; a++)
@@ -157,6 +151,14 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
         }, grain);
         links.countSphereLinks();
     }
+}
+
+void LBFluid::coverAndUncover(const vector<long long>& nodes, const vector<Sphere>& newSpheres, bool impulses, vector<Wrench>& impulse) {
+    impulse.assign(nodes.size(), Wrench());
+    forRanges(nodes.size(), [&](long long begin, long long end) {
+        for (long long i = begin; i < end; i++)
+            coverOrUncover(nodes[i], solid.ownerOf(nodes[i]), solid.proposedOwner(nodes[i]), newSpheres, impulses, impulse[i]);
+    }, 64);
 }
 
 void LBFluid::coverOrUncover(long long node, int before, int after, const vector<Sphere>& newSpheres, bool impulses,

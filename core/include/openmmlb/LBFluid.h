@@ -159,14 +159,15 @@ protected:
     virtual void writePopulations(std::ostream& stream) const = 0;
     virtual void readPopulations(std::istream& stream) = 0;
     /**
-     * Around eq. 15 at the nodes a move turns from fluid to solid or back: it reads the populations of
-     * these nodes and their neighbours (nodeMoments) and writes those of these nodes (setNodeEquilibrium).
-     * A platform whose populations live elsewhere brings those here first and sends the written back after.
+     * Eq. 15 at the nodes a move turns from fluid to solid or back (ascending; their owners before
+     * and after are the solid map's ownerOf and proposedOwner, not yet committed), the spheres going
+     * to newSpheres: each node's impulse on the sphere that pays it (with impulses; without, a
+     * placement, uncovered nodes get the fluid at rest). Each reads only its own populations and those
+     * of neighbours fluid before and after, and writes only its own, so they run in any order. Here on
+     * the host's populations; a platform whose populations live elsewhere does it there.
      */
-    virtual void beginNodeAccess(const std::vector<long long>& nodes) {
-    }
-    virtual void endNodeAccess(const std::vector<long long>& nodes) {
-    }
+    virtual void coverAndUncover(const std::vector<long long>& nodes, const std::vector<Sphere>& newSpheres, bool impulses,
+                                 std::vector<Wrench>& impulse);
     /**
      * The per-sphere parts of couple() and bounceBack() around their sums over the links, which a
      * platform computes where its populations are. couple(): with F = sum e c and T_A = sum e arm over

@@ -18,10 +18,10 @@ namespace OpenMMLB {
  * (double: the Reference platform's bits; mixed: double; single: float), the storage LBFluidForce's
  * precision. With spheres the sphere links' sums (coupling and bounce-back, eqs. 13-14) run on the
  * device from a copy of the core's links (sent when they change), the rest of each sphere's coupling
- * on the host (LBFluid::finishCoupling, finishBounce); the moves (solid map, eq. 15, relinking) run
- * in the core on the host, on the populations of eq. 15's nodes brought from the device and sent
- * back; the solid map goes to the device for the sweep and the walls (whole after a placement or a
- * checkpoint, else at the nodes a move turned).
+ * on the host (LBFluid::finishCoupling, finishBounce); eq. 15 at the nodes a move turns runs on the
+ * device (coverUncover), the rest of the moves (the solid map's proposal and commit, relinking) in the
+ * core on the host; the solid map goes to the device for the sweep, the walls and eq. 15 (whole after
+ * a placement or a checkpoint, else at the nodes a move turned).
  */
 template <class Real>
 class CommonLBFluid : public LBFluidT<Real> {
@@ -42,20 +42,15 @@ protected:
     void setNodeEquilibrium(long long node, double rho, const double u[3]);
     void writePopulations(std::ostream& stream) const;
     void readPopulations(std::istream& stream);
-    void beginNodeAccess(const std::vector<long long>& nodes);
-    void endNodeAccess(const std::vector<long long>& nodes);
+    void coverAndUncover(const std::vector<long long>& nodes, const std::vector<LBFluid::Sphere>& newSpheres, bool impulses,
+                         std::vector<LBFluid::Wrench>& impulse);
 private:
-    /** Bring the device's populations at these places into the host copy, and the host copy's to the device. */
-    void gatherToHost(const std::vector<long long>& slots);
-    void scatterFromHost(const std::vector<long long>& slots);
     /** The core's sphere links on the device, if they changed since they were sent. */
     void uploadSphereLinks();
     /** The per-sphere sums of the last sphere kernel (12 per sphere), as doubles. */
     void downloadSphereSums(std::vector<double>& sums) const;
-    /** The places eq. 15 reads at these nodes and their neighbours (all = true), or writes at these nodes. */
-    void nodeSlots(const std::vector<long long>& nodes, bool neighbours, std::vector<long long>& slots) const;
     /** The solid map on the device (for the sweep and the walls), if there are spheres: whole when
-     *  stale (placement, checkpoints), else endNodeAccess has sent the nodes a move turned. */
+     *  stale (placement, checkpoints), else coverAndUncover has set the nodes a move turned. */
     void uploadOwners();
     /** Bring the host copy up to date (after sweeps or bounce-backs on the device). */
     void toHost() const;
@@ -74,15 +69,13 @@ private:
     bool deviceCurrent = false;       // the device holds them
     OpenMM::ComputeArray populations, collision, trouble, owners;
     OpenMM::ComputeArray wallSlots[2], wallShifts, wallBuffer, wallNodes;
-    OpenMM::ComputeArray exchangeSlots, exchangeValues; // for gatherToHost and scatterFromHost
     // the sphere links, per sphere in order (start: numSpheres + 1 offsets): direction, places by side, arm, g*
     OpenMM::ComputeArray linkStart, linkDirections, linkSlots[2], linkArms, linkPosts, sphereSums, sphereMotion;
     long long linksOnDevice = -1; // the core's sphereLinksVersion they hold
-    OpenMM::ComputeKernel sweepKernel, wallReadKernel, wallWriteKernel, sphereCoupleKernel, sphereBounceKernel, gatherKernel, scatterKernel,
-        setOwnersKernel;
-    OpenMM::ComputeArray turnedNodes, turnedOwners; // for the map's changes
+    OpenMM::ComputeKernel sweepKernel, wallReadKernel, wallWriteKernel, sphereCoupleKernel, sphereBounceKernel, coverKernel, setOwnersKernel;
+    // eq. 15's nodes: index, owners before and after (or marks), impulses (6 each); the spheres after the move (9 each)
+    OpenMM::ComputeArray turnedNodes, turnedBefore, turnedOwners, turnedImpulses, movedSpheres;
     bool ownersStale = true; // the whole map goes to the device before the next sweep
-    bool nodeAccess = false; // within beginNodeAccess/endNodeAccess: the host copy holds those nodes
     int numWallLinks = 0;
     bool compiledQuadratic = false, compiledForce = false;
 };

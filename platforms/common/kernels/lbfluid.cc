@@ -270,18 +270,149 @@ LB_KERNEL void sphereBounce(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const int*
     }
 }
 
-/* The populations at the given places, to and from a compact array (the nodes of eq. 15). */
-LB_KERNEL void gather(LB_GLOBAL const store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT slots, LB_GLOBAL store* LB_RESTRICT values, int count) {
-    for (int i = LB_GLOBAL_ID; i < count; i += LB_GLOBAL_SIZE)
-        values[i] = g[slots[i]];
+/* Where the coming sweep (of this parity) reads population q of node x (PopulationLayout::pre). */
+LB_DEVICE lb_int64 preSlot(int q, int x, int parity) {
+    const int l = x % NZ, j = (x/NZ) % NY, i = x/(NY*NZ);
+    return parity == 0 ? q*STRIDE + x : opposite(q)*STRIDE + neighbour(i, j, l, q, -1);
 }
 
-LB_KERNEL void scatter(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT slots, LB_GLOBAL const store* LB_RESTRICT values, int count) {
-    for (int i = LB_GLOBAL_ID; i < count; i += LB_GLOBAL_SIZE)
-        g[slots[i]] = values[i];
+/* Density and velocity of a node, D3Q15::moments(g, a, rho, u): u = j/rho + a/2, one division. */
+LB_DEVICE void nodeMoments(LB_GLOBAL const store* g, LB_CONSTANT_ARG Collision* k, int parity, int x, calc* rho, calc* u) {
+    calc f[15];
+    for (int q = 0; q < 15; q++)
+        f[q] = (calc) g[preSlot(q, x, parity)];
+    const calc d7 = f[7] - f[8], d9 = f[9] - f[10], d11 = f[11] - f[12], d13 = f[13] - f[14];
+    const calc drho = f[0] + ((f[1] + f[2]) + (f[3] + f[4]) + (f[5] + f[6])) + (((f[7] + f[8]) + (f[9] + f[10])) + ((f[11] + f[12]) + (f[13] + f[14])));
+    const calc jx = (f[1] - f[2]) + ((d7 + d9) + (d11 - d13));
+    const calc jy = (f[3] - f[4]) + ((d7 + d9) + (d13 - d11));
+    const calc jz = (f[5] - f[6]) + ((d7 - d9) + (d11 + d13));
+    *rho = (calc) 1 + drho;
+    const calc rhoInverse = (calc) 1 / *rho;
+    u[0] = jx*rhoInverse + k->halfA[0];
+    u[1] = jy*rhoInverse + k->halfA[1];
+    u[2] = jz*rhoInverse + k->halfA[2];
 }
 
-/* The solid map at the nodes a move turned from fluid to solid or back (the sweep and the walls need no more). */
+/* The zero-centred equilibrium of population q (D3Q15::equilibrium, eq. 8; linear for Stokes runs). */
+LB_DEVICE calc equilibrium(int q, calc rho, calc u0, calc u1, calc u2) {
+    const calc drho = rho - (calc) 1;
+#if QUADRATIC
+    const calc cu = cdotq(q, u0, u1, u2), uu = u0*u0 + u1*u1 + u2*u2;
+    return weight[q]*(drho + rho*(((calc) 3*cu + ((calc) 4.5*cu)*cu) - (calc) 1.5*uu));
+#else
+    return weight[q]*(drho + (calc) 3*cdotq(q, rho*u0, rho*u1, rho*u2));
+#endif
+}
+
+/* x - R along an axis, the nearest periodic image unless the axis has walls (SolidMap::separation). */
+LB_DEVICE calc separation(int axis, int x, calc R, int walls) {
+    calc d = (calc) x - R;
+    const int n = (axis == 0 ? NX : (axis == 1 ? NY : NZ));
+    if (!((walls >> axis) & 1))
+        d -= (calc) n*floor(d/(calc) n + (calc) 0.5);
+    return d;
+}
+
+/* a x b (the core's cross). */
+LB_DEVICE void crossProduct(const calc* a, const calc* b, calc* out) {
+    out[0] = a[1]*b[2] - a[2]*b[1];
+    out[1] = a[2]*b[0] - a[0]*b[2];
+    out[2] = a[0]*b[1] - a[1]*b[0];
+}
+
+/*
+ * Eq. 15 at the nodes a move turns from fluid to solid or back (LBFluid::coverOrUncover), one work item
+ * per node; each reads its own populations and those of neighbours fluid before and after, and writes its
+ * own. owner: the map with the turned nodes marked (solid after the move: its new owner; solid only before:
+ * -2), so that exactly the nodes fluid before and after read -1. before, after: each node's owners (-1:
+ * fluid). spheres: 9 numbers per sphere after the move (centre, velocity, spin). walls: bit d for walls on
+ * axis d. impulse: 6 per node, its impulse on the sphere (none without impulses, a placement).
+ */
+LB_KERNEL void coverUncover(LB_GLOBAL store* LB_RESTRICT g, LB_CONSTANT_ARG Collision* k, int parity, LB_GLOBAL const int* LB_RESTRICT owner,
+                            LB_GLOBAL const int* LB_RESTRICT nodes, LB_GLOBAL const int* LB_RESTRICT before,
+                            LB_GLOBAL const int* LB_RESTRICT after, LB_GLOBAL const calc* LB_RESTRICT spheres, int walls, int impulses,
+                            LB_GLOBAL calc* LB_RESTRICT impulse, int count) {
+    for (int n = LB_GLOBAL_ID; n < count; n += LB_GLOBAL_SIZE) {
+        const int x = nodes[n];
+        const int at[3] = {x/(NY*NZ), (x/NZ) % NY, x % NZ};
+        calc w[6] = {0, 0, 0, 0, 0, 0};
+        if (after[n] >= 0) {
+            // covered: the node's momentum rho u goes to the sphere, with its torque about the centre
+            if (impulses) {
+                LB_GLOBAL const calc* S = spheres + 9*after[n];
+                calc rho, u[3], m[3], r[3], t[3];
+                nodeMoments(g, k, parity, x, &rho, u);
+                for (int d = 0; d < 3; d++) {
+                    m[d] = rho*u[d];
+                    r[d] = separation(d, at[d], S[d], walls);
+                }
+                crossProduct(r, m, t);
+                for (int d = 0; d < 3; d++) {
+                    w[d] = (calc) 0 + m[d];
+                    w[3+d] = (calc) 0 + t[d];
+                }
+            }
+        }
+        else {
+            // uncovered: f^eq(rho_new, U_b(x)), rho_new the mean density of the neighbours fluid before and after
+            LB_GLOBAL const calc* S = spheres + 9*before[n];
+            calc rhoNew = 1, ub[3] = {0, 0, 0}, r[3];
+            for (int d = 0; d < 3; d++)
+                r[d] = separation(d, at[d], S[d], walls);
+            if (impulses) {
+                calc rhoSum = 0;
+                int neighbours = 0;
+                for (int q = 1; q < 15; q++) {
+                    const int step[3] = {cx[q], cy[q], cz[q]};
+                    const int size[3] = {NX, NY, NZ};
+                    int crosses = 0;
+                    for (int d = 0; d < 3; d++)
+                        crosses |= (((walls >> d) & 1) && (at[d] + step[d] < 0 || at[d] + step[d] >= size[d]));
+                    if (crosses)
+                        continue;
+                    const int next = neighbour(at[0], at[1], at[2], q, 1);
+                    if (owner[next] == -1) {
+                        calc rho, u[3];
+                        nodeMoments(g, k, parity, next, &rho, u);
+                        rhoSum += rho;
+                        neighbours++;
+                    }
+                }
+                if (neighbours > 0)
+                    rhoNew = rhoSum/(calc) neighbours;
+                const calc spin[3] = {S[6], S[7], S[8]};
+                crossProduct(spin, r, ub);
+                for (int d = 0; d < 3; d++)
+                    ub[d] += S[3+d];
+            }
+            // so that the node's velocity u = j/rho + a/2 is U_b
+            const calc u0 = ub[0] - k->halfA[0], u1 = ub[1] - k->halfA[1], u2 = ub[2] - k->halfA[2];
+            for (int q = 0; q < 15; q++)
+                g[preSlot(q, x, parity)] = (store) equilibrium(q, rhoNew, u0, u1, u2);
+            if (impulses) {
+                calc m[3], t[3];
+                for (int d = 0; d < 3; d++)
+                    m[d] = rhoNew*ub[d];
+#if !STORE_IS_DOUBLE
+                // the sphere pays what the node holds after rounding
+                calc rho, u[3];
+                nodeMoments(g, k, parity, x, &rho, u);
+                for (int d = 0; d < 3; d++)
+                    m[d] = rho*u[d];
+#endif
+                crossProduct(r, m, t);
+                for (int d = 0; d < 3; d++) {
+                    w[d] = (calc) 0 - m[d];
+                    w[3+d] = (calc) 0 - t[d];
+                }
+            }
+        }
+        for (int a = 0; a < 6; a++)
+            impulse[6*n+a] = w[a];
+    }
+}
+
+/* The solid map at the nodes a move turned from fluid to solid or back (the sweep and the walls need no more), or marked for eq. 15. */
 LB_KERNEL void setOwners(LB_GLOBAL int* LB_RESTRICT owner, LB_GLOBAL const int* LB_RESTRICT nodes, LB_GLOBAL const int* LB_RESTRICT owners, int count) {
     for (int i = LB_GLOBAL_ID; i < count; i += LB_GLOBAL_SIZE)
         owner[nodes[i]] = owners[i];

@@ -84,8 +84,7 @@ void CommonLBFluid<Real>::compile() {
     wallWriteKernel = kernel("wallWrite", 7);
     sphereCoupleKernel = kernel("sphereCouple", 8);
     sphereBounceKernel = kernel("sphereBounce", 9);
-    gatherKernel = kernel("gather", 4);
-    scatterKernel = kernel("scatter", 4);
+    coverKernel = kernel("coverUncover", 12);
     setOwnersKernel = kernel("setOwners", 4);
     compiledQuadratic = this->params.quadratic;
     compiledForce = this->params.hasForce();
@@ -358,92 +357,83 @@ void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
 }
 
 template <class Real>
-void CommonLBFluid<Real>::nodeSlots(const vector<long long>& nodes, bool neighbours, vector<long long>& slots) const {
-    const PopulationLayout layout = this->layout(this->parity());
-    slots.clear();
-    for (long long node : nodes)
-        for (int n = 0; n < (neighbours ? lattice::Q : 1); n++) {
-            const long long at = (n == 0 ? node : this->grid.neighbour(node, n, +1));
-            for (int q = 0; q < lattice::Q; q++)
-                slots.push_back(layout.pre(q, at));
-        }
-}
-
-template <class Real>
-void CommonLBFluid<Real>::beginNodeAccess(const vector<long long>& nodes) {
-    if (!hostCurrent && !nodes.empty()) {
-        vector<long long> slots;
-        nodeSlots(nodes, true, slots);
-        gatherToHost(slots);
-    }
-    nodeAccess = true;
-}
-
-template <class Real>
-void CommonLBFluid<Real>::endNodeAccess(const vector<long long>& nodes) {
-    nodeAccess = false;
-    if (deviceCurrent && !nodes.empty()) {
-        vector<long long> slots;
-        nodeSlots(nodes, false, slots);
-        scatterFromHost(slots);
-    }
-    // the map: these nodes turned (the map commits their new owners next; other changes of owner,
-    // from one sphere to another, leave a node solid, which is all the device's passes ask)
-    if (ownersStale || nodes.empty())
+void CommonLBFluid<Real>::coverAndUncover(const vector<long long>& nodes, const vector<LBFluid::Sphere>& newSpheres, bool impulses,
+                                          vector<LBFluid::Wrench>& impulse) {
+    // Eq. 15 on the device, one work item per node (coverUncover); the impulses come back per node
+    // and the core adds them up in node order.
+    impulse.assign(nodes.size(), LBFluid::Wrench());
+    if (nodes.empty())
         return;
+    toDevice();
+    uploadOwners(); // the map before the move, where the device has none yet
     const int count = nodes.size();
-    vector<int> at(count), owner(count);
+    vector<int> at(count), before(count), after(count), marked(count);
     for (int i = 0; i < count; i++) {
         at[i] = (int) nodes[i];
-        owner[i] = this->solid.proposedOwner(nodes[i]);
+        before[i] = this->solid.ownerOf(nodes[i]);
+        after[i] = this->solid.proposedOwner(nodes[i]);
+        marked[i] = (after[i] >= 0 ? after[i] : -2);
     }
+    const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
     reserveArray(backend, turnedNodes, count, sizeof(int), "lbTurnedNodes");
+    reserveArray(backend, turnedBefore, count, sizeof(int), "lbTurnedBefore");
     reserveArray(backend, turnedOwners, count, sizeof(int), "lbTurnedOwners");
+    reserveArray(backend, turnedImpulses, 6*count, calcSize, "lbTurnedImpulses");
+    reserveArray(backend, movedSpheres, 9*newSpheres.size(), calcSize, "lbMovedSpheres");
     turnedNodes.uploadSubArray(at.data(), 0, count);
-    turnedOwners.uploadSubArray(owner.data(), 0, count);
-    setOwnersKernel->setArg(0, owners);
-    setOwnersKernel->setArg(1, turnedNodes);
-    setOwnersKernel->setArg(2, turnedOwners);
-    setOwnersKernel->setArg(3, (int) count);
-    launch(setOwnersKernel, count);
-}
-
-template <class Real>
-void CommonLBFluid<Real>::gatherToHost(const vector<long long>& slots) {
-    const int count = slots.size();
-    if (count == 0)
+    turnedBefore.uploadSubArray(before.data(), 0, count);
+    vector<double> spheres(9*newSpheres.size());
+    for (size_t s = 0; s < newSpheres.size(); s++)
+        for (int d = 0; d < 3; d++) {
+            spheres[9*s+d] = newSpheres[s].centre[d];
+            spheres[9*s+3+d] = newSpheres[s].velocity[d];
+            spheres[9*s+6+d] = newSpheres[s].angularVelocity[d];
+        }
+    uploadCalc(movedSpheres, spheres, doubleArithmetic);
+    // the turned nodes marked in the map, so that the neighbours fluid before and after read -1
+    auto setOwners = [&](const vector<int>& owners) {
+        turnedOwners.uploadSubArray(owners.data(), 0, count);
+        setOwnersKernel->setArg(0, this->owners);
+        setOwnersKernel->setArg(1, turnedNodes);
+        setOwnersKernel->setArg(2, turnedOwners);
+        setOwnersKernel->setArg(3, count);
+        launch(setOwnersKernel, count);
+    };
+    setOwners(marked);
+    int walls = 0;
+    for (int d = 0; d < 3; d++)
+        walls |= (this->grid.walls[d] ? 1 << d : 0);
+    coverKernel->setArg(0, populations);
+    coverKernel->setArg(1, collision);
+    coverKernel->setArg(2, (int) this->parity());
+    coverKernel->setArg(3, this->owners);
+    coverKernel->setArg(4, turnedNodes);
+    coverKernel->setArg(5, turnedBefore);
+    coverKernel->setArg(6, turnedOwners);
+    coverKernel->setArg(7, movedSpheres);
+    coverKernel->setArg(8, walls);
+    coverKernel->setArg(9, impulses ? 1 : 0);
+    coverKernel->setArg(10, turnedImpulses);
+    coverKernel->setArg(11, count);
+    // (turnedOwners holds the marks: the kernel tells covered from uncovered by after >= 0, the same for both)
+    launch(coverKernel, count);
+    hostCurrent = false;
+    setOwners(after); // the map after the move at these nodes (the core commits it next)
+    if (!impulses)
         return;
-    reserveArray(backend, exchangeSlots, count, sizeof(long long), "lbExchangeSlots");
-    reserveArray(backend, exchangeValues, count, sizeof(Real), "lbExchangeValues");
-    exchangeSlots.uploadSubArray(slots.data(), 0, count);
-    gatherKernel->setArg(0, populations);
-    gatherKernel->setArg(1, exchangeSlots);
-    gatherKernel->setArg(2, exchangeValues);
-    gatherKernel->setArg(3, (int) count);
-    launch(gatherKernel, count);
-    vector<Real> values(exchangeValues.getSize()); // (the array may be longer than count)
-    exchangeValues.download(values.data());
+    vector<double> values;
+    if (doubleArithmetic)
+        values.resize(turnedImpulses.getSize());
+    vector<float> single(doubleArithmetic ? 0 : turnedImpulses.getSize());
+    if (doubleArithmetic)
+        turnedImpulses.download(values.data());
+    else {
+        turnedImpulses.download(single.data());
+        values.assign(single.begin(), single.end());
+    }
     for (int i = 0; i < count; i++)
-        this->g[slots[i]] = values[i];
-}
-
-template <class Real>
-void CommonLBFluid<Real>::scatterFromHost(const vector<long long>& slots) {
-    const int count = slots.size();
-    if (count == 0)
-        return;
-    reserveArray(backend, exchangeSlots, count, sizeof(long long), "lbExchangeSlots");
-    reserveArray(backend, exchangeValues, count, sizeof(Real), "lbExchangeValues");
-    vector<Real> values(count);
-    for (int i = 0; i < count; i++)
-        values[i] = this->g[slots[i]];
-    exchangeSlots.uploadSubArray(slots.data(), 0, count);
-    exchangeValues.uploadSubArray(values.data(), 0, count);
-    scatterKernel->setArg(0, populations);
-    scatterKernel->setArg(1, exchangeSlots);
-    scatterKernel->setArg(2, exchangeValues);
-    scatterKernel->setArg(3, (int) count);
-    launch(scatterKernel, count);
+        for (int a = 0; a < 6; a++)
+            impulse[i].w[a] = values[6*i+a];
 }
 
 template <class Real>
@@ -459,8 +449,7 @@ void CommonLBFluid<Real>::uploadOwners() {
 
 template <class Real>
 void CommonLBFluid<Real>::nodeMoments(long long node, double& rho, double u[3]) const {
-    if (!nodeAccess)
-        toHost();
+    toHost();
     LBFluidT<Real>::nodeMoments(node, rho, u);
 }
 
@@ -491,10 +480,6 @@ void CommonLBFluid<Real>::sphereLinkMoments(vector<double>& forces, vector<doubl
 
 template <class Real>
 void CommonLBFluid<Real>::setNodeEquilibrium(long long node, double rho, const double u[3]) {
-    if (nodeAccess) {
-        LBFluidT<Real>::setNodeEquilibrium(node, rho, u); // endNodeAccess sends it
-        return;
-    }
     toHost();
     LBFluidT<Real>::setNodeEquilibrium(node, rho, u);
     deviceCurrent = false;
