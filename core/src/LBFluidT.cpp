@@ -104,7 +104,12 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
         for (long long s = begin; s < end; s++) {
             Coupling& coupling = couplings[s];
             double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
-            for (BoundaryLinks::SphereLink& link : links.sphere[s]) {
+            vector<BoundaryLinks::SphereLink>& list = links.sphere[s];
+            const size_t count = list.size();
+            for (size_t l = 0; l < count; l++) {
+                BoundaryLinks::SphereLink& link = list[l];
+                if (l + 16 < count)
+                    __builtin_prefetch(&g[list[l+16].slot[P]]); // the scattered reads overlap (no effect on the numbers)
                 link.post = g[link.slot[P]]; // for bounceBack(), which comes before any change to it
                 const double exchanged = lattice::exchangedMomentum(link.q, link.post, 0.0);
                 for (int d = 0; d < 3; d++) {
