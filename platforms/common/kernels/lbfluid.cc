@@ -70,6 +70,15 @@ LB_DEVICE int neighbour(int i, int j, int l, int q, int sign) {
     return (a*NY + b)*NZ + c;
 }
 
+/* drho = sum g_q and j = sum g_q c_q, summed pairwise as D3Q15::moments. */
+LB_DEVICE void moments(const calc* f, calc* drho, calc* jx, calc* jy, calc* jz) {
+    const calc d7 = f[7] - f[8], d9 = f[9] - f[10], d11 = f[11] - f[12], d13 = f[13] - f[14];
+    *drho = f[0] + ((f[1] + f[2]) + (f[3] + f[4]) + (f[5] + f[6])) + (((f[7] + f[8]) + (f[9] + f[10])) + ((f[11] + f[12]) + (f[13] + f[14])));
+    *jx = (f[1] - f[2]) + ((d7 + d9) + (d11 - d13));
+    *jy = (f[3] - f[4]) + ((d7 + d9) + (d13 - d11));
+    *jz = (f[5] - f[6]) + ((d7 - d9) + (d11 + d13));
+}
+
 /*
  * One sweep of the given parity over every node, in place (AA pattern,
  * LBLattice.h): the even sweep reads [q][x] and writes [opp q][x]; the odd one reads [opp q][x - c_q]
@@ -87,11 +96,8 @@ LB_KERNEL void sweep(LB_GLOBAL store* LB_RESTRICT g, LB_CONSTANT_ARG Collision* 
         for (int q = 0; q < 15; q++)
             f[q] = (calc) g[parity == 0 ? q*STRIDE + x : opposite(q)*STRIDE + neighbour(i, j, l, q, -1)];
         // D3Q15::prepare: the moments, summed pairwise, and Guo's half-force velocity
-        const calc d7 = f[7] - f[8], d9 = f[9] - f[10], d11 = f[11] - f[12], d13 = f[13] - f[14];
-        const calc drho = f[0] + ((f[1] + f[2]) + (f[3] + f[4]) + (f[5] + f[6])) + (((f[7] + f[8]) + (f[9] + f[10])) + ((f[11] + f[12]) + (f[13] + f[14])));
-        calc jx = (f[1] - f[2]) + ((d7 + d9) + (d11 - d13));
-        calc jy = (f[3] - f[4]) + ((d7 + d9) + (d13 - d11));
-        calc jz = (f[5] - f[6]) + ((d7 - d9) + (d11 + d13));
+        calc drho, jx, jy, jz;
+        moments(f, &drho, &jx, &jy, &jz);
         const calc rho = (calc) 1 + drho;
     #if FORCE
         const calc mx = fma(k->halfA[0], rho, jx), my = fma(k->halfA[1], rho, jy), mz = fma(k->halfA[2], rho, jz);
@@ -281,11 +287,8 @@ LB_DEVICE void nodeMoments(LB_GLOBAL const store* g, LB_CONSTANT_ARG Collision* 
     calc f[15];
     for (int q = 0; q < 15; q++)
         f[q] = (calc) g[preSlot(q, x, parity)];
-    const calc d7 = f[7] - f[8], d9 = f[9] - f[10], d11 = f[11] - f[12], d13 = f[13] - f[14];
-    const calc drho = f[0] + ((f[1] + f[2]) + (f[3] + f[4]) + (f[5] + f[6])) + (((f[7] + f[8]) + (f[9] + f[10])) + ((f[11] + f[12]) + (f[13] + f[14])));
-    const calc jx = (f[1] - f[2]) + ((d7 + d9) + (d11 - d13));
-    const calc jy = (f[3] - f[4]) + ((d7 + d9) + (d13 - d11));
-    const calc jz = (f[5] - f[6]) + ((d7 - d9) + (d11 + d13));
+    calc drho, jx, jy, jz;
+    moments(f, &drho, &jx, &jy, &jz);
     *rho = (calc) 1 + drho;
     const calc rhoInverse = (calc) 1 / *rho;
     u[0] = jx*rhoInverse + k->halfA[0];
