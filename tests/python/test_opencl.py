@@ -8,7 +8,7 @@ import pytest
 
 import openmmlb
 from conftest import fluid_system, node_coordinates
-from test_fluid_3d import PRECISIONS, box, lattice_shear_rate, shear_wave_along_z
+from test_fluid_3d import PRECISIONS, Double, box, lattice_shear_rate, shear_wave_along_z
 
 pytestmark = pytest.mark.skipif("OpenCL" not in openmmlb.platformNames(),
                                 reason="no OpenCL runtime here (Debian: pocl-opencl-icd)")
@@ -116,6 +116,20 @@ def test_a_free_sphere_follows_the_reference_platform_to_the_bit(storage):
         assert np.array_equal(a, b)
 
 
+@pytest.mark.parametrize("precision, bound", [("mixed", 1e-12), ("single", 1e-5)])
+def test_a_free_sphere_follows_the_reference_platform_in_mixed_and_single_precision(precision, bound):
+    """OpenMM keeps the particles rounded in mixed and single precision; the step's own copies stay exact from one
+    step to the next, so every step finds the sphere where the last one put it and moves it with eq. 15's
+    impulses (reading the rounded values back made each step a new placement: the velocity 1.4% off, the
+    stresslets zero). Measured: mixed 1e-15 of the largest value (its start positions are stored in about 48
+    bits), single 1e-7 (5e-7 for the field, the float sweep's rounding); the torques are compared to 1e-3 of the
+    largest, being small sums of large terms."""
+    expected = free_sphere("Reference", Double, {})
+    found = free_sphere("OpenCL", Double, {"Precision": precision})
+    for k, (a, b) in enumerate(zip(found, expected)):
+        assert np.abs(a - b).max() <= (1e-3 if k == 4 else bound) * np.abs(b).max()
+
+
 def moving_bodies(platform_name, properties, rigid):
     """A 5-sphere fibre (rigid or flexible, E = 37.5) and a free sphere of D = 5 in a 30 x 24 x 24 Couette cell
     on its profile, 150 steps: (positions, velocities, spins, velocity field)."""
@@ -133,17 +147,21 @@ def moving_bodies(platform_name, properties, rigid):
             fluid.getVelocityField(context))
 
 
+@pytest.mark.parametrize("precision, bound", [("double", 2e-8), ("mixed", 1e-4), ("single", 1e-4)])
 @pytest.mark.parametrize("rigid", [True, False], ids=["rigid", "flexible"])
-def test_fibres_and_free_spheres_follow_the_reference_platform(rigid):
+def test_fibres_and_free_spheres_follow_the_reference_platform(rigid, precision, bound):
     """Moving bodies: the core's fibre and sphere update on the host from copies of OpenMM's arrays, the
     bending and repulsion forces from OpenMM's OpenCL kernels. Those accumulate forces in 64-bit fixed point
-    (2^-32 kJ/mol/nm), so the run leaves the Reference platform's bits: measured 2e-10 (positions) to
-    2e-9 (velocities) of the largest value after 150-200 steps; bound 2e-8, while a wrong term of the coupling
-    or the fibre step shows at 1e-3."""
+    (2^-32 kJ/mol/nm), so the run leaves the Reference platform's bits: measured in double precision 2e-10
+    (positions) to 2e-9 (velocities) of the largest value after 150 steps, bound 2e-8, while a wrong term of the
+    coupling or the fibre step shows at 1e-3. In mixed and single precision OpenMM's forces are computed in
+    float (and in single the fluid too): measured up to 4e-5 (the flexible fibre's spins), bound 1e-4. (Before
+    the step's copies stayed exact from step to step, single precision stopped here with touching spheres
+    'overlapping' after rounding, and mixed was 5-50% off.)"""
     expected = moving_bodies("Reference", {}, rigid)
-    found = moving_bodies("OpenCL", {"Precision": "double"}, rigid)
+    found = moving_bodies("OpenCL", {"Precision": precision}, rigid)
     for a, b in zip(found, expected):
-        assert np.abs(a - b).max() <= 2e-8 * np.abs(b).max()
+        assert np.abs(a - b).max() <= bound * np.abs(b).max()
     assert np.abs(expected[1]).max() > 1e-3  # the bodies move
 
 

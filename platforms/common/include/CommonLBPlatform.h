@@ -19,7 +19,8 @@ namespace OpenMMLB {
  * beginStep(), which the core's fibre and particle update changes on the host; the positions go to
  * the device before each of the step's force passes and the forces come back after it, and
  * endStep() writes positions, velocities, time and step count back. Outside a step particles()
- * gives fresh copies. The fluid's forces on its spheres go into OpenMM's force accumulation on the
+ * gives fresh copies. OpenMM may store the particles rounded (the Precision single or mixed): where its
+ * arrays still hold what the last step left there, the copies keep that step's exact values. The fluid's forces on its spheres go into OpenMM's force accumulation on the
  * device (addForces).
  */
 class CommonLBPlatform : public LBPlatform {
@@ -35,6 +36,7 @@ public:
     /** A step that stopped with an error: the copies are no longer the step's. */
     void abortStep() const {
         stepping = false;
+        kept = false;
     }
     void beforeForcePass(OpenMM::ContextImpl& context) const;
     void afterForcePass(OpenMM::ContextImpl& context) const;
@@ -47,6 +49,9 @@ private:
     const std::unique_ptr<const CommonLBBackend> backend;
     const bool doubleArithmetic;
     mutable std::vector<OpenMM::Vec3> positions, velocities, forces;
+    // OpenMM's particles as the last step left them (kept: the copies are that step's, exact), and a fresh download
+    mutable std::vector<OpenMM::Vec3> keptPositions, keptVelocities, freshPositions, freshVelocities;
+    mutable bool kept = false;
     mutable double time = 0;
     mutable long long stepCount = 0;
     mutable bool stepping = false;

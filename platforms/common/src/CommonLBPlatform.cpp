@@ -10,8 +10,16 @@ using namespace OpenMM;
 using namespace std;
 
 void CommonLBPlatform::copy(ContextImpl& context, bool withForces) const {
-    context.getPositions(positions);
-    context.getVelocities(velocities);
+    // OpenMM's arrays may hold the particles rounded (single and mixed precision): where they still
+    // hold what they held after the last step, the copies keep that step's exact numbers, so that the
+    // next step finds its spheres where it put them (an outside change makes a new placement)
+    context.getPositions(freshPositions);
+    context.getVelocities(freshVelocities);
+    if (!(kept && freshPositions == keptPositions && freshVelocities == keptVelocities)) {
+        positions.swap(freshPositions);
+        velocities.swap(freshVelocities);
+        kept = false;
+    }
     if (withForces)
         context.getForces(forces);
     else
@@ -38,8 +46,13 @@ void CommonLBPlatform::beginStep(ContextImpl& context) const {
 
 void CommonLBPlatform::endStep(ContextImpl& context) const {
     stepping = false;
-    if (moving)
+    if (moving) {
         sendParticles(context, true);
+        // what OpenMM holds now, to tell at the next copy whether anything changed it since
+        context.getPositions(keptPositions);
+        context.getVelocities(keptVelocities);
+        kept = true;
+    }
     context.setTime(time);
     context.setStepCount(stepCount);
 }
