@@ -18,8 +18,8 @@ fluid:    a periodic box of size^3 nodes (linear equilibrium, no body force: the
           the widest this host runs), so an AVX-512 host also measures its AVX2 build.
           With --platform OpenCL the bandwidth is the device's (device_bandwidth.cpp, one in-place
           kernel over 1 GiB, timed by OpenCL's events) and --device-precision sets the arithmetic.
-suspension: a 128^3 Couette cell with 100 flexible 5-sphere fibres of D = 4 placed at random
-          (addRandomFibres) against the same cell with the fluid only (not run by default).
+suspension: a 128^3 Couette cell (--suspension-size) with 100 flexible 5-sphere fibres of D = 4 placed
+          at random (addRandomFibres) against the same cell with the fluid only (not run by default).
 coupling: the fluid-only step of the e1 Couette cell (60 x 84 x 84) against the same cell with one
           5-sphere fibre of D = 8 (rigid, and flexible with E = 37.5), and a 96^3 Couette cell with
           20 flexible 5-sphere fibres of D = 4; the overhead is the ratio of step times minus 1, the
@@ -285,8 +285,9 @@ def overheads(part, group, platform, threads, repeats, results):
 
 
 def suspension_part(args, platform, results):
-    shape = (128, 128, 128)
-    group = [("Couette 128^3, fluid only", lambda: suspension_scene(shape, 0), shape),
+    n = args.suspension_size
+    shape = (n, n, n)
+    group = [(f"Couette {n}^3, fluid only", lambda: suspension_scene(shape, 0), shape),
              ("  + 100 flexible fibres D = 4", lambda: suspension_scene(shape, 100), shape)]
     for threads in args.threads:
         overheads("suspension", group, platform, threads, args.repeats, results)
@@ -298,6 +299,7 @@ def main():
     parser.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     parser.add_argument("--precisions", nargs="+", choices=["double", "single"], default=["double", "single"])
     parser.add_argument("--size", type=int, default=128)
+    parser.add_argument("--suspension-size", type=int, default=128, help="the suspension part's cubic Couette cell")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--parts", nargs="+", choices=["fluid", "coupling", "suspension"], default=["fluid", "coupling"])
     parser.add_argument("--isa", nargs="+", choices=["avx512", "avx2", "x86-64"], help="builds of the CPU sweep to run")

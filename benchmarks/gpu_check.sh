@@ -2,8 +2,10 @@
 # The check to run on a machine with a GPU (about 5 minutes after the build): the OpenCL platform's tests
 # on the device, then its figures: the device's in-place bandwidth (device_bandwidth.cpp, in the same run)
 # and the 256^3 fluid in double and single storage (fluid_throughput.py --platform OpenCL), and the Python
-# tests on CUDA where OpenMM has that platform. The spheres' and fibres' passes still run on the host, so the
-# e1 and 100-fibre figures would measure the host: they are not part of it.
+# tests on CUDA where OpenMM has that platform; then the bodies (part of their passes still on the host, so
+# these measure the host as well): the e1 grid with one fibre and 20 fibres in 96^3 (--parts coupling), 100
+# flexible fibres in the SIZE^3 cell (--parts suspension), and case e1 at D = 8, rigid then flexible (goal:
+# 15 s a run, the time it prints; each cut at 60 s with the setup).
 #   bash benchmarks/gpu_check.sh            # results in $OUT (default results/gpu_check), a summary on stdout
 #   SIZE=64 bash benchmarks/gpu_check.sh    # a smaller box (a dry run on PoCL)
 # Needs .venv with openmmlb installed and build/tests built (bash scripts/run_tests.sh makes both) and the
@@ -47,4 +49,17 @@ for arithmetic in double single; do
     | tee "$OUT/fluid_${SIZE}_$arithmetic.txt" || status=1
 done
 echo "the roofline of each row: bandwidth_GBs in $OUT/bandwidth.json over 240 B (double) or 120 B (single) per node"
+
+step "bodies on the OpenCL platform (Precision double): the e1 grid with one fibre, 20 fibres in 96^3, 100 fibres in ${SIZE}^3"
+timeout 240 $PY benchmarks/fluid_throughput.py --platform OpenCL --device-precision double --parts coupling suspension \
+  --suspension-size $SIZE --threads 1 --repeats 3 --json "$OUT/bodies_${SIZE}.json" 2>&1 | grep -v WARNING \
+  | tee "$OUT/bodies_${SIZE}.txt" || status=1
+
+step "case e1 at D = 8 on the OpenCL platform, its default Precision single (goal: 15 s a run; cut at 60 s)"
+for kind in rigid flexible; do
+  t0=$(date +%s.%N)
+  timeout 60 $PY validation/tumbling_period.py --half-periods 6 --platform OpenCL --kind $kind > "$OUT/e1_$kind.txt" 2>&1; code=$?
+  awk -v a="$t0" -v b="$(date +%s.%N)" -v k="$kind" 'BEGIN { printf "e1 %s: %.1f s\n", k, b - a }'
+  if [ $code -eq 124 ]; then echo "e1 $kind: not done in 60 s (goal missed)"; else grep -v WARNING "$OUT/e1_$kind.txt" | tail -2; fi
+done
 exit $status
