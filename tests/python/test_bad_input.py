@@ -13,6 +13,7 @@ import openmmlb
 from conftest import sphere_box
 
 
+@pytest.mark.device
 @pytest.mark.parametrize("centre, radius, mass, message", [
     ((1.0, 10, 10), 3.0, 10.0, r"sphere 0 \(particle 0, radius 3 nm\) at x = 1 nm crosses the walls at x = 0 and 20 nm; "
                                r"a free sphere's centre must lie in \[3, 17\] nm"),
@@ -25,12 +26,14 @@ def test_spheres_crossing_or_beyond_a_wall_are_refused(platform, centre, radius,
         integrator.step(1)
 
 
+@pytest.mark.device
 def test_a_fixed_sphere_may_be_cut_by_a_wall(platform):
     fluid, integrator, context = sphere_box(platform, [(1.0, 10, 10)], [3.0], [0.0])
     integrator.step(1)
     assert (fluid.getSolidField(context) == 0).sum() > 0
 
 
+@pytest.mark.device
 def test_a_sphere_too_small_to_cover_a_node_is_refused(platform):
     with pytest.raises(mm.OpenMMException, match=r"sphere 0 \(particle 0\) has radius 0.8 nm = 0.8 lattice spacings; "
                                                  r"a sphere must be larger than sqrt\(3\)/2 dx = 0.866025 nm"):
@@ -41,6 +44,7 @@ def test_a_sphere_too_small_to_cover_a_node_is_refused(platform):
     assert (fluid.getSolidField(context) == 0).sum() == 8
 
 
+@pytest.mark.device
 def test_a_fixed_sphere_covering_no_node_is_refused(platform):
     # cut by the wall so deeply that no node of the box lies inside it
     fluid, integrator, context = sphere_box(platform, [(-1.2, 10.5, 10.5)], [1.5], [0.0])
@@ -48,6 +52,7 @@ def test_a_fixed_sphere_covering_no_node_is_refused(platform):
         integrator.step(1)
 
 
+@pytest.mark.device
 def test_overlapping_spheres_are_refused_touching_ones_are_not(platform):
     fluid, integrator, context = sphere_box(platform, [(6, 10, 10), (9, 10, 10)], [2.0, 2.0], walls=False)
     with pytest.raises(mm.OpenMMException, match=r"spheres 0 and 1 \(particles 0 and 1\) overlap at the start: their centres "
@@ -61,6 +66,7 @@ def test_overlapping_spheres_are_refused_touching_ones_are_not(platform):
     integrator.step(1)
 
 
+@pytest.mark.device
 def test_a_box_changed_after_the_context_is_an_error(platform):
     fluid, integrator, context = sphere_box(platform, [(10, 10, 10)], [2.0])
     integrator.step(1)
@@ -70,6 +76,7 @@ def test_a_box_changed_after_the_context_is_an_error(platform):
         integrator.step(1)
 
 
+@pytest.mark.device
 def test_a_grid_larger_than_the_memory_is_refused_before_allocating(platform):
     n = 4000
     fluid = openmmlb.LBFluidForce(n, n, n, 1.0)

@@ -204,6 +204,7 @@ def test_free_particles_follow_leap_frog_exactly(platform):
     assert state.getTime().value_in_unit(unit.picosecond) == pytest.approx(n * dt)
 
 
+@pytest.mark.device
 def test_errors_name_the_parameter_and_value(platform):
     with pytest.raises(mm.OpenMMException, match=r"LBFluidForce.*ny = -1"):
         openmmlb.LBFluidForce(4, -1, 4, 1.0)

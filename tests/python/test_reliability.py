@@ -82,6 +82,7 @@ def sphere_box(platform, centres, radii, masses, n=16, walls=True, properties=No
 NAN, INF = float("nan"), float("inf")
 
 
+@pytest.mark.device
 @pytest.mark.parametrize("mass", [5.0, 0.0])  # free and fixed
 @pytest.mark.parametrize("bad", [NAN, INF, -INF])
 def test_a_position_that_is_not_finite_is_refused(platform, mass, bad):
@@ -101,6 +102,7 @@ def test_a_position_that_is_not_finite_is_refused(platform, mass, bad):
         integrator.step(1)
 
 
+@pytest.mark.device
 def test_a_velocity_that_is_not_finite_is_refused(platform):
     fluid, integrator, context = sphere_box(platform, [(8, 8, 8)], [2.0], [5.0])
     context.setVelocities([mm.Vec3(0, NAN, 0)])
@@ -293,6 +295,7 @@ def test_a_checkpoint_of_other_fibres_is_refused(platform):
     assert same.getStepCount() == 2
 
 
+@pytest.mark.device
 def test_a_sphere_pushed_through_a_wall_stops_the_step(platform):
     fluid = openmmlb.LBFluidForce(16, 16, 16, 1.0)
     fluid.setViscosity(1 / 6)

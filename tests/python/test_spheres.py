@@ -228,6 +228,7 @@ def test_light_released_spheres_come_to_rest_with_the_fluid(platform, diameter, 
     assert momentum < 1e-13
 
 
+@pytest.mark.device
 def test_a_sphere_that_moves_more_than_a_node_per_step_is_an_error(platform):
     fluid, integrator, context = sphere_scene(16, platform, 4.0, 1000.0, (8, 8, 8))
     context.setVelocities([mm.Vec3(1.5, 0, 0)])
@@ -257,6 +258,7 @@ def test_checkpoint_with_spheres_and_spin_is_bit_identical(platform):
     assert first[1] == second[1] and first[2] == second[2]
 
 
+@pytest.mark.device
 def test_sphere_input_errors(platform):
     fluid = openmmlb.LBFluidForce(8, 8, 8, 1.0)
     with pytest.raises(mm.OpenMMException, match=r"addSphere: radius = -1"):
