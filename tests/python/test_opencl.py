@@ -80,15 +80,15 @@ def test_fixed_spheres_match_the_reference_platform(storage):
     assert np.array_equal(found[3], expected[3]) and np.array_equal(found[4], expected[4])
 
 
-def free_sphere(platform_name, storage, properties):
+def free_sphere(platform_name, storage, properties, centre=(14.1, 8.2, 11.3)):
     """A free sphere of D = 5 in a periodic 28 x 22 x 22 box with a body force and a sheared start, 120 steps (it
-    moves 0.9 nm and spins, so its links are rebuilt and nodes covered and uncovered): (positions, velocities,
+    moves 0.5-0.9 nm and spins, so its links are rebuilt and nodes covered and uncovered): (positions, velocities,
     spins, velocity field, sphere torques, stresslets). No OpenMM force acts, so nothing passes through OpenMM's
     fixed-point accumulation."""
     system, fluid, integrator = openmmlb.fluidBox((28, 22, 22), tau=0.9, precision=storage)
     fluid.setBodyAcceleration(mm.Vec3(2e-5, 1e-4, -3e-5))
     builder = openmmlb.FibreBuilder(system, integrator, fluid)
-    builder.addSphere((14.1, 8.2, 11.3), 5.0, 1.0)
+    builder.addSphere(centre, 5.0, 1.0)
     assert system.getNumForces() == 1
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties)
     context.setPositions(builder.getPositions())
@@ -105,13 +105,16 @@ def free_sphere(platform_name, storage, properties):
             fluid.getVelocityField(context), torques, fluid.getParticleStresslets(context))
 
 
+@pytest.mark.parametrize("centre", [(14.1, 8.2, 11.3), (27.4, 21.5, 0.8)], ids=["inside", "across-the-corner"])
 @pytest.mark.parametrize("storage", PRECISIONS)
-def test_a_free_sphere_follows_the_reference_platform_to_the_bit(storage):
+def test_a_free_sphere_follows_the_reference_platform_to_the_bit(storage, centre):
     """The moving sphere's links on the device (eq. 14's sums and eq. 13 from the moving surface, one work item per
-    sphere in the links' order), its moves in the core: with double arithmetic every number is the Reference's."""
-    expected = free_sphere("Reference", storage, {})
-    found = free_sphere("OpenCL", storage, {"Precision": "double"})
-    assert np.abs(expected[0][0] - [14.1, 8.2, 11.3]).max() > 0.5 and np.abs(expected[2]).max() > 1e-3
+    sphere in the links' order) and eq. 15 at the nodes it covers and uncovers (one per node), the rest of its
+    moves in the core; also across the periodic boundaries of all three axes: with double arithmetic every number
+    is the Reference's."""
+    expected = free_sphere("Reference", storage, {}, centre)
+    found = free_sphere("OpenCL", storage, {"Precision": "double"}, centre)
+    assert np.abs(expected[0][0] - centre).max() > 0.4 and np.abs(expected[2]).max() > 1e-3
     for a, b in zip(found, expected):
         assert np.array_equal(a, b)
 
