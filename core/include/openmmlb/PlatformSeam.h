@@ -13,9 +13,9 @@
  *                   platform's own storage (or copies of it, made by beginStep(), written back
  *                   by endStep());
  *   createFluid()   the fluid with the platform's passes: an LBFluid subclass overriding the sweep
- *                   (collision and streaming), the link bounce-back, the coupling sums, the field
- *                   access and the population I/O (LBFluid's virtual functions; LBFluidT is the
- *                   readable one, node by node);
+ *                   (collision and streaming), the link bounce-back, the coupling sums, eq. 15 at
+ *                   the nodes a move turns, the field access and the population I/O (LBFluid's
+ *                   virtual functions; LBFluidT is the readable one, node by node);
  *   forEachFibre()  the fibre step over the fibres (serially here, on threads where it has them);
  *   directForces()  whether the core may call the ForceImpls it knows to add their forces straight
  *                   into particles().forces (see CoreIntegrateFibreStepKernel::computeForces).
