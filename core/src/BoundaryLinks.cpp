@@ -5,6 +5,8 @@
 #include "RigidMotion.h"
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
+#include <unordered_set>
 
 using namespace OpenMMLB;
 using namespace std;
@@ -21,6 +23,8 @@ void BoundaryLinks::buildWalls(const LBGrid& grid, const double wallVelocity[3][
     // edge at U give its links U; walls on one axis only (Couette) have no edges: plain eq. 13.
     wall.clear();
     wallBuffer.clear();
+    wallPairs.clear();
+    wallSingles.clear();
     if (!grid.walls[0] && !grid.walls[1] && !grid.walls[2])
         return;
     const PopulationLayout even(grid, 0, stride);
@@ -62,6 +66,46 @@ void BoundaryLinks::buildWalls(const LBGrid& grid, const double wallVelocity[3][
                 }
             }
     wallBuffer.resize(wall.size());
+    pairWalls();
+}
+
+void BoundaryLinks::pairWalls() {
+    unordered_map<long long, long long> bySlot;
+    bySlot.reserve(wall.size());
+    for (size_t l = 0; l < wall.size(); l++)
+        bySlot[wall[l].slot[0]] = l;
+    vector<char> done(wall.size(), 0);
+    for (size_t l = 0; l < wall.size(); l++) {
+        if (done[l])
+            continue;
+        done[l] = 1;
+        const auto found = bySlot.find(wall[l].slot[1]);
+        const long long b = (found == bySlot.end() ? -1 : found->second);
+        if (b < 0 || done[b] || wall[b].slot[1] != wall[l].slot[0]) {
+            wallSingles.push_back(l);
+            continue;
+        }
+        done[b] = 1;
+        wallPairs.push_back(WallPair{{wall[l].slot[0], wall[l].slot[1]}, {wall[l].shift, wall[b].shift}, {wall[l].node, wall[b].node}});
+    }
+    // A single must share no place with a pair, or the order of the passes would matter (never seen:
+    // then every link goes the two-pass way).
+    if (!wallSingles.empty()) {
+        unordered_set<long long> singlePlaces;
+        for (long long l : wallSingles)
+            for (int side = 0; side < 2; side++)
+                singlePlaces.insert(wall[l].slot[side]);
+        for (const WallPair& pair : wallPairs)
+            if (singlePlaces.count(pair.slot[0]) || singlePlaces.count(pair.slot[1])) {
+                wallPairs.clear();
+                wallSingles.resize(wall.size());
+                for (size_t i = 0; i < wall.size(); i++)
+                    wallSingles[i] = i;
+                break;
+            }
+    }
+    // in the order of their places, so that a pass walks the arrays one after another
+    sort(wallPairs.begin(), wallPairs.end(), [](const WallPair& x, const WallPair& y) { return x.slot[0] < y.slot[0]; });
 }
 
 void BoundaryLinks::buildSpheres(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, long long stride) {

@@ -61,6 +61,17 @@ public:
         Mat3 M0, A1, A2;
         Mat3 cc[2], ca[2], aa[2];
     };
+    /**
+     * Two wall links that swap places through the periodic storage: b's places are a's the other way
+     * round, so in either parity each reads where the other writes and nothing else touches the two
+     * places; one pass can read both populations and write both (the same numbers as reading every
+     * link, then writing).
+     */
+    struct WallPair {
+        long long slot[2];    // a's places after an even sweep: where its population is, where it goes
+        double shift[2];      // a's and b's wall shifts
+        long long node[2];    // a's and b's fluid nodes
+    };
     /** The links through the walls, with the walls' velocities (lattice units, [axis][low/high][component]). */
     void buildWalls(const LBGrid& grid, const double wallVelocity[3][2][3], long long stride);
     /** The links of every sphere, from the solid map. */
@@ -93,6 +104,8 @@ private:
         double centre[3], shift[3];
     };
     static Image imageOf(const LBGrid& grid, const SolidMap& map, const LBSphere& sphere);
+    /** wallPairs and wallSingles from wall. */
+    void pairWalls();
     /** The link from fluid node x (coordinates) into inside along c_q. */
     static SphereLink makeLink(const LBGrid& grid, const PopulationLayout& even, const Image& image, const int x[3], long long node,
                                long long inside, int q);
@@ -111,6 +124,8 @@ public:
 
     std::vector<WallLink> wall;
     std::vector<double> wallBuffer;       // the bounced values, between the read and the write pass
+    std::vector<WallPair> wallPairs;      // the wall links in pairs, in the order of their places (for the fast passes) ...
+    std::vector<long long> wallSingles;   // ... and those without a partner (indices into wall), bounced in two passes
     std::vector<std::vector<SphereLink>> sphere; // per sphere
     std::vector<LinkMoments> moments;     // per sphere
     long long numSphereLinks = 0;

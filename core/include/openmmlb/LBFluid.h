@@ -245,7 +245,7 @@ protected:
     void writePopulations(std::ostream& stream) const;
     void readPopulations(std::istream& stream);
     /** The two parts of bounceBack(): the wall links, then the sphere links (eqs. 13-14, 16-17). */
-    void bounceWalls();
+    virtual void bounceWalls();
     void bounceSpheres(const std::vector<Sphere>& movingSpheres);
     /** 15 arrays of zero-centred populations, g[q*stride + node] (64-byte aligned). */
     Real* g;

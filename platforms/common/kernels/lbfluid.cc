@@ -179,6 +179,25 @@ LB_KERNEL void wallWrite(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const lb_int6
 }
 
 /*
+ * The wall links in pairs that swap places through the periodic storage (BoundaryLinks::WallPair): a
+ * reads its place of this parity and writes the other, b the other way round, each less its shift;
+ * both read before either writes, the same numbers as wallRead then wallWrite.
+ */
+LB_KERNEL void wallPairs(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT places0, LB_GLOBAL const lb_int64* LB_RESTRICT places1,
+                         LB_GLOBAL const calc* LB_RESTRICT shiftA, LB_GLOBAL const calc* LB_RESTRICT shiftB,
+                         LB_GLOBAL const int* LB_RESTRICT nodeA, LB_GLOBAL const int* LB_RESTRICT nodeB, int count, int parity,
+                         LB_GLOBAL const int* LB_RESTRICT owner, int solids) {
+    for (int i = LB_GLOBAL_ID; i < count; i += LB_GLOBAL_SIZE) {
+        const lb_int64 from = (parity == 0 ? places0[i] : places1[i]), to = (parity == 0 ? places1[i] : places0[i]);
+        const calc a = (calc) g[from] - shiftA[i], b = (calc) g[to] - shiftB[i];
+        if (!(solids && owner[nodeA[i]] >= 0)) // a link from a node inside a sphere carries no fluid
+            g[to] = (store) a;
+        if (!(solids && owner[nodeB[i]] >= 0))
+            g[from] = (store) b;
+    }
+}
+
+/*
  * The sphere links (LBFluidT::couple and bounceSpheres), one work item per sphere walking its links in
  * their order, so each sum is the host's, term for term: sphere s has the links [start[s], start[s+1]),
  * each with its direction q, its two places (post-collision population, where it bounces to) and its

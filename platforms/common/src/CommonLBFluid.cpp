@@ -13,6 +13,18 @@ using namespace OpenMM;
 using namespace std;
 namespace lattice = OpenMMLB::D3Q15;
 
+/** Copy values into a device array of the arithmetic's type (double or float), from offset 0. */
+static void uploadCalc(ComputeArray& array, const vector<double>& values, bool doubleArithmetic) {
+    if (values.empty())
+        return;
+    if (doubleArithmetic) {
+        array.uploadSubArray(values.data(), 0, values.size());
+        return;
+    }
+    vector<float> single(values.begin(), values.end());
+    array.uploadSubArray(single.data(), 0, single.size());
+}
+
 template <class Real>
 CommonLBFluid<Real>::CommonLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, const CommonLBBackend& backend, bool doubleArithmetic) :
         LBFluidT<Real>(grid, parameters, NULL), backend(backend), cc(backend.context()), doubleArithmetic(doubleArithmetic) {
@@ -82,6 +94,7 @@ void CommonLBFluid<Real>::compile() {
     sweepKernel = kernel("sweep", 6);
     wallReadKernel = kernel("wallRead", 5);
     wallWriteKernel = kernel("wallWrite", 7);
+    wallPairKernel = kernel("wallPairs", 11);
     sphereCoupleKernel = kernel("sphereCouple", 8);
     sphereBounceKernel = kernel("sphereBounce", 9);
     coverKernel = kernel("coverUncover", 12);
@@ -109,35 +122,51 @@ void CommonLBFluid<Real>::uploadParameters() {
         pack(lattice::Collision<float>(this->params.tau, this->params.acceleration), values);
         collision.upload(values);
     }
-    // the wall links (their shifts hold the wall velocities)
-    const vector<BoundaryLinks::WallLink>& wall = this->links.wall;
-    numWallLinks = wall.size();
-    if (numWallLinks == 0)
-        return;
-    vector<int> nodes(numWallLinks);
-    for (int l = 0; l < numWallLinks; l++)
-        nodes[l] = (int) wall[l].node;
-    if (!wallNodes.isInitialized())
-        wallNodes.initialize<int>(cc, numWallLinks, "lbWallNodes");
-    wallNodes.upload(nodes);
-    vector<long long> slots[2];
-    for (int p = 0; p < 2; p++) {
-        slots[p].resize(numWallLinks);
-        for (int l = 0; l < numWallLinks; l++)
-            slots[p][l] = wall[l].slot[p];
-        if (!wallSlots[p].isInitialized())
-            wallSlots[p].initialize<long long>(cc, numWallLinks, "lbWallSlots");
-        wallSlots[p].upload(slots[p]);
-    }
+    // the wall links (their shifts hold the wall velocities): in pairs that swap places, and singles
+    const BoundaryLinks& links = this->links;
     const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
-    if (!wallShifts.isInitialized()) {
-        wallShifts.initialize(cc, numWallLinks, calcSize, "lbWallShifts");
-        wallBuffer.initialize(cc, numWallLinks, calcSize, "lbWallBuffer");
+    numWallPairs = links.wallPairs.size();
+    numWallSingles = links.wallSingles.size();
+    if (numWallPairs > 0) {
+        vector<long long> slots[2] = {vector<long long>(numWallPairs), vector<long long>(numWallPairs)};
+        vector<double> shifts[2] = {vector<double>(numWallPairs), vector<double>(numWallPairs)};
+        vector<int> nodes[2] = {vector<int>(numWallPairs), vector<int>(numWallPairs)};
+        for (int i = 0; i < numWallPairs; i++)
+            for (int k = 0; k < 2; k++) {
+                slots[k][i] = links.wallPairs[i].slot[k];
+                shifts[k][i] = links.wallPairs[i].shift[k];
+                nodes[k][i] = (int) links.wallPairs[i].node[k];
+            }
+        for (int k = 0; k < 2; k++) {
+            reserveArray(backend, pairSlots[k], numWallPairs, sizeof(long long), "lbWallPairSlots");
+            reserveArray(backend, pairShifts[k], numWallPairs, calcSize, "lbWallPairShifts");
+            reserveArray(backend, pairNodes[k], numWallPairs, sizeof(int), "lbWallPairNodes");
+            pairSlots[k].uploadSubArray(slots[k].data(), 0, numWallPairs);
+            pairNodes[k].uploadSubArray(nodes[k].data(), 0, numWallPairs);
+            uploadCalc(pairShifts[k], shifts[k], doubleArithmetic);
+        }
     }
-    vector<double> shifts(numWallLinks);
-    for (int l = 0; l < numWallLinks; l++)
-        shifts[l] = wall[l].shift;
-    wallShifts.upload(shifts, true); // converted to the arithmetic's type
+    if (numWallSingles > 0) {
+        vector<long long> slots[2] = {vector<long long>(numWallSingles), vector<long long>(numWallSingles)};
+        vector<double> shifts(numWallSingles);
+        vector<int> nodes(numWallSingles);
+        for (int i = 0; i < numWallSingles; i++) {
+            const BoundaryLinks::WallLink& link = links.wall[links.wallSingles[i]];
+            for (int p = 0; p < 2; p++)
+                slots[p][i] = link.slot[p];
+            shifts[i] = link.shift;
+            nodes[i] = (int) link.node;
+        }
+        for (int p = 0; p < 2; p++) {
+            reserveArray(backend, wallSlots[p], numWallSingles, sizeof(long long), "lbWallSlots");
+            wallSlots[p].uploadSubArray(slots[p].data(), 0, numWallSingles);
+        }
+        reserveArray(backend, wallNodes, numWallSingles, sizeof(int), "lbWallNodes");
+        reserveArray(backend, wallShifts, numWallSingles, calcSize, "lbWallShifts");
+        reserveArray(backend, wallBuffer, numWallSingles, calcSize, "lbWallBuffer");
+        wallNodes.uploadSubArray(nodes.data(), 0, numWallSingles);
+        uploadCalc(wallShifts, shifts, doubleArithmetic);
+    }
 }
 
 template <class Real>
@@ -203,18 +232,6 @@ void CommonLBFluid<Real>::reportUnstable(long long node) {
         mm += m*m;
     }
     this->stopUnstable(node, rho, sqrt(mm)/fabs(rho));
-}
-
-/** Copy values into a device array of the arithmetic's type (double or float), from offset 0. */
-static void uploadCalc(ComputeArray& array, const vector<double>& values, bool doubleArithmetic) {
-    if (values.empty())
-        return;
-    if (doubleArithmetic) {
-        array.uploadSubArray(values.data(), 0, values.size());
-        return;
-    }
-    vector<float> single(values.begin(), values.end());
-    array.uploadSubArray(single.data(), 0, single.size());
 }
 
 template <class Real>
@@ -306,22 +323,39 @@ void CommonLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
 template <class Real>
 void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSpheres) {
     toDevice();
-    if (numWallLinks > 0) {
-        const int P = this->parity();
+    const int P = this->parity();
+    const int solids = (this->solid.isKept() ? 1 : 0);
+    if (numWallPairs > 0) {
+        // each pair's two places swapped with their shifts, in one pass (BoundaryLinks::WallPair)
+        wallPairKernel->setArg(0, populations);
+        for (int k = 0; k < 2; k++) {
+            wallPairKernel->setArg(1+k, pairSlots[k]);
+            wallPairKernel->setArg(3+k, pairShifts[k]);
+            wallPairKernel->setArg(5+k, pairNodes[k]);
+        }
+        wallPairKernel->setArg(7, numWallPairs);
+        wallPairKernel->setArg(8, P);
+        wallPairKernel->setArg(9, owners);
+        wallPairKernel->setArg(10, solids);
+        launch(wallPairKernel, numWallPairs);
+        hostCurrent = false;
+    }
+    if (numWallSingles > 0) {
+        // the links without a partner: read every one, then write
         wallReadKernel->setArg(0, populations);
         wallReadKernel->setArg(1, wallSlots[P]);
         wallReadKernel->setArg(2, wallShifts);
         wallReadKernel->setArg(3, wallBuffer);
-        wallReadKernel->setArg(4, (int) numWallLinks);
-        launch(wallReadKernel, numWallLinks);
+        wallReadKernel->setArg(4, numWallSingles);
+        launch(wallReadKernel, numWallSingles);
         wallWriteKernel->setArg(0, populations);
         wallWriteKernel->setArg(1, wallSlots[1-P]);
         wallWriteKernel->setArg(2, wallBuffer);
-        wallWriteKernel->setArg(3, (int) numWallLinks);
+        wallWriteKernel->setArg(3, numWallSingles);
         wallWriteKernel->setArg(4, wallNodes);
         wallWriteKernel->setArg(5, owners);
-        wallWriteKernel->setArg(6, (int) this->solid.isKept() ? 1 : 0);
-        launch(wallWriteKernel, numWallLinks);
+        wallWriteKernel->setArg(6, solids);
+        launch(wallWriteKernel, numWallSingles);
         hostCurrent = false;
     }
     // the spheres' links on the device, from the populations sphereCouple kept (the links are couple()'s)

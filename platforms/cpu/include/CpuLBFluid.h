@@ -22,6 +22,8 @@ public:
     CpuLBFluid(const LBGrid& grid, const LBFluid::Parameters& parameters, WorkerPool& threads);
     void sweep();
     std::string describe() const;
+protected:
+    void bounceWalls();
 private:
     const SweepISA& isa;
 };

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <sstream>
 
+
 using namespace OpenMMLB;
 using namespace std;
 
@@ -128,6 +129,33 @@ void CpuLBFluid<Real>::sweep() {
     for (int t = 0; t < T; t++)
         if (trouble[t].node >= 0)
             this->stopUnstable(trouble[t].node, trouble[t].rho, trouble[t].speed);
+}
+
+template <class Real>
+void CpuLBFluid<Real>::bounceWalls() {
+    // The same reads, shifts and writes as LBFluidT::bounceWalls, a pair at a time (BoundaryLinks::WallPair).
+    const int P = this->parity();
+    Real* g = this->g;
+    const bool solids = this->solid.isKept();
+    const vector<BoundaryLinks::WallPair>& pairs = this->links.wallPairs;
+    this->forRanges(pairs.size(), [&](long long begin, long long end) {
+        for (long long i = begin; i < end; i++) {
+            const BoundaryLinks::WallPair& pair = pairs[i];
+            // a reads slot[P] and writes slot[1-P]; b the other way round
+            const double a = g[pair.slot[P]] - pair.shift[0], b = g[pair.slot[1-P]] - pair.shift[1];
+            if (!solids || this->getOwner(pair.node[0]) < 0)
+                g[pair.slot[1-P]] = (Real) a;
+            if (!solids || this->getOwner(pair.node[1]) < 0)
+                g[pair.slot[P]] = (Real) b;
+        }
+    });
+    const vector<BoundaryLinks::WallLink>& wall = this->links.wall;
+    vector<double>& buffer = this->links.wallBuffer;
+    for (long long l : this->links.wallSingles)
+        buffer[l] = g[wall[l].slot[P]] - wall[l].shift;
+    for (long long l : this->links.wallSingles)
+        if (this->getOwner(wall[l].node) < 0)
+            g[wall[l].slot[1-P]] = (Real) buffer[l];
 }
 
 template class OpenMMLB::CpuLBFluid<double>;
