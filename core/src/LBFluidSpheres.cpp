@@ -28,7 +28,12 @@ void LBFluid::setSphereVelocities(const vector<Sphere>& moving) {
         }
 }
 
-void LBFluid::finishCoupling(int s, const double F[3], const double T[3], Coupling& coupling) const {
+void LBFluid::startCoupling(vector<Coupling>& couplings) {
+    couplings.resize(spheres.size());
+    atRest.resize(spheres.size());
+}
+
+void LBFluid::finishCoupling(int s, const double F[3], const double T[3], Coupling& coupling) {
     // Eq. 14 per link, with U_b = U + Omega x r = J (U, Omega), J = (c, r x c):
     //   dP = 2 c (g* - 3 w c.U_b) = 2 g* c - 6 w c (J . (U, Omega)),
     // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega). The torque sum about the centre R
@@ -37,12 +42,18 @@ void LBFluid::finishCoupling(int s, const double F[3], const double T[3], Coupli
     for (int d = 0; d < 3; d++)
         delta[d] = spheres[s].centre[d] - links.moments[s].anchor[d];
     cross(delta, F, torque);
+    Coupling& rest = atRest[s];
     for (int d = 0; d < 3; d++) {
-        // with the covering/uncovering impulses of the last move (eq. 15)
-        coupling.wrench[d] = pending[s].w[d] + F[d];
-        coupling.wrench[3+d] = pending[s].w[3+d] + (T[d] - torque[d]);
+        rest.wrench[d] = F[d];
+        rest.wrench[3+d] = T[d] - torque[d];
     }
-    BoundaryLinks::drag(links.moments[s], spheres[s].centre, coupling.drag);
+    BoundaryLinks::drag(links.moments[s], spheres[s].centre, rest.drag);
+    // with the covering/uncovering impulses of the last move (eq. 15)
+    for (int a = 0; a < 6; a++) {
+        coupling.wrench[a] = pending[s].w[a] + rest.wrench[a];
+        for (int b = 0; b < 6; b++)
+            coupling.drag[a][b] = rest.drag[a][b];
+    }
 }
 
 void LBFluid::consumePending() {
@@ -63,17 +74,23 @@ void LBFluid::anchorVelocity(int s, double V[3]) const {
     rigidVelocity(spheres[s], toAnchor, V);
 }
 
-void LBFluid::finishBounce(int s, const double F[3], const double T[3], const double roundF[3], const double roundT[3]) {
-    // sum r x dP = T_A - (R - A) x F = T_A + (A - R) x F
+void LBFluid::finishBounce(int s, const double roundF[3], const double roundT[3]) {
+    // sum 2 c (g* - 3 w c.U_b) over the links = the wrench at rest - drag (U, Omega), U_b = U + Omega x r
+    const Sphere& sphere = spheres[s];
+    const double twist[6] = {sphere.velocity[0], sphere.velocity[1], sphere.velocity[2],
+                             sphere.angularVelocity[0], sphere.angularVelocity[1], sphere.angularVelocity[2]};
+    const Coupling& rest = atRest[s];
+    for (int a = 0; a < 6; a++) {
+        double dragged = 0;
+        for (int b = 0; b < 6; b++)
+            dragged += rest.drag[a][b]*twist[b];
+        applied[s].w[a] += rest.wrench[a] - dragged;
+    }
+    // the rounding of single-precision storage goes to the sphere with the next step's impulses
+    // (sum r x e = roundT about the anchor + (A - R) x roundF; zero in double precision)
     double toAnchor[3], torque[3];
     for (int d = 0; d < 3; d++)
         toAnchor[d] = links.moments[s].anchor[d] - spheres[s].centre[d];
-    cross(toAnchor, F, torque);
-    for (int d = 0; d < 3; d++) {
-        applied[s].w[d] += F[d];
-        applied[s].w[3+d] += T[d] + torque[d];
-    }
-    // the rounding of single-precision storage goes to the sphere with the next step's impulses
     cross(toAnchor, roundF, torque);
     for (int d = 0; d < 3; d++) {
         pending[s].w[d] += roundF[d];

@@ -98,7 +98,7 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
     // Eq. 14 per link at rest (the part linear in the sphere's twist is its drag): e = 2 g*, summed
     // as F = sum e c and T_A = sum e arm about the anchor (LBFluid::finishCoupling).
     const int P = parity();
-    couplings.resize(spheres.size());
+    startCoupling(couplings);
     const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {
@@ -149,10 +149,10 @@ void LBFluidT<Real>::bounceWalls() {
 template <class Real>
 void LBFluidT<Real>::bounceSpheres(const vector<Sphere>& movingSpheres) {
     const int P = parity();
-    // Spheres: bounce back from the moving surface (eq. 13); the momentum given to the sphere
-    // (eq. 14) and its torque r x dP (eqs. 16-17). About the anchor A of the links' arms: the surface
-    // moves at U_b = V + Omega x (b - A), V = U + Omega x (A - R), so c.U_b = c.V + Omega.arm; and
-    // sum r x dP = T_A - (R - A) x F as in couple().
+    // Spheres: bounce back from the moving surface (eq. 13) at U_b = V + Omega x (b - A) about the
+    // anchor A of the links' arms, V = U + Omega x (A - R), so c.U_b = c.V + Omega.arm; the momentum
+    // the sphere receives (eq. 14) and its torque (eqs. 16-17) are the wrench at rest less its drag
+    // times its twist (LBFluid::finishBounce).
     setBounceVelocities(movingSpheres);
     const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
@@ -160,28 +160,25 @@ void LBFluidT<Real>::bounceSpheres(const vector<Sphere>& movingSpheres) {
             const Sphere& sphere = spheres[s];
             double V[3];
             anchorVelocity(s, V);
-            double F[3] = {0, 0, 0}, T[3] = {0, 0, 0}, roundF[3] = {0, 0, 0}, roundT[3] = {0, 0, 0};
+            double roundF[3] = {0, 0, 0}, roundT[3] = {0, 0, 0};
             for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
                 const double cu = lattice::cdot(link.q, V) + (sphere.angularVelocity[0]*link.arm[0] + sphere.angularVelocity[1]*link.arm[1] +
                                                               sphere.angularVelocity[2]*link.arm[2]);
-                const double gPost = link.post, bounced = lattice::movingWallBounceBack(link.q, gPost, cu);
+                const double bounced = lattice::movingWallBounceBack(link.q, link.post, cu);
                 const Real stored = (Real) bounced;
                 g[link.slot[1-P]] = stored;
-                const double exchanged = lattice::exchangedMomentum(link.q, gPost, cu);
-                for (int d = 0; d < 3; d++) {
-                    F[d] += exchanged*lattice::c[link.q][d];
-                    T[d] += exchanged*link.arm[d];
-                }
                 // Single precision: the fluid got the rounded value, the sphere the exact one; the
                 // difference goes to the sphere with the next step's impulses, so the sum is kept.
-                const double rounding = (double) stored - bounced;
-                if (sizeof(Real) < sizeof(double) && rounding != 0.0)
-                    for (int d = 0; d < 3; d++) {
-                        roundF[d] += rounding*lattice::c[link.q][d];
-                        roundT[d] += rounding*link.arm[d];
-                    }
+                if (sizeof(Real) < sizeof(double)) {
+                    const double rounding = (double) stored - bounced;
+                    if (rounding != 0.0)
+                        for (int d = 0; d < 3; d++) {
+                            roundF[d] += rounding*lattice::c[link.q][d];
+                            roundT[d] += rounding*link.arm[d];
+                        }
+                }
             }
-            finishBounce(s, F, T, roundF, roundT);
+            finishBounce(s, roundF, roundT);
         }
     }, grain);
 }

@@ -170,18 +170,21 @@ protected:
                                  std::vector<Wrench>& impulse);
     /**
      * The per-sphere parts of couple() and bounceBack() around their sums over the links, which a
-     * platform computes where its populations are. couple(): with F = sum e c and T_A = sum e arm over
-     * a sphere's links (e = exchangedMomentum at rest, arms about the anchor A), finishCoupling gives
-     * its wrench about the centre, with the pending impulses of the last move, and its drag; then
-     * consumePending(). bounceBack(): setBounceVelocities(), then per sphere the surface velocity V at
-     * its anchor (c.U_b = c.V + Omega.arm), and finishBounce adds the links' F and T_A at U_b (and in
-     * single precision those of the stored values' rounding) to the sphere's wrenches.
+     * platform computes where its populations are. couple(): startCoupling(), then with F = sum e c
+     * and T_A = sum e arm over a sphere's links (e = exchangedMomentum at rest, arms about the anchor
+     * A), finishCoupling gives its wrench about the centre, with the pending impulses of the last
+     * move, and its drag; then consumePending(). bounceBack(): setBounceVelocities(), then per sphere
+     * the surface velocity V at its anchor (c.U_b = c.V + Omega.arm) for the links' eq. 13, and
+     * finishBounce adds the exchange of eq. 14 at U_b to the sphere's wrench: the wrench at rest less
+     * the drag times the sphere's twist, which is the links' sum of 2 c (g* - 3 w c.U_b) term for term
+     * (and in single precision the stored values' rounding, the sums roundF and roundT over the links).
      */
-    void finishCoupling(int sphere, const double F[3], const double T[3], Coupling& coupling) const;
+    void startCoupling(std::vector<Coupling>& couplings);
+    void finishCoupling(int sphere, const double F[3], const double T[3], Coupling& coupling);
     void consumePending();
     void setBounceVelocities(const std::vector<Sphere>& movingSpheres);
     void anchorVelocity(int sphere, double V[3]) const;
-    void finishBounce(int sphere, const double F[3], const double T[3], const double roundF[3], const double roundT[3]);
+    void finishBounce(int sphere, const double roundF[3], const double roundT[3]);
     /** Throw the error of an unstable fluid at a node. */
     void stopUnstable(long long node, double rho, double speed) const;
     int parity() const {
@@ -205,6 +208,7 @@ protected:
      *  or links from outside (setVelocities, placeSpheres). */
     bool bouncedInPlace = false;
     std::vector<Sphere> bounceVelocities; // the spheres as the last bounce-back saw them
+    std::vector<Coupling> atRest;         // per sphere, the last couple()'s wrench at rest (no impulses) and drag
     long long sphereLinksVersion = 0;     // counts the changes of the sphere links (for platforms that copy them)
 private:
     std::vector<long long> changes;                   // the nodes whose owner a move changes

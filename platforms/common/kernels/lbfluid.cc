@@ -202,7 +202,8 @@ LB_KERNEL void wallPairs(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const lb_int6
  * their order, so each sum is the host's, term for term: sphere s has the links [start[s], start[s+1]),
  * each with its direction q, its two places (post-collision population, where it bounces to) and its
  * arm about the sphere's anchor (half-integers). sums holds 12 numbers per sphere: F and T_A of
- * eq. 14 (then, from the bounce-back in single-precision storage, those of the stored values' rounding).
+ * eq. 14 at rest from the coupling, and from the bounce-back in single-precision storage those of the
+ * stored values' rounding (6-11).
  */
 LB_CONSTANT_ARRAY calc weight[15] = {(calc) 2/(calc) 9, (calc) 1/(calc) 9, (calc) 1/(calc) 9, (calc) 1/(calc) 9, (calc) 1/(calc) 9,
                                      (calc) 1/(calc) 9, (calc) 1/(calc) 9, (calc) 1/(calc) 72, (calc) 1/(calc) 72, (calc) 1/(calc) 72,
@@ -248,8 +249,9 @@ LB_KERNEL void sphereCouple(LB_GLOBAL const store* LB_RESTRICT g, LB_GLOBAL cons
 
 /*
  * Eq. 13 from the moving surface, c.U_b = c.V + Omega.arm (motion: V at the anchor and Omega, 6 per
- * sphere), and eq. 14's exchange at U_b; in single-precision storage the sphere also gets the
- * difference between the stored value and the exact one.
+ * sphere); eq. 14's exchange at U_b is the wrench at rest less the drag times the twist (the host's
+ * LBFluid::finishBounce); in single-precision storage the sphere also gets the difference between the
+ * stored value and the exact one, summed here.
  */
 LB_KERNEL void sphereBounce(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const int* LB_RESTRICT start, LB_GLOBAL const int* LB_RESTRICT dir,
                             LB_GLOBAL const lb_int64* LB_RESTRICT to, LB_GLOBAL const calc* LB_RESTRICT arm,
@@ -258,22 +260,14 @@ LB_KERNEL void sphereBounce(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const int*
     for (int s = LB_GLOBAL_ID; s < numSpheres; s += LB_GLOBAL_SIZE) {
         const calc V0 = motion[6*s], V1 = motion[6*s+1], V2 = motion[6*s+2];
         const calc W0 = motion[6*s+3], W1 = motion[6*s+4], W2 = motion[6*s+5];
-        calc F[3] = {0, 0, 0}, T[3] = {0, 0, 0}, roundF[3] = {0, 0, 0}, roundT[3] = {0, 0, 0};
+        calc roundF[3] = {0, 0, 0}, roundT[3] = {0, 0, 0};
         for (int l = start[s]; l < start[s+1]; l++) {
             const int q = dir[l];
             const calc a0 = arm[3*l], a1 = arm[3*l+1], a2 = arm[3*l+2];
             const calc cu = cdotq(q, V0, V1, V2) + (W0*a0 + W1*a1 + W2*a2);
-            const calc gPost = post[l];
-            const calc bounced = gPost - (calc) 6*weight[q]*cu;
+            const calc bounced = post[l] - (calc) 6*weight[q]*cu;
             const store stored = (store) bounced;
             g[to[l]] = stored;
-            const calc e = (calc) 2*(gPost - (calc) 3*weight[q]*cu);
-            F[0] += e*(calc) cx[q];
-            F[1] += e*(calc) cy[q];
-            F[2] += e*(calc) cz[q];
-            T[0] += e*a0;
-            T[1] += e*a1;
-            T[2] += e*a2;
 #if !STORE_IS_DOUBLE && CALC_IS_DOUBLE
             const calc rounding = (calc) stored - bounced;
             if (rounding != 0) {
@@ -287,8 +281,6 @@ LB_KERNEL void sphereBounce(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const int*
 #endif
         }
         for (int d = 0; d < 3; d++) {
-            sums[12*s+d] = F[d];
-            sums[12*s+3+d] = T[d];
             sums[12*s+6+d] = roundF[d];
             sums[12*s+9+d] = roundT[d];
         }

@@ -299,7 +299,7 @@ void CommonLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
     // The links' sums of eq. 14 on the device (one work item per sphere, in the links' order), the rest
     // as the core's couple() does it (LBFluid::finishCoupling).
     const int numSpheres = this->spheres.size();
-    couplings.resize(numSpheres);
+    this->startCoupling(couplings);
     if (numSpheres > 0) {
         toDevice();
         uploadSphereLinks();
@@ -381,10 +381,14 @@ void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
         sphereBounceKernel->setArg(8, numSpheres);
         launch(sphereBounceKernel, numSpheres);
         hostCurrent = false;
+        // the rounding sums only where the kernel makes them (single-precision storage, double arithmetic)
         vector<double> sums;
-        downloadSphereSums(sums);
+        if (sizeof(Real) < sizeof(double) && doubleArithmetic)
+            downloadSphereSums(sums);
+        else
+            sums.assign(12*numSpheres, 0.0);
         for (int s = 0; s < numSpheres; s++)
-            this->finishBounce(s, &sums[12*s], &sums[12*s+3], &sums[12*s+6], &sums[12*s+9]);
+            this->finishBounce(s, &sums[12*s+6], &sums[12*s+9]);
     }
     this->stepCount++;
     this->bouncedInPlace = true;
