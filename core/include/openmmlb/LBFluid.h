@@ -176,7 +176,7 @@ protected:
      * move, and its drag; then consumePending(). bounceBack(): setBounceVelocities(), then per sphere
      * the surface velocity V at its anchor (c.U_b = c.V + Omega.arm) for the links' eq. 13, and
      * finishBounce adds the exchange of eq. 14 at U_b to the sphere's wrench: the wrench at rest less
-     * the drag times the sphere's twist, which is the links' sum of 2 c (g* - 3 w c.U_b) term for term
+     * the drag times the sphere's twist, which equals the links' sum of 2 c (g* - 3 w c.U_b) (the same terms, grouped)
      * (and in single precision the stored values' rounding, the sums roundF and roundT over the links).
      */
     void startCoupling(std::vector<Coupling>& couplings);
