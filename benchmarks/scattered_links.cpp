@@ -97,37 +97,29 @@ int main(int argc, char* argv[]) {
         for (long long l = 0; l < L; l++)
             g[links[l].slot[1]] = posts[l];
         auto t3 = std::chrono::steady_clock::now();
-        // the coupling's loop: the record, its population, the sums F = sum e c, T = sum e arm
+        // the coupling's loop: the record, its population, the sums F = sum e c, T = sum e arm (with a
+        // prefetch this many links ahead, or none)
         double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
-        sweepLike();
-        auto t4 = std::chrono::steady_clock::now();
-        for (Link& link : links) {
-            link.post = g[link.slot[0]];
-            const double e = 2.0*link.post;
-            for (int d = 0; d < 3; d++) {
-                F[d] += e*c[link.q][d];
-                T[d] += e*link.arm[d];
+        auto couple = [&](int ahead) {
+            sweepLike();
+            const auto start = std::chrono::steady_clock::now();
+            for (long long l = 0; l < L; l++) {
+                if (ahead > 0 && l + ahead < L)
+                    __builtin_prefetch(&g[links[l + ahead].slot[0]]);
+                Link& link = links[l];
+                link.post = g[link.slot[0]];
+                const double e = 2.0*link.post;
+                for (int d = 0; d < 3; d++) {
+                    F[d] += e*c[link.q][d];
+                    T[d] += e*link.arm[d];
+                }
             }
-        }
-        auto t5 = std::chrono::steady_clock::now();
-        sweepLike();
-        auto t6 = std::chrono::steady_clock::now();
-        for (long long l = 0; l < L; l++) {
-            if (l + 16 < L)
-                __builtin_prefetch(&g[links[l + 16].slot[0]]);
-            Link& link = links[l];
-            link.post = g[link.slot[0]];
-            const double e = 2.0*link.post;
-            for (int d = 0; d < 3; d++) {
-                F[d] += e*c[link.q][d];
-                T[d] += e*link.arm[d];
-            }
-        }
-        auto t7 = std::chrono::steady_clock::now();
+            return seconds(start, std::chrono::steady_clock::now());
+        };
+        records.push_back(couple(0));
+        prefetched.push_back(couple(16));
         gather.push_back(seconds(t0, t1));
         scatter.push_back(seconds(t2, t3));
-        records.push_back(seconds(t4, t5));
-        prefetched.push_back(seconds(t6, t7));
         check += F[0] + T[1] + posts[L/2];
     }
     printf("{\"links\": %lld, \"rounds\": %d, \"ns_per_link\": {\"gather\": %.1f, \"scatter\": %.1f, \"records_with_sums\": %.1f, "

@@ -5,8 +5,8 @@
 #include "RigidMotion.h"
 #include <algorithm>
 #include <cmath>
+#include "openmm/OpenMMException.h"
 #include <unordered_map>
-#include <unordered_set>
 
 using namespace OpenMMLB;
 using namespace std;
@@ -24,7 +24,6 @@ void BoundaryLinks::buildWalls(const LBGrid& grid, const double wallVelocity[3][
     wall.clear();
     wallBuffer.clear();
     wallPairs.clear();
-    wallSingles.clear();
     if (!grid.walls[0] && !grid.walls[1] && !grid.walls[2])
         return;
     const PopulationLayout even(grid, 0, stride);
@@ -70,6 +69,9 @@ void BoundaryLinks::buildWalls(const LBGrid& grid, const double wallVelocity[3][
 }
 
 void BoundaryLinks::pairWalls() {
+    // The link from x along c_q is read at (opp q, x) and bounced to (q, y), y = x + c_q wrapped; the
+    // link from y along c_(opp q) crosses the mirrored walls (y lies on their far side) and is read at
+    // (q, y) and bounced to (opp q, x): every wall link has that partner, found by its places.
     unordered_map<long long, long long> bySlot;
     bySlot.reserve(wall.size());
     for (size_t l = 0; l < wall.size(); l++)
@@ -78,31 +80,12 @@ void BoundaryLinks::pairWalls() {
     for (size_t l = 0; l < wall.size(); l++) {
         if (done[l])
             continue;
-        done[l] = 1;
         const auto found = bySlot.find(wall[l].slot[1]);
-        const long long b = (found == bySlot.end() ? -1 : found->second);
-        if (b < 0 || done[b] || wall[b].slot[1] != wall[l].slot[0]) {
-            wallSingles.push_back(l);
-            continue;
-        }
-        done[b] = 1;
+        if (found == bySlot.end() || done[found->second] || found->second == (long long) l || wall[found->second].slot[1] != wall[l].slot[0])
+            throw OpenMM::OpenMMException("LBFluidForce: internal error: a wall link has no partner through the periodic storage");
+        const long long b = found->second;
+        done[l] = done[b] = 1;
         wallPairs.push_back(WallPair{{wall[l].slot[0], wall[l].slot[1]}, {wall[l].shift, wall[b].shift}, {wall[l].node, wall[b].node}});
-    }
-    // A single must share no place with a pair, or the order of the passes would matter (never seen:
-    // then every link goes the two-pass way).
-    if (!wallSingles.empty()) {
-        unordered_set<long long> singlePlaces;
-        for (long long l : wallSingles)
-            for (int side = 0; side < 2; side++)
-                singlePlaces.insert(wall[l].slot[side]);
-        for (const WallPair& pair : wallPairs)
-            if (singlePlaces.count(pair.slot[0]) || singlePlaces.count(pair.slot[1])) {
-                wallPairs.clear();
-                wallSingles.resize(wall.size());
-                for (size_t i = 0; i < wall.size(); i++)
-                    wallSingles[i] = i;
-                break;
-            }
     }
     // in the order of their places, so that a pass walks the arrays one after another
     sort(wallPairs.begin(), wallPairs.end(), [](const WallPair& x, const WallPair& y) { return x.slot[0] < y.slot[0]; });

@@ -33,20 +33,28 @@ void LBFluid::startCoupling(vector<Coupling>& couplings) {
     atRest.resize(spheres.size());
 }
 
+void LBFluid::aboutCentre(int s, const double F[3], const double T[3], double wrench[6]) const {
+    // r x c = arm - (R - A) x c, so sum e r x c = T_A - (R - A) x F = T_A + (A - R) x F
+    double toAnchor[3], torque[3];
+    centreToAnchor(s, toAnchor);
+    cross(toAnchor, F, torque);
+    for (int d = 0; d < 3; d++) {
+        wrench[d] = F[d];
+        wrench[3+d] = T[d] + torque[d];
+    }
+}
+
+void LBFluid::centreToAnchor(int s, double r[3]) const {
+    for (int d = 0; d < 3; d++)
+        r[d] = links.moments[s].anchor[d] - spheres[s].centre[d];
+}
+
 void LBFluid::finishCoupling(int s, const double F[3], const double T[3], Coupling& coupling) {
     // Eq. 14 per link, with U_b = U + Omega x r = J (U, Omega), J = (c, r x c):
     //   dP = 2 c (g* - 3 w c.U_b) = 2 g* c - 6 w c (J . (U, Omega)),
-    // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega). The torque sum about the centre R
-    // from the links' arms about the anchor A (r x c = arm - (R - A) x c): sum e r x c = T_A - (R - A) x F.
-    double delta[3], torque[3];
-    for (int d = 0; d < 3; d++)
-        delta[d] = spheres[s].centre[d] - links.moments[s].anchor[d];
-    cross(delta, F, torque);
+    // so the wrench is sum 2 g* J^T - sum 6 w J^T J (U, Omega): at rest, and the drag.
     Coupling& rest = atRest[s];
-    for (int d = 0; d < 3; d++) {
-        rest.wrench[d] = F[d];
-        rest.wrench[3+d] = T[d] - torque[d];
-    }
+    aboutCentre(s, F, T, rest.wrench);
     BoundaryLinks::drag(links.moments[s], spheres[s].centre, rest.drag);
     // with the covering/uncovering impulses of the last move (eq. 15)
     for (int a = 0; a < 6; a++) {
@@ -69,8 +77,7 @@ void LBFluid::setBounceVelocities(const vector<Sphere>& movingSpheres) {
 void LBFluid::anchorVelocity(int s, double V[3]) const {
     // U_b = V + Omega x (b - A) with V = U + Omega x (A - R)
     double toAnchor[3];
-    for (int d = 0; d < 3; d++)
-        toAnchor[d] = links.moments[s].anchor[d] - spheres[s].centre[d];
+    centreToAnchor(s, toAnchor);
     rigidVelocity(spheres[s], toAnchor, V);
 }
 
@@ -86,16 +93,11 @@ void LBFluid::finishBounce(int s, const double roundF[3], const double roundT[3]
             dragged += rest.drag[a][b]*twist[b];
         applied[s].w[a] += rest.wrench[a] - dragged;
     }
-    // the rounding of single-precision storage goes to the sphere with the next step's impulses
-    // (sum r x e = roundT about the anchor + (A - R) x roundF; zero in double precision)
-    double toAnchor[3], torque[3];
-    for (int d = 0; d < 3; d++)
-        toAnchor[d] = links.moments[s].anchor[d] - spheres[s].centre[d];
-    cross(toAnchor, roundF, torque);
-    for (int d = 0; d < 3; d++) {
-        pending[s].w[d] += roundF[d];
-        pending[s].w[3+d] += roundT[d] + torque[d];
-    }
+    // the rounding of single-precision storage goes to the sphere with the next step's impulses (zero in double)
+    double rounding[6];
+    aboutCentre(s, roundF, roundT, rounding);
+    for (int a = 0; a < 6; a++)
+        pending[s].w[a] += rounding[a];
 }
 
 void LBFluid::solidVelocity(long long node, double u[3]) const {

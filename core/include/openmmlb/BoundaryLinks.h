@@ -104,7 +104,7 @@ private:
         double centre[3], shift[3];
     };
     static Image imageOf(const LBGrid& grid, const SolidMap& map, const LBSphere& sphere);
-    /** wallPairs and wallSingles from wall. */
+    /** wallPairs from wall (every wall link has a partner). */
     void pairWalls();
     /** The link from fluid node x (coordinates) into inside along c_q. */
     static SphereLink makeLink(const LBGrid& grid, const PopulationLayout& even, const Image& image, const int x[3], long long node,
@@ -124,8 +124,7 @@ public:
 
     std::vector<WallLink> wall;
     std::vector<double> wallBuffer;       // the bounced values, between the read and the write pass
-    std::vector<WallPair> wallPairs;      // the wall links in pairs, in the order of their places (for the fast passes) ...
-    std::vector<long long> wallSingles;   // ... and those without a partner (indices into wall), bounced in two passes
+    std::vector<WallPair> wallPairs;      // the wall links in pairs, in the order of their places (for the fast passes)
     std::vector<std::vector<SphereLink>> sphere; // per sphere
     std::vector<LinkMoments> moments;     // per sphere
     long long numSphereLinks = 0;

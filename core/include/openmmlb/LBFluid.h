@@ -185,6 +185,10 @@ protected:
     void setBounceVelocities(const std::vector<Sphere>& movingSpheres);
     void anchorVelocity(int sphere, double V[3]) const;
     void finishBounce(int sphere, const double roundF[3], const double roundT[3]);
+    /** From sums over a sphere's links about its anchor A (F, T_A) the wrench about its centre R. */
+    void aboutCentre(int sphere, const double F[3], const double T[3], double wrench[6]) const;
+    /** A - R. */
+    void centreToAnchor(int sphere, double r[3]) const;
     /** Throw the error of an unstable fluid at a node. */
     void stopUnstable(long long node, double rho, double speed) const;
     int parity() const {

@@ -47,8 +47,6 @@ protected:
 private:
     /** The core's sphere links on the device, if they changed since they were sent. */
     void uploadSphereLinks();
-    /** The per-sphere sums of the last sphere kernel (12 per sphere), as doubles. */
-    void downloadSphereSums(std::vector<double>& sums) const;
     /** The solid map on the device (for the sweep and the walls), if there are spheres: whole when
      *  stale (placement, checkpoints), else coverAndUncover has set the nodes a move turned. */
     void uploadOwners();
@@ -68,16 +66,15 @@ private:
     mutable bool hostCurrent = true;  // the host copy holds the latest populations
     bool deviceCurrent = false;       // the device holds them
     OpenMM::ComputeArray populations, collision, trouble, owners;
-    OpenMM::ComputeArray pairSlots[2], pairShifts[2], pairNodes[2];   // the wall links in pairs (a's places; a's and b's shifts, nodes)
-    OpenMM::ComputeArray wallSlots[2], wallShifts, wallBuffer, wallNodes; // the single wall links
+    OpenMM::ComputeArray pairSlots[2], pairShifts[2], pairNodes[2]; // the wall links in pairs (a's places; a's and b's shifts, nodes)
     // the sphere links, per sphere in order (start: numSpheres + 1 offsets): direction, places by side, arm, g*
     OpenMM::ComputeArray linkStart, linkDirections, linkSlots[2], linkArms, linkPosts, sphereSums, sphereMotion;
     long long linksOnDevice = -1; // the core's sphereLinksVersion they hold
-    OpenMM::ComputeKernel sweepKernel, wallReadKernel, wallWriteKernel, wallPairKernel, sphereCoupleKernel, sphereBounceKernel, coverKernel, setOwnersKernel;
+    OpenMM::ComputeKernel sweepKernel, wallPairKernel, sphereCoupleKernel, sphereBounceKernel, coverKernel, setOwnersKernel;
     // eq. 15's nodes: index, owners before and after (or marks), impulses (6 each); the spheres after the move (9 each)
     OpenMM::ComputeArray turnedNodes, turnedBefore, turnedOwners, turnedImpulses, movedSpheres;
     bool ownersStale = true; // the whole map goes to the device before the next sweep
-    int numWallPairs = 0, numWallSingles = 0;
+    int numWallPairs = 0;
     bool compiledQuadratic = false, compiledForce = false;
 };
 

@@ -161,27 +161,10 @@ LB_KERNEL void sweep(LB_GLOBAL store* LB_RESTRICT g, LB_CONSTANT_ARG Collision* 
 }
 
 /*
- * The wall links' bounce-back (LBFluidT::bounceBack): a link and its partner through the periodic
- * storage swap places, so the first pass reads every link's population less its wall shift and
- * the second writes them.
- */
-LB_KERNEL void wallRead(LB_GLOBAL const store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT from, LB_GLOBAL const calc* LB_RESTRICT shift,
-                       LB_GLOBAL calc* LB_RESTRICT buffer, int count) {
-    for (int l = LB_GLOBAL_ID; l < count; l += LB_GLOBAL_SIZE)
-        buffer[l] = (calc) g[from[l]] - shift[l];
-}
-
-LB_KERNEL void wallWrite(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT to, LB_GLOBAL const calc* LB_RESTRICT buffer, int count,
-                        LB_GLOBAL const int* LB_RESTRICT node, LB_GLOBAL const int* LB_RESTRICT owner, int solids) {
-    for (int l = LB_GLOBAL_ID; l < count; l += LB_GLOBAL_SIZE)
-        if (!(solids && owner[node[l]] >= 0)) // a link from a node inside a sphere carries no fluid
-            g[to[l]] = (store) buffer[l];
-}
-
-/*
  * The wall links in pairs that swap places through the periodic storage (BoundaryLinks::WallPair): a
  * reads its place of this parity and writes the other, b the other way round, each less its shift;
- * both read before either writes, the same numbers as wallRead then wallWrite.
+ * both read before either writes: the same numbers as LBFluidT::bounceWalls, which reads every link
+ * and then writes.
  */
 LB_KERNEL void wallPairs(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const lb_int64* LB_RESTRICT places0, LB_GLOBAL const lb_int64* LB_RESTRICT places1,
                          LB_GLOBAL const calc* LB_RESTRICT shiftA, LB_GLOBAL const calc* LB_RESTRICT shiftB,

@@ -13,6 +13,18 @@ using namespace OpenMM;
 using namespace std;
 namespace lattice = OpenMMLB::D3Q15;
 
+/** A device array of the arithmetic's type (double or float), whole, as doubles (it may be longer than its use). */
+static void downloadCalc(const ComputeArray& array, vector<double>& values, bool doubleArithmetic) {
+    if (doubleArithmetic) {
+        values.resize(array.getSize());
+        array.download(values.data());
+        return;
+    }
+    vector<float> single(array.getSize());
+    array.download(single.data());
+    values.assign(single.begin(), single.end());
+}
+
 /** Copy values into a device array of the arithmetic's type (double or float), from offset 0. */
 static void uploadCalc(ComputeArray& array, const vector<double>& values, bool doubleArithmetic) {
     if (values.empty())
@@ -92,8 +104,6 @@ void CommonLBFluid<Real>::compile() {
         return k;
     };
     sweepKernel = kernel("sweep", 6);
-    wallReadKernel = kernel("wallRead", 5);
-    wallWriteKernel = kernel("wallWrite", 7);
     wallPairKernel = kernel("wallPairs", 11);
     sphereCoupleKernel = kernel("sphereCouple", 8);
     sphereBounceKernel = kernel("sphereBounce", 9);
@@ -122,50 +132,28 @@ void CommonLBFluid<Real>::uploadParameters() {
         pack(lattice::Collision<float>(this->params.tau, this->params.acceleration), values);
         collision.upload(values);
     }
-    // the wall links (their shifts hold the wall velocities): in pairs that swap places, and singles
-    const BoundaryLinks& links = this->links;
+    // the wall links in the pairs that swap places (their shifts hold the wall velocities)
+    const vector<BoundaryLinks::WallPair>& pairs = this->links.wallPairs;
     const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
-    numWallPairs = links.wallPairs.size();
-    numWallSingles = links.wallSingles.size();
-    if (numWallPairs > 0) {
-        vector<long long> slots[2] = {vector<long long>(numWallPairs), vector<long long>(numWallPairs)};
-        vector<double> shifts[2] = {vector<double>(numWallPairs), vector<double>(numWallPairs)};
-        vector<int> nodes[2] = {vector<int>(numWallPairs), vector<int>(numWallPairs)};
-        for (int i = 0; i < numWallPairs; i++)
-            for (int k = 0; k < 2; k++) {
-                slots[k][i] = links.wallPairs[i].slot[k];
-                shifts[k][i] = links.wallPairs[i].shift[k];
-                nodes[k][i] = (int) links.wallPairs[i].node[k];
-            }
+    numWallPairs = pairs.size();
+    if (numWallPairs == 0)
+        return;
+    vector<long long> slots[2] = {vector<long long>(numWallPairs), vector<long long>(numWallPairs)};
+    vector<double> shifts[2] = {vector<double>(numWallPairs), vector<double>(numWallPairs)};
+    vector<int> nodes[2] = {vector<int>(numWallPairs), vector<int>(numWallPairs)};
+    for (int i = 0; i < numWallPairs; i++)
         for (int k = 0; k < 2; k++) {
-            reserveArray(backend, pairSlots[k], numWallPairs, sizeof(long long), "lbWallPairSlots");
-            reserveArray(backend, pairShifts[k], numWallPairs, calcSize, "lbWallPairShifts");
-            reserveArray(backend, pairNodes[k], numWallPairs, sizeof(int), "lbWallPairNodes");
-            pairSlots[k].uploadSubArray(slots[k].data(), 0, numWallPairs);
-            pairNodes[k].uploadSubArray(nodes[k].data(), 0, numWallPairs);
-            uploadCalc(pairShifts[k], shifts[k], doubleArithmetic);
+            slots[k][i] = pairs[i].slot[k];
+            shifts[k][i] = pairs[i].shift[k];
+            nodes[k][i] = (int) pairs[i].node[k];
         }
-    }
-    if (numWallSingles > 0) {
-        vector<long long> slots[2] = {vector<long long>(numWallSingles), vector<long long>(numWallSingles)};
-        vector<double> shifts(numWallSingles);
-        vector<int> nodes(numWallSingles);
-        for (int i = 0; i < numWallSingles; i++) {
-            const BoundaryLinks::WallLink& link = links.wall[links.wallSingles[i]];
-            for (int p = 0; p < 2; p++)
-                slots[p][i] = link.slot[p];
-            shifts[i] = link.shift;
-            nodes[i] = (int) link.node;
-        }
-        for (int p = 0; p < 2; p++) {
-            reserveArray(backend, wallSlots[p], numWallSingles, sizeof(long long), "lbWallSlots");
-            wallSlots[p].uploadSubArray(slots[p].data(), 0, numWallSingles);
-        }
-        reserveArray(backend, wallNodes, numWallSingles, sizeof(int), "lbWallNodes");
-        reserveArray(backend, wallShifts, numWallSingles, calcSize, "lbWallShifts");
-        reserveArray(backend, wallBuffer, numWallSingles, calcSize, "lbWallBuffer");
-        wallNodes.uploadSubArray(nodes.data(), 0, numWallSingles);
-        uploadCalc(wallShifts, shifts, doubleArithmetic);
+    for (int k = 0; k < 2; k++) {
+        reserveArray(backend, pairSlots[k], numWallPairs, sizeof(long long), "lbWallPairSlots");
+        reserveArray(backend, pairShifts[k], numWallPairs, calcSize, "lbWallPairShifts");
+        reserveArray(backend, pairNodes[k], numWallPairs, sizeof(int), "lbWallPairNodes");
+        pairSlots[k].uploadSubArray(slots[k].data(), 0, numWallPairs);
+        pairNodes[k].uploadSubArray(nodes[k].data(), 0, numWallPairs);
+        uploadCalc(pairShifts[k], shifts[k], doubleArithmetic);
     }
 }
 
@@ -282,19 +270,6 @@ void CommonLBFluid<Real>::uploadSphereLinks() {
 }
 
 template <class Real>
-void CommonLBFluid<Real>::downloadSphereSums(vector<double>& sums) const {
-    // (the array may be longer than 12 per sphere)
-    if (doubleArithmetic) {
-        sums.resize(sphereSums.getSize());
-        sphereSums.download(sums.data());
-        return;
-    }
-    vector<float> single(sphereSums.getSize());
-    sphereSums.download(single.data());
-    sums.assign(single.begin(), single.end());
-}
-
-template <class Real>
 void CommonLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
     // The links' sums of eq. 14 on the device (one work item per sphere, in the links' order), the rest
     // as the core's couple() does it (LBFluid::finishCoupling).
@@ -313,7 +288,7 @@ void CommonLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
         sphereCoupleKernel->setArg(7, numSpheres);
         launch(sphereCoupleKernel, numSpheres);
         vector<double> sums;
-        downloadSphereSums(sums);
+        downloadCalc(sphereSums, sums, doubleArithmetic);
         for (int s = 0; s < numSpheres; s++)
             this->finishCoupling(s, &sums[12*s], &sums[12*s+3], couplings[s]);
     }
@@ -323,8 +298,6 @@ void CommonLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
 template <class Real>
 void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSpheres) {
     toDevice();
-    const int P = this->parity();
-    const int solids = (this->solid.isKept() ? 1 : 0);
     if (numWallPairs > 0) {
         // each pair's two places swapped with their shifts, in one pass (BoundaryLinks::WallPair)
         wallPairKernel->setArg(0, populations);
@@ -334,28 +307,10 @@ void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
             wallPairKernel->setArg(5+k, pairNodes[k]);
         }
         wallPairKernel->setArg(7, numWallPairs);
-        wallPairKernel->setArg(8, P);
+        wallPairKernel->setArg(8, (int) this->parity());
         wallPairKernel->setArg(9, owners);
-        wallPairKernel->setArg(10, solids);
+        wallPairKernel->setArg(10, this->solid.isKept() ? 1 : 0);
         launch(wallPairKernel, numWallPairs);
-        hostCurrent = false;
-    }
-    if (numWallSingles > 0) {
-        // the links without a partner: read every one, then write
-        wallReadKernel->setArg(0, populations);
-        wallReadKernel->setArg(1, wallSlots[P]);
-        wallReadKernel->setArg(2, wallShifts);
-        wallReadKernel->setArg(3, wallBuffer);
-        wallReadKernel->setArg(4, numWallSingles);
-        launch(wallReadKernel, numWallSingles);
-        wallWriteKernel->setArg(0, populations);
-        wallWriteKernel->setArg(1, wallSlots[1-P]);
-        wallWriteKernel->setArg(2, wallBuffer);
-        wallWriteKernel->setArg(3, numWallSingles);
-        wallWriteKernel->setArg(4, wallNodes);
-        wallWriteKernel->setArg(5, owners);
-        wallWriteKernel->setArg(6, solids);
-        launch(wallWriteKernel, numWallSingles);
         hostCurrent = false;
     }
     // the spheres' links on the device, from the populations sphereCouple kept (the links are couple()'s)
@@ -384,7 +339,7 @@ void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
         // the rounding sums only where the kernel makes them (single-precision storage, double arithmetic)
         vector<double> sums;
         if (sizeof(Real) < sizeof(double) && doubleArithmetic)
-            downloadSphereSums(sums);
+            downloadCalc(sphereSums, sums, doubleArithmetic);
         else
             sums.assign(12*numSpheres, 0.0);
         for (int s = 0; s < numSpheres; s++)
@@ -460,15 +415,7 @@ void CommonLBFluid<Real>::coverAndUncover(const vector<long long>& nodes, const 
     if (!impulses)
         return;
     vector<double> values;
-    if (doubleArithmetic)
-        values.resize(turnedImpulses.getSize());
-    vector<float> single(doubleArithmetic ? 0 : turnedImpulses.getSize());
-    if (doubleArithmetic)
-        turnedImpulses.download(values.data());
-    else {
-        turnedImpulses.download(single.data());
-        values.assign(single.begin(), single.end());
-    }
+    downloadCalc(turnedImpulses, values, doubleArithmetic);
     for (int i = 0; i < count; i++)
         for (int a = 0; a < 6; a++)
             impulse[i].w[a] = values[6*i+a];

@@ -4,7 +4,6 @@
 #include <cstdlib>
 #include <sstream>
 
-
 using namespace OpenMMLB;
 using namespace std;
 
@@ -149,13 +148,6 @@ void CpuLBFluid<Real>::bounceWalls() {
                 g[pair.slot[P]] = (Real) b;
         }
     });
-    const vector<BoundaryLinks::WallLink>& wall = this->links.wall;
-    vector<double>& buffer = this->links.wallBuffer;
-    for (long long l : this->links.wallSingles)
-        buffer[l] = g[wall[l].slot[P]] - wall[l].shift;
-    for (long long l : this->links.wallSingles)
-        if (this->getOwner(wall[l].node) < 0)
-            g[wall[l].slot[1-P]] = (Real) buffer[l];
 }
 
 template class OpenMMLB::CpuLBFluid<double>;
