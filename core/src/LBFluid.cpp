@@ -140,7 +140,6 @@ void LBFluid::readState(istream& stream) {
     readVector(stream, applied, spheres.size(), "the applied wrenches");
     solid.assign(owners, spheres.size());
     bounceVelocities = spheres; // as the fluid holds them: the last bounce-back's unless changed since
-    links.buildSpheres(grid, solid, spheres, stride);
-    sphereLinksVersion++;
+    linkSpheres(true, vector<long long>());
 }
 

@@ -128,7 +128,7 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
     sort(changes.begin(), changes.end());
     vector<Wrench> impulse(newSpheres.size());
     const bool resized = (newSpheres.size() != spheres.size());
-    if (!resized)
+    if (!resized && relinksOnHost())
         BoundaryLinks::changedNodes(grid, solid, changes, newSpheres.size(), changedNodes);
     // Eq. 15 at each node that turns from fluid to solid or back. Each reads only nodes that are
     // fluid before and after and writes only its own populations, so they run on threads; their
@@ -150,26 +150,29 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
     for (size_t s = 0; s < spheres.size(); s++)
         for (int a = 0; a < 6; a++)
             pending[s].w[a] += impulse[s].w[a];
+    linkSpheres(resized || links.sphere.size() != spheres.size(), changes);
+}
+
+void LBFluid::linkSpheres(bool all, const vector<long long>& changed) {
     // The links follow the map: a sphere changes only those at its changed nodes.
-    if (resized || links.sphere.size() != spheres.size()) {
+    if (all) {
         links.buildSpheres(grid, solid, spheres, stride);
         sphereLinksVersion++;
+        return;
     }
-    else {
-        for (size_t s = 0; s < spheres.size(); s++)
-            if (!changedNodes[s].empty()) {
-                sphereLinksVersion++;
-                break;
-            }
-        const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
-        forRanges(spheres.size(), [&](long long begin, long long end) {
-            for (long long s = begin; s < end; s++) {
-                if (!changedNodes[s].empty())
-                    links.relinkSphere(grid, solid, spheres, s, stride, changedNodes[s]);
-            }
-        }, grain);
-        links.countSphereLinks();
-    }
+    for (size_t s = 0; s < spheres.size(); s++)
+        if (!changedNodes[s].empty()) {
+            sphereLinksVersion++;
+            break;
+        }
+    const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
+    forRanges(spheres.size(), [&](long long begin, long long end) {
+        for (long long s = begin; s < end; s++) {
+            if (!changedNodes[s].empty())
+                links.relinkSphere(grid, solid, spheres, s, stride, changedNodes[s]);
+        }
+    }, grain);
+    links.countSphereLinks();
 }
 
 void LBFluid::coverAndUncover(const vector<long long>& nodes, const vector<Sphere>& newSpheres, bool impulses, vector<Wrench>& impulse) {

@@ -118,9 +118,9 @@ private:
     void sumMoments(int sphere);
     /** Add (sign 1) or take away (-1) a link's terms of the exact sums. */
     static void addTerms(LinkMoments& m, const SphereLink& link, double sign);
-    /** The moments from the exact sums. */
-    static void weigh(LinkMoments& m);
 public:
+    /** The moments M0, A1, A2 from the exact sums (cc, ca, aa). */
+    static void weigh(LinkMoments& m);
 
     std::vector<WallLink> wall;
     std::vector<double> wallBuffer;       // the bounced values, between the read and the write pass

@@ -169,6 +169,16 @@ protected:
     virtual void coverAndUncover(const std::vector<long long>& nodes, const std::vector<Sphere>& newSpheres, bool impulses,
                                  std::vector<Wrench>& impulse);
     /**
+     * The sphere links after the map changed (committed): at the changed nodes (ascending: every node
+     * whose owner changed), or all afresh (all: placement, a checkpoint). Here the core's BoundaryLinks
+     * on the host; a platform that keeps the links elsewhere builds them there and sets links.moments.
+     */
+    virtual void linkSpheres(bool all, const std::vector<long long>& changed);
+    /** Whether linkSpheres() needs the per-sphere changed nodes (found before the commit, on the host). */
+    virtual bool relinksOnHost() const {
+        return true;
+    }
+    /**
      * The per-sphere parts of couple() and bounceBack() around their sums over the links, which a
      * platform computes where its populations are. couple(): startCoupling(), then with F = sum e c
      * and T_A = sum e arm over a sphere's links (e = exchangedMomentum at rest, arms about the anchor

@@ -16,12 +16,12 @@ namespace OpenMMLB {
  * brought up to date only when one of them asks (one download), and sent back before the next sweep
  * after one of them changed it. The arithmetic follows the platform's Precision property
  * (double: the Reference platform's bits; mixed: double; single: float), the storage LBFluidForce's
- * precision. With spheres the sphere links' sums (coupling and bounce-back, eqs. 13-14) run on the
- * device from a copy of the core's links (sent when they change), the rest of each sphere's coupling
- * on the host (LBFluid::finishCoupling, finishBounce); eq. 15 at the nodes a move turns runs on the
- * device (coverUncover), the rest of the moves (the solid map's proposal and commit, relinking) in the
- * core on the host; the solid map goes to the device for the sweep, the walls and eq. 15 (whole after
- * a placement or a checkpoint, else at the nodes a move turned).
+ * precision. With spheres the sphere links are built on the device from its solid map at every move
+ * (sphereLinks, with each sphere's exact drag sums, which the host reads back), and their sums
+ * (coupling and bounce-back, eqs. 13-14) run there, the rest of each sphere's coupling on the host
+ * (LBFluid::finishCoupling, finishBounce); eq. 15 at the nodes a move turns runs on the device
+ * (coverUncover), the solid map's proposal and commit in the core on the host; the map goes to the
+ * device whole after a placement or a checkpoint, else at the nodes whose owner a move changed.
  */
 template <class Real>
 class CommonLBFluid : public LBFluidT<Real> {
@@ -44,9 +44,13 @@ protected:
     void readPopulations(std::istream& stream);
     void coverAndUncover(const std::vector<long long>& nodes, const std::vector<LBFluid::Sphere>& newSpheres, bool impulses,
                          std::vector<LBFluid::Wrench>& impulse);
+    void linkSpheres(bool all, const std::vector<long long>& changed);
+    bool relinksOnHost() const {
+        return false;
+    }
 private:
-    /** The core's sphere links on the device, if they changed since they were sent. */
-    void uploadSphereLinks();
+    /** The core's sphere links (links.sphere) from the map, for the host's queries, if the device rebuilt them since. */
+    void hostLinks() const;
     /** The solid map on the device (for the sweep and the walls), if there are spheres: whole when
      *  stale (placement, checkpoints), else coverAndUncover has set the nodes a move turned. */
     void uploadOwners();
@@ -67,10 +71,13 @@ private:
     bool deviceCurrent = false;       // the device holds them
     OpenMM::ComputeArray populations, collision, trouble, owners;
     OpenMM::ComputeArray pairSlots[2], pairShifts[2], pairNodes[2]; // the wall links in pairs (a's places; a's and b's shifts, nodes)
-    // the sphere links, per sphere in order (start: numSpheres + 1 offsets): direction, places by side, arm, g*
-    OpenMM::ComputeArray linkStart, linkDirections, linkSlots[2], linkArms, linkPosts, sphereSums, sphereMotion;
-    long long linksOnDevice = -1; // the core's sphereLinksVersion they hold
-    OpenMM::ComputeKernel sweepKernel, wallPairKernel, sphereCoupleKernel, sphereBounceKernel, coverKernel, setOwnersKernel;
+    // the sphere links, built on the device (sphereLinks), per sphere in order from linkStart to linkEnd:
+    // direction, places by side, arm, g*; the spheres' boxes and the builds' counts and exact sums
+    OpenMM::ComputeArray linkStart, linkEnd, linkDirections, linkSlots[2], linkArms, linkPosts, sphereSums, sphereMotion;
+    OpenMM::ComputeArray linkBoxes, linkResults, changedNodes, changedOwners;
+    std::vector<int> linkCapacity;   // per sphere, the room its links have on the device
+    mutable bool hostLinksStale = false; // links.sphere is not the map's (the device built the links since)
+    OpenMM::ComputeKernel sweepKernel, wallPairKernel, sphereCoupleKernel, sphereBounceKernel, coverKernel, setOwnersKernel, sphereLinksKernel;
     // eq. 15's nodes: index, owners before and after (or marks), impulses (6 each); the spheres after the move (9 each)
     OpenMM::ComputeArray turnedNodes, turnedBefore, turnedOwners, turnedImpulses, movedSpheres;
     bool ownersStale = true; // the whole map goes to the device before the next sweep

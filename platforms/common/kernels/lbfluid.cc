@@ -207,12 +207,13 @@ LB_DEVICE calc cdotq(int q, calc x, calc y, calc z) {
 }
 
 /* Eq. 14 at rest: e = exchangedMomentum(q, g*, 0) = 2 (g* - 3 w 0) per link; keeps g* for the bounce-back. */
-LB_KERNEL void sphereCouple(LB_GLOBAL const store* LB_RESTRICT g, LB_GLOBAL const int* LB_RESTRICT start, LB_GLOBAL const int* LB_RESTRICT dir,
+LB_KERNEL void sphereCouple(LB_GLOBAL const store* LB_RESTRICT g, LB_GLOBAL const int* LB_RESTRICT start, LB_GLOBAL const int* LB_RESTRICT end,
+                            LB_GLOBAL const int* LB_RESTRICT dir,
                             LB_GLOBAL const lb_int64* LB_RESTRICT from, LB_GLOBAL const calc* LB_RESTRICT arm,
                             LB_GLOBAL calc* LB_RESTRICT post, LB_GLOBAL calc* LB_RESTRICT sums, int numSpheres) {
     for (int s = LB_GLOBAL_ID; s < numSpheres; s += LB_GLOBAL_SIZE) {
         calc F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
-        for (int l = start[s]; l < start[s+1]; l++) {
+        for (int l = start[s]; l < end[s]; l++) {
             const int q = dir[l];
             const calc gPost = (calc) g[from[l]];
             post[l] = gPost;
@@ -236,7 +237,8 @@ LB_KERNEL void sphereCouple(LB_GLOBAL const store* LB_RESTRICT g, LB_GLOBAL cons
  * LBFluid::finishBounce); in single-precision storage the sphere also gets the difference between the
  * stored value and the exact one, summed here.
  */
-LB_KERNEL void sphereBounce(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const int* LB_RESTRICT start, LB_GLOBAL const int* LB_RESTRICT dir,
+LB_KERNEL void sphereBounce(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const int* LB_RESTRICT start, LB_GLOBAL const int* LB_RESTRICT end,
+                            LB_GLOBAL const int* LB_RESTRICT dir,
                             LB_GLOBAL const lb_int64* LB_RESTRICT to, LB_GLOBAL const calc* LB_RESTRICT arm,
                             LB_GLOBAL const calc* LB_RESTRICT post, LB_GLOBAL const calc* LB_RESTRICT motion,
                             LB_GLOBAL calc* LB_RESTRICT sums, int numSpheres) {
@@ -244,7 +246,7 @@ LB_KERNEL void sphereBounce(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const int*
         const calc V0 = motion[6*s], V1 = motion[6*s+1], V2 = motion[6*s+2];
         const calc W0 = motion[6*s+3], W1 = motion[6*s+4], W2 = motion[6*s+5];
         calc roundF[3] = {0, 0, 0}, roundT[3] = {0, 0, 0};
-        for (int l = start[s]; l < start[s+1]; l++) {
+        for (int l = start[s]; l < end[s]; l++) {
             const int q = dir[l];
             const calc a0 = arm[3*l], a1 = arm[3*l+1], a2 = arm[3*l+2];
             const calc cu = cdotq(q, V0, V1, V2) + (W0*a0 + W1*a1 + W2*a2);
@@ -267,6 +269,163 @@ LB_KERNEL void sphereBounce(LB_GLOBAL store* LB_RESTRICT g, LB_GLOBAL const int*
             sums[12*s+6+d] = roundF[d];
             sums[12*s+9+d] = roundT[d];
         }
+    }
+}
+
+/* The work group of sphereLinks (the host launches groups of 64) and its exact sums per sphere. */
+#define LINK_GROUP 64
+#define LINK_SUMS 42
+#define LINK_RESULT 46
+
+/* The fluid node x = y - c_q a link into the solid node y comes from, or -1 (beyond a wall, or not fluid). */
+LB_DEVICE int linkSource(const int* y, int q, int walls, LB_GLOBAL const int* owner, int* x) {
+    const int n[3] = {NX, NY, NZ}, c[3] = {cx[q], cy[q], cz[q]};
+    for (int d = 0; d < 3; d++) {
+        int v = y[d] - c[d];
+        if (v < 0 || v >= n[d]) {
+            if ((walls >> d) & 1)
+                return -1;
+            v += (v < 0 ? n[d] : -n[d]);
+        }
+        x[d] = v;
+    }
+    const int node = (x[0]*NY + x[1])*NZ + x[2];
+    return owner[node] < 0 ? node : -1;
+}
+
+/*
+ * Every sphere's links from the solid map, all afresh (BoundaryLinks::buildSphere: a link from each fluid
+ * node x = y - c_q, not beyond a wall, into each node y of the sphere, ordered by (y, q)), one work group per
+ * sphere. box, 20 ints per sphere (from the host's SolidMap::reach): lo[3] and length[3] of the box of
+ * nodes the sphere can reach, rotation[3] (where along each axis the wrapped coordinates begin to ascend,
+ * so that the box is walked in node order), above[3] and below[3] (on a periodic axis a link whose
+ * 2b = 2x + c_q lies above 'above' is taken one box down, below 'below' one up: the image nearest the
+ * centre, as BoundaryLinks::makeLink has it), the first place of its links, shift[3] (2 x the whole
+ * boxes of its image) and its capacity. The group walks the box in chunks of LINK_GROUP nodes, each
+ * item a node, and places each node's links after those of the nodes before it (an ordered prefix sum).
+ * Then the links' arms about the anchor A (the first link's boundary point), (b - A) x c_q, and the
+ * exact sums of BoundaryLinks::LinkMoments in integers (half-integer arms doubled): per speed cc (6),
+ * 2 ca (9), 4 aa (6). result, 46 per sphere: the number of links (more than the capacity: none were
+ * kept, the host makes room), 2A, the 42 sums; end: where its links end.
+ */
+LB_KERNEL void sphereLinks(LB_GLOBAL const int* LB_RESTRICT owner, LB_GLOBAL const int* LB_RESTRICT box, int walls,
+                           LB_GLOBAL int* LB_RESTRICT dir, LB_GLOBAL lb_int64* LB_RESTRICT slot0, LB_GLOBAL lb_int64* LB_RESTRICT slot1,
+                           LB_GLOBAL calc* LB_RESTRICT arm, LB_GLOBAL int* LB_RESTRICT end, LB_GLOBAL lb_int64* LB_RESTRICT result,
+                           int numSpheres) {
+    LB_LOCAL int offset[LINK_GROUP];
+    LB_LOCAL int total[1];
+    LB_LOCAL int partial[LINK_SUMS*LINK_GROUP];
+    const int item = LB_LOCAL_ID;
+    const int n[3] = {NX, NY, NZ};
+    for (int s = LB_GROUP_ID; s < numSpheres; s += LB_NUM_GROUPS) {
+        LB_GLOBAL const int* b = box + 20*s;
+        const int places = b[3]*b[4]*b[5], start = b[15], capacity = b[19];
+        int count = 0;
+        for (int first = 0; first < places; first += LINK_GROUP) {
+            const int u = first + item;
+            int y[3] = {0, 0, 0}, x[3], inside = 0, links = 0;
+            if (u < places) {
+                const int t[3] = {u/(b[4]*b[5]), (u/b[5]) % b[4], u % b[5]};
+                for (int d = 0; d < 3; d++) {
+                    const int v = b[d] + (t[d] + b[6+d]) % b[3+d];
+                    y[d] = (v < 0 ? v + n[d] : (v >= n[d] ? v - n[d] : v));
+                }
+                inside = (y[0]*NY + y[1])*NZ + y[2];
+                if (owner[inside] == s)
+                    for (int q = 1; q < 15; q++)
+                        links += (linkSource(y, q, walls, owner, x) >= 0);
+            }
+            offset[item] = links;
+            LB_BARRIER;
+            if (item == 0) {
+                int sum = 0;
+                for (int i = 0; i < LINK_GROUP; i++) {
+                    const int here = offset[i];
+                    offset[i] = sum;
+                    sum += here;
+                }
+                total[0] = sum;
+            }
+            LB_BARRIER;
+            if (links > 0) {
+                int l = count + offset[item];
+                for (int q = 1; q < 15; q++) {
+                    const int from = linkSource(y, q, walls, owner, x);
+                    if (from < 0)
+                        continue;
+                    if (l < capacity) {
+                        const int at = start + l;
+                        dir[at] = q;
+                        slot0[at] = opposite(q)*STRIDE + from;   // PopulationLayout(even).post(q, x)
+                        slot1[at] = q*STRIDE + inside;           // PopulationLayout(even).bounced(q, x)
+                        const int c[3] = {cx[q], cy[q], cz[q]};
+                        for (int d = 0; d < 3; d++) {
+                            int twice = 2*x[d] + c[d]; // 2b, b = x + c/2
+                            if (!((walls >> d) & 1))
+                                twice += (twice > b[9+d] ? -2*n[d] : (twice < b[12+d] ? 2*n[d] : 0));
+                            arm[3*at+d] = (calc) (twice + b[16+d]); // 2b in the sphere's image, until the arms below
+                        }
+                    }
+                    l++;
+                }
+            }
+            count += total[0];
+            LB_BARRIER;
+        }
+        if (count > capacity) {
+            if (item == 0) {
+                result[LINK_RESULT*s] = count;
+                end[s] = start;
+            }
+            continue;
+        }
+        int A[3] = {0, 0, 0};
+        if (count > 0)
+            for (int d = 0; d < 3; d++)
+                A[d] = (int) arm[3*start+d];
+        LB_BARRIER;
+        int p[LINK_SUMS];
+        for (int k = 0; k < LINK_SUMS; k++)
+            p[k] = 0;
+        for (int l = item; l < count; l += LINK_GROUP) {
+            const int at = start + l, q = dir[at];
+            const int c[3] = {cx[q], cy[q], cz[q]};
+            int r[3], a[3];
+            for (int d = 0; d < 3; d++)
+                r[d] = (int) arm[3*at+d] - A[d]; // 2 (b - A)
+            a[0] = r[1]*c[2] - r[2]*c[1];           // 2 (b - A) x c
+            a[1] = r[2]*c[0] - r[0]*c[2];
+            a[2] = r[0]*c[1] - r[1]*c[0];
+            for (int d = 0; d < 3; d++)
+                arm[3*at+d] = (calc) a[d]*(calc) 0.5;
+            const int base = (c[0]*c[0] + c[1]*c[1] + c[2]*c[2] == 1 ? 0 : 21);
+            int k = base;
+            for (int i = 0; i < 3; i++)
+                for (int j = i; j < 3; j++) {
+                    p[k] += c[i]*c[j];
+                    p[k+15] += a[i]*a[j];
+                    k++;
+                }
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++)
+                    p[base+6+3*i+j] += c[i]*a[j];
+        }
+        for (int k = 0; k < LINK_SUMS; k++)
+            partial[k*LINK_GROUP+item] = p[k];
+        LB_BARRIER;
+        if (item < LINK_SUMS) {
+            lb_int64 sum = 0;
+            for (int i = 0; i < LINK_GROUP; i++)
+                sum += partial[item*LINK_GROUP+i];
+            result[LINK_RESULT*s+4+item] = sum;
+        }
+        if (item == 0) {
+            result[LINK_RESULT*s] = count;
+            for (int d = 0; d < 3; d++)
+                result[LINK_RESULT*s+1+d] = A[d];
+            end[s] = start + count;
+        }
+        LB_BARRIER;
     }
 }
 

@@ -105,8 +105,9 @@ void CommonLBFluid<Real>::compile() {
     };
     sweepKernel = kernel("sweep", 6);
     wallPairKernel = kernel("wallPairs", 11);
-    sphereCoupleKernel = kernel("sphereCouple", 8);
-    sphereBounceKernel = kernel("sphereBounce", 9);
+    sphereCoupleKernel = kernel("sphereCouple", 9);
+    sphereBounceKernel = kernel("sphereBounce", 10);
+    sphereLinksKernel = kernel("sphereLinks", 10);
     coverKernel = kernel("coverUncover", 12);
     setOwnersKernel = kernel("setOwners", 4);
     compiledQuadratic = this->params.quadratic;
@@ -223,50 +224,167 @@ void CommonLBFluid<Real>::reportUnstable(long long node) {
 }
 
 template <class Real>
-void CommonLBFluid<Real>::uploadSphereLinks() {
-    if (linksOnDevice == this->sphereLinksVersion)
-        return;
-    // per sphere its links in their order: direction, both places and the arm about the anchor
-    const int numSpheres = this->links.sphere.size();
-    const long long count = this->links.numSphereLinks;
-    if (count >= INT_MAX) {
-        stringstream msg;
-        msg << "LBFluidForce: the " << backend.platformName() << " platform takes fewer than " << INT_MAX << " sphere links; the spheres have " << count;
-        throw OpenMMException(msg.str());
+void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed) {
+    // Every sphere's links afresh on the device from its map (sphereLinks: the same links in the same
+    // order as BoundaryLinks::buildSphere, with the exact sums of its LinkMoments), the sums read back
+    // into links.moments for the drag; the host builds its own links only when a query needs them.
+    (void) all; // the device builds every sphere's links at every move
+    const int numSpheres = this->spheres.size();
+    this->sphereLinksVersion++;
+    this->links.sphere.clear();
+    hostLinksStale = true;
+    // the map on the device: whole when stale, then at the nodes whose owner changed
+    uploadOwners();
+    if (this->solid.isKept() && !changed.empty()) {
+        const int count = changed.size();
+        vector<int> at(count), owner(count);
+        for (int i = 0; i < count; i++) {
+            at[i] = (int) changed[i];
+            owner[i] = this->solid.ownerOf(changed[i]);
+        }
+        reserveArray(backend, changedNodes, count, sizeof(int), "lbChangedNodes");
+        reserveArray(backend, changedOwners, count, sizeof(int), "lbChangedOwners");
+        changedNodes.uploadSubArray(at.data(), 0, count);
+        changedOwners.uploadSubArray(owner.data(), 0, count);
+        setOwnersKernel->setArg(0, owners);
+        setOwnersKernel->setArg(1, changedNodes);
+        setOwnersKernel->setArg(2, changedOwners);
+        setOwnersKernel->setArg(3, count);
+        launch(setOwnersKernel, count);
     }
-    vector<int> start(numSpheres+1), dir(count);
-    vector<long long> slots[2] = {vector<long long>(count), vector<long long>(count)};
-    vector<double> arms(3*count);
-    int l = 0;
+    this->links.moments.assign(numSpheres, BoundaryLinks::LinkMoments());
+    this->links.numSphereLinks = 0;
+    if (numSpheres == 0)
+        return;
+    // each sphere's box of nodes, walked in node order, and its image (sphereLinks' comment)
+    const LBGrid& grid = this->grid;
+    vector<int> boxes(20*numSpheres);
     for (int s = 0; s < numSpheres; s++) {
-        start[s] = l;
-        for (const BoundaryLinks::SphereLink& link : this->links.sphere[s]) {
-            dir[l] = link.q;
-            for (int side = 0; side < 2; side++)
-                slots[side][l] = link.slot[side];
-            for (int d = 0; d < 3; d++)
-                arms[3*l+d] = link.arm[d];
-            l++;
+        const LBFluid::Sphere& sphere = this->spheres[s];
+        int* b = &boxes[20*s];
+        double centre[3];
+        int lo[3], hi[3];
+        this->solid.reach(sphere, centre, lo, hi);
+        const bool empty = (hi[0] < lo[0] || hi[1] < lo[1] || hi[2] < lo[2]);
+        for (int d = 0; d < 3; d++) {
+            const int n = grid.n[d];
+            b[d] = lo[d];
+            b[3+d] = (empty ? 0 : hi[d] - lo[d] + 1);
+            b[6+d] = (grid.walls[d] ? 0 : (lo[d] < 0 ? -lo[d] : (hi[d] >= n ? n - lo[d] : 0)));
+            // BoundaryLinks::makeLink takes b one box down where 2 (b - centre) > n, up where < -n
+            // (b = v/2 exact): the largest 2b it leaves, and the smallest
+            auto down = [&](int v) { const double r = 0.5*v - centre[d]; return 2*r > n; };
+            auto up = [&](int v) { const double r = 0.5*v - centre[d]; return 2*r < -n; };
+            int above = (int) floor(n + 2*centre[d]), below = (int) ceil(2*centre[d] - n);
+            while (down(above))
+                above--;
+            while (!down(above+1))
+                above++;
+            while (up(below))
+                below++;
+            while (!up(below-1))
+                below--;
+            b[9+d] = above;
+            b[12+d] = below;
+            b[16+d] = (grid.walls[d] ? 0 : (int) (2*n*floor(sphere.centre[d]/n))); // 2 x whole boxes
         }
     }
-    start[numSpheres] = l;
-    const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
-    reserveArray(backend, linkStart, numSpheres+1, sizeof(int), "lbSphereLinkStart");
-    reserveArray(backend, linkDirections, count, sizeof(int), "lbSphereLinkDirections");
-    reserveArray(backend, linkSlots[0], count, sizeof(long long), "lbSphereLinkSlots");
-    reserveArray(backend, linkSlots[1], count, sizeof(long long), "lbSphereLinkSlots");
-    reserveArray(backend, linkArms, 3*count, calcSize, "lbSphereLinkArms");
-    reserveArray(backend, linkPosts, count, calcSize, "lbSphereLinkPosts");
-    reserveArray(backend, sphereSums, 12*numSpheres, calcSize, "lbSphereSums");
-    reserveArray(backend, sphereMotion, 6*numSpheres, calcSize, "lbSphereMotion");
-    linkStart.uploadSubArray(start.data(), 0, numSpheres+1);
-    if (count > 0) {
-        linkDirections.uploadSubArray(dir.data(), 0, count);
-        for (int side = 0; side < 2; side++)
-            linkSlots[side].uploadSubArray(slots[side].data(), 0, count);
+    if (linkCapacity.size() != (size_t) numSpheres) {
+        // a small first room, so that a placement always takes the path that makes room (its counts then
+        // give each sphere a quarter more than it has)
+        linkCapacity.assign(numSpheres, 32);
     }
-    uploadCalc(linkArms, arms, doubleArithmetic);
-    linksOnDevice = this->sphereLinksVersion;
+    const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
+    int walls = 0;
+    for (int d = 0; d < 3; d++)
+        walls |= (grid.walls[d] ? 1 << d : 0);
+    const int resultSize = 46;
+    vector<long long> results;
+    while (true) {
+        vector<int> first(numSpheres);
+        long long room = 0;
+        for (int s = 0; s < numSpheres; s++) {
+            first[s] = (int) room;
+            boxes[20*s+15] = (int) room;
+            boxes[20*s+19] = linkCapacity[s];
+            room += linkCapacity[s];
+            if (room >= INT_MAX/3) {
+                stringstream msg;
+                msg << "LBFluidForce: the " << backend.platformName() << " platform takes fewer than " << INT_MAX/3
+                    << " sphere links; the spheres need room for " << room;
+                throw OpenMMException(msg.str());
+            }
+        }
+        reserveArray(backend, linkStart, numSpheres, sizeof(int), "lbSphereLinkStart");
+        reserveArray(backend, linkEnd, numSpheres, sizeof(int), "lbSphereLinkEnd");
+        reserveArray(backend, linkBoxes, 20*numSpheres, sizeof(int), "lbSphereBoxes");
+        reserveArray(backend, linkResults, resultSize*numSpheres, sizeof(long long), "lbSphereLinkSums");
+        reserveArray(backend, linkDirections, room, sizeof(int), "lbSphereLinkDirections");
+        reserveArray(backend, linkSlots[0], room, sizeof(long long), "lbSphereLinkSlots");
+        reserveArray(backend, linkSlots[1], room, sizeof(long long), "lbSphereLinkSlots");
+        reserveArray(backend, linkArms, 3*room, calcSize, "lbSphereLinkArms");
+        reserveArray(backend, linkPosts, room, calcSize, "lbSphereLinkPosts");
+        reserveArray(backend, sphereSums, 12*numSpheres, calcSize, "lbSphereSums");
+        reserveArray(backend, sphereMotion, 6*numSpheres, calcSize, "lbSphereMotion");
+        linkStart.uploadSubArray(first.data(), 0, numSpheres);
+        linkBoxes.uploadSubArray(boxes.data(), 0, 20*numSpheres);
+        sphereLinksKernel->setArg(0, owners);
+        sphereLinksKernel->setArg(1, linkBoxes);
+        sphereLinksKernel->setArg(2, walls);
+        sphereLinksKernel->setArg(3, linkDirections);
+        sphereLinksKernel->setArg(4, linkSlots[0]);
+        sphereLinksKernel->setArg(5, linkSlots[1]);
+        sphereLinksKernel->setArg(6, linkArms);
+        sphereLinksKernel->setArg(7, linkEnd);
+        sphereLinksKernel->setArg(8, linkResults);
+        sphereLinksKernel->setArg(9, numSpheres);
+        launch(sphereLinksKernel, 64*numSpheres); // a work group of 64 per sphere
+        results.resize(linkResults.getSize());
+        linkResults.download(results.data());
+        bool fits = true;
+        for (int s = 0; s < numSpheres; s++) {
+            const long long count = results[resultSize*s];
+            if (count > linkCapacity[s]) {
+                fits = false;
+                linkCapacity[s] = (int) (count + count/4 + 32);
+            }
+        }
+        if (fits)
+            break;
+    }
+    // the exact sums (integers: c c, 2 c a, 4 a a per speed; 2A) into the core's moments
+    for (int s = 0; s < numSpheres; s++) {
+        const long long* r = &results[resultSize*s];
+        BoundaryLinks::LinkMoments& m = this->links.moments[s];
+        this->links.numSphereLinks += r[0];
+        if (r[0] == 0)
+            continue;
+        for (int d = 0; d < 3; d++)
+            m.anchor[d] = 0.5*r[1+d];
+        for (int speed = 0; speed < 2; speed++) {
+            const long long* sums = r + 4 + 21*speed;
+            int k = 0;
+            for (int i = 0; i < 3; i++)
+                for (int j = i; j < 3; j++) {
+                    m.cc[speed].m[i][j] = m.cc[speed].m[j][i] = (double) sums[k];
+                    m.aa[speed].m[i][j] = m.aa[speed].m[j][i] = 0.25*sums[15+k];
+                    k++;
+                }
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++)
+                    m.ca[speed].m[i][j] = 0.5*sums[6+3*i+j];
+        }
+        BoundaryLinks::weigh(m);
+    }
+}
+
+template <class Real>
+void CommonLBFluid<Real>::hostLinks() const {
+    if (!hostLinksStale)
+        return;
+    BoundaryLinks& links = const_cast<BoundaryLinks&>(this->links);
+    links.buildSpheres(this->grid, this->solid, this->spheres, this->stride); // the same links and sums as the device's
+    hostLinksStale = false;
 }
 
 template <class Real>
@@ -277,15 +395,17 @@ void CommonLBFluid<Real>::couple(vector<LBFluid::Coupling>& couplings) {
     this->startCoupling(couplings);
     if (numSpheres > 0) {
         toDevice();
-        uploadSphereLinks();
+        if (this->links.moments.size() != (size_t) numSpheres)
+            throw OpenMMException("LBFluidForce: internal error: the spheres have no links on the device");
         sphereCoupleKernel->setArg(0, populations);
         sphereCoupleKernel->setArg(1, linkStart);
-        sphereCoupleKernel->setArg(2, linkDirections);
-        sphereCoupleKernel->setArg(3, linkSlots[this->parity()]);
-        sphereCoupleKernel->setArg(4, linkArms);
-        sphereCoupleKernel->setArg(5, linkPosts);
-        sphereCoupleKernel->setArg(6, sphereSums);
-        sphereCoupleKernel->setArg(7, numSpheres);
+        sphereCoupleKernel->setArg(2, linkEnd);
+        sphereCoupleKernel->setArg(3, linkDirections);
+        sphereCoupleKernel->setArg(4, linkSlots[this->parity()]);
+        sphereCoupleKernel->setArg(5, linkArms);
+        sphereCoupleKernel->setArg(6, linkPosts);
+        sphereCoupleKernel->setArg(7, sphereSums);
+        sphereCoupleKernel->setArg(8, numSpheres);
         launch(sphereCoupleKernel, numSpheres);
         vector<double> sums;
         downloadCalc(sphereSums, sums, doubleArithmetic);
@@ -317,7 +437,8 @@ void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
     const int numSpheres = this->spheres.size();
     this->setBounceVelocities(movingSpheres);
     if (numSpheres > 0) {
-        uploadSphereLinks(); // (sent by couple(), unless bounceBack comes first)
+        if (this->links.moments.size() != (size_t) numSpheres)
+            throw OpenMMException("LBFluidForce: internal error: the spheres have no links on the device");
         vector<double> motion(6*numSpheres);
         for (int s = 0; s < numSpheres; s++) {
             this->anchorVelocity(s, &motion[6*s]);
@@ -327,13 +448,14 @@ void CommonLBFluid<Real>::bounceBack(const vector<LBFluid::Sphere>& movingSphere
         uploadCalc(sphereMotion, motion, doubleArithmetic);
         sphereBounceKernel->setArg(0, populations);
         sphereBounceKernel->setArg(1, linkStart);
-        sphereBounceKernel->setArg(2, linkDirections);
-        sphereBounceKernel->setArg(3, linkSlots[1 - this->parity()]);
-        sphereBounceKernel->setArg(4, linkArms);
-        sphereBounceKernel->setArg(5, linkPosts);
-        sphereBounceKernel->setArg(6, sphereMotion);
-        sphereBounceKernel->setArg(7, sphereSums);
-        sphereBounceKernel->setArg(8, numSpheres);
+        sphereBounceKernel->setArg(2, linkEnd);
+        sphereBounceKernel->setArg(3, linkDirections);
+        sphereBounceKernel->setArg(4, linkSlots[1 - this->parity()]);
+        sphereBounceKernel->setArg(5, linkArms);
+        sphereBounceKernel->setArg(6, linkPosts);
+        sphereBounceKernel->setArg(7, sphereMotion);
+        sphereBounceKernel->setArg(8, sphereSums);
+        sphereBounceKernel->setArg(9, numSpheres);
         launch(sphereBounceKernel, numSpheres);
         hostCurrent = false;
         // the rounding sums only where the kernel makes them (single-precision storage, double arithmetic)
@@ -460,6 +582,7 @@ void CommonLBFluid<Real>::wallForces(double forces[3][2][3]) const {
 template <class Real>
 void CommonLBFluid<Real>::sphereLinkMoments(vector<double>& forces, vector<double>& stresslets) const {
     toHost();
+    hostLinks();
     LBFluidT<Real>::sphereLinkMoments(forces, stresslets);
 }
 
