@@ -212,6 +212,27 @@ void BoundaryLinks::changedNodes(const LBGrid& grid, const SolidMap& map, const 
     }
 }
 
+void BoundaryLinks::changedSpheres(const LBGrid& grid, const SolidMap& map, const vector<long long>& candidates, int numSpheres,
+                                   vector<char>& changed) {
+    changed.assign(numSpheres, 0);
+    for (long long node : candidates) {
+        const int before = map.ownerOf(node), after = map.proposedOwner(node);
+        if (before == after)
+            continue;
+        if (before >= 0 && before < numSpheres)
+            changed[before] = 1;
+        if (after >= 0)
+            changed[after] = 1;
+        if ((before < 0) == (after < 0))
+            continue;
+        for (int q = 1; q < lattice::Q; q++) {
+            const int nearBy = map.proposedOwner(grid.neighbour(node, q, +1));
+            if (nearBy >= 0)
+                changed[nearBy] = 1;
+        }
+    }
+}
+
 void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, int s, long long stride,
                                  const vector<long long>& changed) {
     // A link x -> y exists while x is fluid and y is the sphere's: only the links with x or y among

@@ -130,6 +130,8 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
     const bool resized = (newSpheres.size() != spheres.size());
     if (!resized && relinksOnHost())
         BoundaryLinks::changedNodes(grid, solid, changes, newSpheres.size(), changedNodes);
+    else if (!resized)
+        BoundaryLinks::changedSpheres(grid, solid, changes, newSpheres.size(), linksChanged);
     // Eq. 15 at each node that turns from fluid to solid or back. Each reads only nodes that are
     // fluid before and after and writes only its own populations, so they run on threads; their
     // impulses add up in node order.
@@ -150,7 +152,7 @@ void LBFluid::updateSpheres(const vector<Sphere>& newSpheres, bool impulses) {
     for (size_t s = 0; s < spheres.size(); s++)
         for (int a = 0; a < 6; a++)
             pending[s].w[a] += impulse[s].w[a];
-    linkSpheres(resized || links.sphere.size() != spheres.size(), changes);
+    linkSpheres(resized || (relinksOnHost() && links.sphere.size() != spheres.size()), changes);
 }
 
 void LBFluid::linkSpheres(bool all, const vector<long long>& changed) {

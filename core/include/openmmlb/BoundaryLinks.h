@@ -86,6 +86,9 @@ public:
      */
     static void changedNodes(const LBGrid& grid, const SolidMap& map, const std::vector<long long>& candidates, int numSpheres,
                              std::vector<std::vector<long long>>& changed);
+    /** Per sphere, whether a move's changes of owner (before commit, any order) can change its links (changedNodes, as flags). */
+    static void changedSpheres(const LBGrid& grid, const SolidMap& map, const std::vector<long long>& candidates, int numSpheres,
+                               std::vector<char>& changed);
     /**
      * The links of one sphere after the owners of some nodes changed (changed: ascending, no
      * repeats; every node whose owner changed and that is or was in this sphere or next to it):

@@ -171,7 +171,8 @@ protected:
     /**
      * The sphere links after the map changed (committed): at the changed nodes (ascending: every node
      * whose owner changed), or all afresh (all: placement, a checkpoint). Here the core's BoundaryLinks
-     * on the host; a platform that keeps the links elsewhere builds them there and sets links.moments.
+     * on the host; a platform that keeps the links elsewhere builds them there (those of the spheres
+     * in linksChanged, unless all) and sets links.moments.
      */
     virtual void linkSpheres(bool all, const std::vector<long long>& changed);
     /** Whether linkSpheres() needs the per-sphere changed nodes (found before the commit, on the host). */
@@ -224,6 +225,7 @@ protected:
     std::vector<Sphere> bounceVelocities; // the spheres as the last bounce-back saw them
     std::vector<Coupling> atRest;         // per sphere, the last couple()'s wrench at rest (no impulses) and drag
     long long sphereLinksVersion = 0;     // counts the changes of the sphere links (for platforms that copy them)
+    std::vector<char> linksChanged;       // per sphere, whether the last move can have changed its links (where !relinksOnHost())
 private:
     std::vector<long long> changes;                   // the nodes whose owner a move changes
     std::vector<long long> turned;                    // those that turn from fluid to solid or back

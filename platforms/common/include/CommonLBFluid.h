@@ -74,8 +74,9 @@ private:
     // the sphere links, built on the device (sphereLinks), per sphere in order from linkStart to linkEnd:
     // direction, places by side, arm, g*; the spheres' boxes and the builds' counts and exact sums
     OpenMM::ComputeArray linkStart, linkEnd, linkDirections, linkSlots[2], linkArms, linkPosts, sphereSums, sphereMotion;
-    OpenMM::ComputeArray linkBoxes, linkResults, changedNodes, changedOwners;
-    std::vector<int> linkCapacity;   // per sphere, the room its links have on the device
+    OpenMM::ComputeArray linkBoxes, linkWhich, linkResults, changedNodes, changedOwners;
+    std::vector<int> linkCapacity;      // per sphere, the room its links have on the device
+    std::vector<long long> linkCount;   // and how many it has
     mutable bool hostLinksStale = false; // links.sphere is not the map's (the device built the links since)
     OpenMM::ComputeKernel sweepKernel, wallPairKernel, sphereCoupleKernel, sphereBounceKernel, coverKernel, setOwnersKernel, sphereLinksKernel;
     // eq. 15's nodes: index, owners before and after (or marks), impulses (6 each); the spheres after the move (9 each)

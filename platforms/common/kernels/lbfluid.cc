@@ -294,9 +294,9 @@ LB_DEVICE int linkSource(const int* y, int q, int walls, LB_GLOBAL const int* ow
 }
 
 /*
- * Every sphere's links from the solid map, all afresh (BoundaryLinks::buildSphere: a link from each fluid
- * node x = y - c_q, not beyond a wall, into each node y of the sphere, ordered by (y, q)), one work group per
- * sphere. box, 20 ints per sphere (from the host's SolidMap::reach): lo[3] and length[3] of the box of
+ * The links of the spheres listed in which from the solid map, afresh (BoundaryLinks::buildSphere: a link
+ * from each fluid node x = y - c_q, not beyond a wall, into each node y of the sphere, ordered by (y, q)),
+ * one work group per sphere. box, 20 ints per sphere (from the host's SolidMap::reach): lo[3] and length[3] of the box of
  * nodes the sphere can reach, rotation[3] (where along each axis the wrapped coordinates begin to ascend,
  * so that the box is walked in node order), above[3] and below[3] (on a periodic axis a link whose
  * 2b = 2x + c_q lies above 'above' is taken one box down, below 'below' one up: the image nearest the
@@ -311,13 +311,14 @@ LB_DEVICE int linkSource(const int* y, int q, int walls, LB_GLOBAL const int* ow
 LB_KERNEL void sphereLinks(LB_GLOBAL const int* LB_RESTRICT owner, LB_GLOBAL const int* LB_RESTRICT box, int walls,
                            LB_GLOBAL int* LB_RESTRICT dir, LB_GLOBAL lb_int64* LB_RESTRICT slot0, LB_GLOBAL lb_int64* LB_RESTRICT slot1,
                            LB_GLOBAL calc* LB_RESTRICT arm, LB_GLOBAL int* LB_RESTRICT end, LB_GLOBAL lb_int64* LB_RESTRICT result,
-                           int numSpheres) {
+                           LB_GLOBAL const int* LB_RESTRICT which, int numBuilt) {
     LB_LOCAL int offset[LINK_GROUP];
     LB_LOCAL int total[1];
     LB_LOCAL int partial[LINK_SUMS*LINK_GROUP];
     const int item = LB_LOCAL_ID;
     const int n[3] = {NX, NY, NZ};
-    for (int s = LB_GROUP_ID; s < numSpheres; s += LB_NUM_GROUPS) {
+    for (int built = LB_GROUP_ID; built < numBuilt; built += LB_NUM_GROUPS) {
+        const int s = which[built];
         LB_GLOBAL const int* b = box + 20*s;
         const int places = b[3]*b[4]*b[5], start = b[15], capacity = b[19];
         int count = 0;

@@ -107,7 +107,7 @@ void CommonLBFluid<Real>::compile() {
     wallPairKernel = kernel("wallPairs", 11);
     sphereCoupleKernel = kernel("sphereCouple", 9);
     sphereBounceKernel = kernel("sphereBounce", 10);
-    sphereLinksKernel = kernel("sphereLinks", 10);
+    sphereLinksKernel = kernel("sphereLinks", 11);
     coverKernel = kernel("coverUncover", 12);
     setOwnersKernel = kernel("setOwners", 4);
     compiledQuadratic = this->params.quadratic;
@@ -225,10 +225,10 @@ void CommonLBFluid<Real>::reportUnstable(long long node) {
 
 template <class Real>
 void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed) {
-    // Every sphere's links afresh on the device from its map (sphereLinks: the same links in the same
-    // order as BoundaryLinks::buildSphere, with the exact sums of its LinkMoments), the sums read back
-    // into links.moments for the drag; the host builds its own links only when a query needs them.
-    (void) all; // the device builds every sphere's links at every move
+    // The links of every sphere the move can have changed (linksChanged), afresh on the device from its
+    // map (sphereLinks: the same links in the same order as BoundaryLinks::buildSphere, with the exact
+    // sums of its LinkMoments), the sums read back into links.moments for the drag; the host builds its
+    // own links only when a query needs them.
     const int numSpheres = this->spheres.size();
     this->sphereLinksVersion++;
     this->links.sphere.clear();
@@ -252,10 +252,15 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         setOwnersKernel->setArg(3, count);
         launch(setOwnersKernel, count);
     }
-    this->links.moments.assign(numSpheres, BoundaryLinks::LinkMoments());
-    this->links.numSphereLinks = 0;
-    if (numSpheres == 0)
+    if (numSpheres == 0) {
+        this->links.moments.clear();
+        this->links.numSphereLinks = 0;
+        linkCapacity.clear();
         return;
+    }
+    // all afresh after a placement or a checkpoint and whenever the room per sphere changes
+    bool everything = all || linkCapacity.size() != (size_t) numSpheres || this->links.moments.size() != (size_t) numSpheres ||
+                      this->linksChanged.size() != (size_t) numSpheres;
     // each sphere's box of nodes, walked in node order, and its image (sphereLinks' comment)
     const LBGrid& grid = this->grid;
     vector<int> boxes(20*numSpheres);
@@ -293,6 +298,7 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         // a small first room, so that a placement always takes the path that makes room (its counts then
         // give each sphere a quarter more than it has)
         linkCapacity.assign(numSpheres, 32);
+        linkCount.assign(numSpheres, 0);
     }
     const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
     int walls = 0;
@@ -300,7 +306,14 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         walls |= (grid.walls[d] ? 1 << d : 0);
     const int resultSize = 46;
     vector<long long> results;
+    vector<int> which;
     while (true) {
+        which.clear();
+        for (int s = 0; s < numSpheres; s++)
+            if (everything || this->linksChanged[s])
+                which.push_back(s);
+        if (which.empty())
+            break;
         vector<int> first(numSpheres);
         long long room = 0;
         for (int s = 0; s < numSpheres; s++) {
@@ -318,6 +331,7 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         reserveArray(backend, linkStart, numSpheres, sizeof(int), "lbSphereLinkStart");
         reserveArray(backend, linkEnd, numSpheres, sizeof(int), "lbSphereLinkEnd");
         reserveArray(backend, linkBoxes, 20*numSpheres, sizeof(int), "lbSphereBoxes");
+        reserveArray(backend, linkWhich, numSpheres, sizeof(int), "lbSphereLinkBuilds");
         reserveArray(backend, linkResults, resultSize*numSpheres, sizeof(long long), "lbSphereLinkSums");
         reserveArray(backend, linkDirections, room, sizeof(int), "lbSphereLinkDirections");
         reserveArray(backend, linkSlots[0], room, sizeof(long long), "lbSphereLinkSlots");
@@ -326,8 +340,10 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         reserveArray(backend, linkPosts, room, calcSize, "lbSphereLinkPosts");
         reserveArray(backend, sphereSums, 12*numSpheres, calcSize, "lbSphereSums");
         reserveArray(backend, sphereMotion, 6*numSpheres, calcSize, "lbSphereMotion");
-        linkStart.uploadSubArray(first.data(), 0, numSpheres);
+        if (everything)
+            linkStart.uploadSubArray(first.data(), 0, numSpheres);
         linkBoxes.uploadSubArray(boxes.data(), 0, 20*numSpheres);
+        linkWhich.uploadSubArray(which.data(), 0, which.size());
         sphereLinksKernel->setArg(0, owners);
         sphereLinksKernel->setArg(1, linkBoxes);
         sphereLinksKernel->setArg(2, walls);
@@ -337,12 +353,13 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         sphereLinksKernel->setArg(6, linkArms);
         sphereLinksKernel->setArg(7, linkEnd);
         sphereLinksKernel->setArg(8, linkResults);
-        sphereLinksKernel->setArg(9, numSpheres);
-        launch(sphereLinksKernel, 64*numSpheres); // a work group of 64 per sphere
+        sphereLinksKernel->setArg(9, linkWhich);
+        sphereLinksKernel->setArg(10, (int) which.size());
+        launch(sphereLinksKernel, 64*which.size()); // a work group of 64 per sphere
         results.resize(linkResults.getSize());
         linkResults.download(results.data());
         bool fits = true;
-        for (int s = 0; s < numSpheres; s++) {
+        for (int s : which) {
             const long long count = results[resultSize*s];
             if (count > linkCapacity[s]) {
                 fits = false;
@@ -351,12 +368,16 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         }
         if (fits)
             break;
+        everything = true; // the new room moves the others' links
     }
+    if (everything)
+        this->links.moments.assign(numSpheres, BoundaryLinks::LinkMoments());
     // the exact sums (integers: c c, 2 c a, 4 a a per speed; 2A) into the core's moments
-    for (int s = 0; s < numSpheres; s++) {
+    for (int s : which) {
         const long long* r = &results[resultSize*s];
         BoundaryLinks::LinkMoments& m = this->links.moments[s];
-        this->links.numSphereLinks += r[0];
+        m = BoundaryLinks::LinkMoments();
+        linkCount[s] = r[0];
         if (r[0] == 0)
             continue;
         for (int d = 0; d < 3; d++)
@@ -376,6 +397,9 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         }
         BoundaryLinks::weigh(m);
     }
+    this->links.numSphereLinks = 0;
+    for (long long count : linkCount)
+        this->links.numSphereLinks += count;
 }
 
 template <class Real>
