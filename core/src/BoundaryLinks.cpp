@@ -94,9 +94,26 @@ void BoundaryLinks::pairWalls() {
 void BoundaryLinks::buildSpheres(const LBGrid& grid, const SolidMap& map, const vector<LBSphere>& spheres, long long stride) {
     sphere.assign(spheres.size(), vector<SphereLink>());
     moments.assign(spheres.size(), LinkMoments());
+    hot.assign(spheres.size(), vector<HotLink>());
+    posts.assign(spheres.size(), vector<double>());
     for (int s = 0; s < (int) spheres.size(); s++)
         buildSphere(grid, map, spheres, s, stride);
     countSphereLinks();
+}
+
+void BoundaryLinks::makeHot(int s) {
+    const vector<SphereLink>& links = sphere[s];
+    vector<HotLink>& records = hot[s];
+    records.resize(links.size());
+    for (size_t l = 0; l < links.size(); l++) {
+        HotLink& h = records[l];
+        h.slot[0] = links[l].slot[0];
+        h.slot[1] = links[l].slot[1];
+        for (int d = 0; d < 3; d++)
+            h.arm[d] = (float) links[l].arm[d]; // half-integers: exact
+        h.q = links[l].q;
+    }
+    posts[s].resize(links.size());
 }
 
 void BoundaryLinks::countSphereLinks() {
@@ -122,7 +139,6 @@ BoundaryLinks::SphereLink BoundaryLinks::makeLink(const LBGrid& grid, const Popu
     link.q = q;
     link.slot[0] = even.post(q, node, x[0], x[1], x[2]);
     link.slot[1] = even.bounced(q, node, x[0], x[1], x[2]);
-    link.post = 0.0;
     for (int d = 0; d < 3; d++) {
         // b = x + c/2 in the image nearest the centre: half-integers plus whole boxes, exact
         double b = x[d] + 0.5*lattice::c[q][d];
@@ -183,6 +199,7 @@ void BoundaryLinks::buildSphere(const LBGrid& grid, const SolidMap& map, const v
             }
     sort(links.begin(), links.end());
     sumMoments(s);
+    makeHot(s);
 }
 
 void BoundaryLinks::changedNodes(const LBGrid& grid, const SolidMap& map, const vector<long long>& candidates, int numSpheres,
@@ -289,6 +306,7 @@ void BoundaryLinks::relinkSphere(const LBGrid& grid, const SolidMap& map, const 
         weigh(m);
     else
         sumMoments(s);
+    makeHot(s);
 }
 
 void BoundaryLinks::addTerms(LinkMoments& m, const SphereLink& link, double sign) {

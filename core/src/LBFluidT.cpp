@@ -104,17 +104,18 @@ void LBFluidT<Real>::couple(vector<Coupling>& couplings) {
         for (long long s = begin; s < end; s++) {
             Coupling& coupling = couplings[s];
             double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
-            vector<BoundaryLinks::SphereLink>& list = links.sphere[s];
+            const vector<BoundaryLinks::HotLink>& list = links.hot[s];
+            double* post = links.posts[s].data();
             const size_t count = list.size();
             for (size_t l = 0; l < count; l++) {
-                BoundaryLinks::SphereLink& link = list[l];
+                const BoundaryLinks::HotLink& link = list[l];
                 if (l + 16 < count)
                     __builtin_prefetch(&g[list[l+16].slot[P]]); // the scattered reads overlap (no effect on the numbers)
-                link.post = g[link.slot[P]]; // for bounceBack(), which comes before any change to it
-                const double exchanged = lattice::exchangedMomentum(link.q, link.post, 0.0);
+                post[l] = g[link.slot[P]]; // for bounceBack(), which comes before any change to it
+                const double exchanged = lattice::exchangedMomentum(link.q, post[l], 0.0);
                 for (int d = 0; d < 3; d++) {
                     F[d] += exchanged*lattice::c[link.q][d];
-                    T[d] += exchanged*link.arm[d];
+                    T[d] += exchanged*(double) link.arm[d];
                 }
             }
             finishCoupling(s, F, T, coupling);
@@ -161,10 +162,14 @@ void LBFluidT<Real>::bounceSpheres(const vector<Sphere>& movingSpheres) {
             double V[3];
             anchorVelocity(s, V);
             double roundF[3] = {0, 0, 0}, roundT[3] = {0, 0, 0};
-            for (const BoundaryLinks::SphereLink& link : links.sphere[s]) {
-                const double cu = lattice::cdot(link.q, V) + (sphere.angularVelocity[0]*link.arm[0] + sphere.angularVelocity[1]*link.arm[1] +
-                                                              sphere.angularVelocity[2]*link.arm[2]);
-                const double bounced = lattice::movingWallBounceBack(link.q, link.post, cu);
+            const vector<BoundaryLinks::HotLink>& list = links.hot[s];
+            const double* post = links.posts[s].data();
+            for (size_t l = 0; l < list.size(); l++) {
+                const BoundaryLinks::HotLink& link = list[l];
+                const double arm[3] = {link.arm[0], link.arm[1], link.arm[2]};
+                const double cu = lattice::cdot(link.q, V) + (sphere.angularVelocity[0]*arm[0] + sphere.angularVelocity[1]*arm[1] +
+                                                              sphere.angularVelocity[2]*arm[2]);
+                const double bounced = lattice::movingWallBounceBack(link.q, post[l], cu);
                 const Real stored = (Real) bounced;
                 g[link.slot[1-P]] = stored;
                 // Single precision: the fluid got the rounded value, the sphere the exact one; the
@@ -174,7 +179,7 @@ void LBFluidT<Real>::bounceSpheres(const vector<Sphere>& movingSpheres) {
                     if (rounding != 0.0)
                         for (int d = 0; d < 3; d++) {
                             roundF[d] += rounding*lattice::c[link.q][d];
-                            roundT[d] += rounding*link.arm[d];
+                            roundT[d] += rounding*arm[d];
                         }
                 }
             }

@@ -27,8 +27,8 @@ public:
      * A link from a fluid node x into a solid node y = x + c_q of a sphere, with its boundary point
      * b = x + c/2 in the periodic image of the lattice nearest the sphere's centre R (half-integers,
      * exact; the lever arm is r = b - R); arm = (b - A) x c_q about the anchor A of the sphere's
-     * LinkMoments (half-integers, exact), from which the passes get r x c_q = arm - (R - A) x c_q;
-     * post keeps the post-collision population between couple() and bounceBack(). A sphere's links
+     * LinkMoments (half-integers, exact), from which the passes get r x c_q = arm - (R - A) x c_q
+     * (the passes read them as HotLink records). A sphere's links
      * are ordered by (y, q), whichever way they were built.
      */
     struct SphereLink {
@@ -38,7 +38,6 @@ public:
         int q;
         double point[3];
         double arm[3];
-        double post;
         bool operator<(const SphereLink& other) const {
             return inside < other.inside || (inside == other.inside && q < other.q);
         }
@@ -47,6 +46,15 @@ public:
             for (int d = 0; d < 3; d++)
                 r[d] = point[d] - at.centre[d];
         }
+    };
+    /**
+     * What the coupling and the bounce-back read of a sphere link, 32 bytes (the passes stream them while
+     * each waits on a scattered population): its two places, its arm (half-integers, exact in float) and q.
+     */
+    struct HotLink {
+        long long slot[2];
+        float arm[3];
+        int q;
     };
     /**
      * Per sphere, the sums over its links that give the drag of eq. 14 for any centre R in O(1):
@@ -130,6 +138,12 @@ public:
     std::vector<WallPair> wallPairs;      // the wall links in pairs, in the order of their places (for the fast passes)
     std::vector<std::vector<SphereLink>> sphere; // per sphere
     std::vector<LinkMoments> moments;     // per sphere
+    std::vector<std::vector<HotLink>> hot;  // per sphere, its links as HotLink records, in their order (made with them)
+    std::vector<std::vector<double>> posts; // per sphere, its links' post-collision populations (couple to bounce-back)
+private:
+    /** A sphere's HotLink records from its links (while they are in the cache), and room for its posts. */
+    void makeHot(int s);
+public:
     long long numSphereLinks = 0;
 };
 
