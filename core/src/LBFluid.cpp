@@ -6,6 +6,7 @@
 #include "openmmlb/CheckpointIO.h"
 #include "RigidMotion.h"
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -38,7 +39,14 @@ void LBFluid::forRanges(long long count, const function<void(long long, long lon
         body(0, count);
         return;
     }
-    threads->run([&](int t) { body(count*t/T, count*(t+1)/T); });
+    // In chunks taken in turn, so that a thread done early takes more (the spheres' passes vary sphere
+    // by sphere, and another tenant may hold a core); any split gives the same numbers.
+    const long long chunk = max(grain, count/(8*T));
+    atomic<long long> next(0);
+    threads->run([&](int) {
+        for (long long begin; (begin = next.fetch_add(chunk)) < count; )
+            body(begin, min(count, begin + chunk));
+    });
 }
 
 void LBFluid::setParameters(const Parameters& parameters) {

@@ -182,7 +182,7 @@ void LBFluid::coverAndUncover(const vector<long long>& nodes, const vector<Spher
     forRanges(nodes.size(), [&](long long begin, long long end) {
         for (long long i = begin; i < end; i++)
             coverOrUncover(nodes[i], solid.ownerOf(nodes[i]), solid.proposedOwner(nodes[i]), newSpheres, impulses, impulse[i]);
-    }, 64);
+    }, 8); // a node reads 14 neighbours: worth the threads from a few nodes on
 }
 
 void LBFluid::coverOrUncover(long long node, int before, int after, const vector<Sphere>& newSpheres, bool impulses,
