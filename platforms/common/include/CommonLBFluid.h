@@ -74,13 +74,13 @@ private:
     // the sphere links, built on the device (sphereLinks), per sphere in order from linkStart to linkEnd:
     // direction, places by side, arm, g*; the spheres' boxes and the builds' counts and exact sums
     OpenMM::ComputeArray linkStart, linkEnd, linkDirections, linkSlots[2], linkArms, linkPosts, sphereSums, sphereMotion;
-    OpenMM::ComputeArray linkBoxes, linkWhich, linkResults, changedNodes, changedOwners;
+    OpenMM::ComputeArray linkBoxes, linkResults, changedNodes; // boxes and builds; the builds' counts and sums; (node, owner) of a move's changes
     std::vector<int> linkCapacity;      // per sphere, the room its links have on the device
     std::vector<long long> linkCount;   // and how many it has
     mutable bool hostLinksStale = false; // links.sphere is not the map's (the device built the links since)
     OpenMM::ComputeKernel sweepKernel, wallPairKernel, sphereCoupleKernel, sphereBounceKernel, coverKernel, setOwnersKernel, sphereLinksKernel;
-    // eq. 15's nodes: index, owners before and after (or marks), impulses (6 each); the spheres after the move (9 each)
-    OpenMM::ComputeArray turnedNodes, turnedBefore, turnedOwners, turnedImpulses, movedSpheres;
+    // eq. 15's nodes (index, owner before, mark: 3 each), their impulses (6 each); the spheres after the move (9 each)
+    OpenMM::ComputeArray turnedNodes, turnedImpulses, movedSpheres;
     bool ownersStale = true; // the whole map goes to the device before the next sweep
     int numWallPairs = 0;
     bool compiledQuadratic = false, compiledForce = false;

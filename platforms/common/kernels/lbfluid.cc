@@ -306,17 +306,19 @@ LB_DEVICE int linkSource(const int* y, int q, int walls, LB_GLOBAL const int* ow
  * Then the links' arms about the anchor A (the first link's boundary point), (b - A) x c_q, and the
  * exact sums of BoundaryLinks::LinkMoments in integers (half-integer arms doubled): per speed cc (6),
  * 2 ca (9), 4 aa (6). result, 46 per sphere: the number of links (more than the capacity: none were
- * kept, the host makes room), 2A, the 42 sums; end: where its links end.
+ * kept, the host makes room), 2A, the 42 sums; end: where its links end. The numBuilt spheres to build
+ * follow the boxes in box.
  */
 LB_KERNEL void sphereLinks(LB_GLOBAL const int* LB_RESTRICT owner, LB_GLOBAL const int* LB_RESTRICT box, int walls,
                            LB_GLOBAL int* LB_RESTRICT dir, LB_GLOBAL lb_int64* LB_RESTRICT slot0, LB_GLOBAL lb_int64* LB_RESTRICT slot1,
                            LB_GLOBAL calc* LB_RESTRICT arm, LB_GLOBAL int* LB_RESTRICT end, LB_GLOBAL lb_int64* LB_RESTRICT result,
-                           LB_GLOBAL const int* LB_RESTRICT which, int numBuilt) {
+                           int numSpheres, int numBuilt) {
     LB_LOCAL int offset[LINK_GROUP];
     LB_LOCAL int total[1];
     LB_LOCAL int partial[LINK_SUMS*LINK_GROUP];
     const int item = LB_LOCAL_ID;
     const int n[3] = {NX, NY, NZ};
+    LB_GLOBAL const int* which = box + 20*numSpheres; // the spheres to build, after the boxes
     for (int built = LB_GROUP_ID; built < numBuilt; built += LB_NUM_GROUPS) {
         const int s = which[built];
         LB_GLOBAL const int* b = box + 20*s;
@@ -481,22 +483,23 @@ LB_DEVICE void crossProduct(const calc* a, const calc* b, calc* out) {
  * Eq. 15 at the nodes a move turns from fluid to solid or back (LBFluid::coverOrUncover), one work item
  * per node; each reads its own populations and those of neighbours fluid before and after, and writes its
  * own. owner: the map with the turned nodes marked (solid after the move: its new owner; solid only before:
- * -2), so that exactly the nodes fluid before and after read -1. before, after: each node's owners (-1:
- * fluid). spheres: 9 numbers per sphere after the move (centre, velocity, spin). walls: bit d for walls on
+ * -2), so that exactly the nodes fluid before and after read -1. turned: 3 ints per node, its index, its
+ * owner before (-1: fluid) and its mark. spheres: 9 numbers per sphere after the move (centre, velocity, spin). walls: bit d for walls on
  * axis d. impulse: 6 per node, its impulse on the sphere (none without impulses, a placement).
  */
 LB_KERNEL void coverUncover(LB_GLOBAL store* LB_RESTRICT g, LB_CONSTANT_ARG Collision* k, int parity, LB_GLOBAL const int* LB_RESTRICT owner,
-                            LB_GLOBAL const int* LB_RESTRICT nodes, LB_GLOBAL const int* LB_RESTRICT before,
-                            LB_GLOBAL const int* LB_RESTRICT after, LB_GLOBAL const calc* LB_RESTRICT spheres, int walls, int impulses,
+                            LB_GLOBAL const int* LB_RESTRICT turned, LB_GLOBAL const calc* LB_RESTRICT spheres, int walls, int impulses,
                             LB_GLOBAL calc* LB_RESTRICT impulse, int count) {
     for (int n = LB_GLOBAL_ID; n < count; n += LB_GLOBAL_SIZE) {
-        const int x = nodes[n];
+        LB_GLOBAL const int* before = turned + 3*n + 1;
+        LB_GLOBAL const int* after = turned + 3*n + 2; // the mark: the owner after, or -2 if fluid after
+        const int x = turned[3*n];
         const int at[3] = {x/(NY*NZ), (x/NZ) % NY, x % NZ};
         calc w[6] = {0, 0, 0, 0, 0, 0};
-        if (after[n] >= 0) {
+        if (after[0] >= 0) {
             // covered: the node's momentum rho u goes to the sphere, with its torque about the centre
             if (impulses) {
-                LB_GLOBAL const calc* S = spheres + 9*after[n];
+                LB_GLOBAL const calc* S = spheres + 9*after[0];
                 calc rho, u[3], m[3], r[3], t[3];
                 nodeMoments(g, k, parity, x, &rho, u);
                 for (int d = 0; d < 3; d++) {
@@ -512,7 +515,7 @@ LB_KERNEL void coverUncover(LB_GLOBAL store* LB_RESTRICT g, LB_CONSTANT_ARG Coll
         }
         else {
             // uncovered: f^eq(rho_new, U_b(x)), rho_new the mean density of the neighbours fluid before and after
-            LB_GLOBAL const calc* S = spheres + 9*before[n];
+            LB_GLOBAL const calc* S = spheres + 9*before[0];
             calc rhoNew = 1, ub[3] = {0, 0, 0}, r[3];
             for (int d = 0; d < 3; d++)
                 r[d] = separation(d, at[d], S[d], walls);
@@ -569,8 +572,8 @@ LB_KERNEL void coverUncover(LB_GLOBAL store* LB_RESTRICT g, LB_CONSTANT_ARG Coll
     }
 }
 
-/* The solid map at the nodes a move turned from fluid to solid or back (the sweep and the walls need no more), or marked for eq. 15. */
-LB_KERNEL void setOwners(LB_GLOBAL int* LB_RESTRICT owner, LB_GLOBAL const int* LB_RESTRICT nodes, LB_GLOBAL const int* LB_RESTRICT owners, int count) {
+/* The solid map at the nodes a move changed, or marked for eq. 15: records of stride ints, the node first, its owner at field. */
+LB_KERNEL void setOwners(LB_GLOBAL int* LB_RESTRICT owner, LB_GLOBAL const int* LB_RESTRICT records, int stride, int field, int count) {
     for (int i = LB_GLOBAL_ID; i < count; i += LB_GLOBAL_SIZE)
-        owner[nodes[i]] = owners[i];
+        owner[records[stride*i]] = records[stride*i + field]; // (node, ..., owner at field, ...)
 }

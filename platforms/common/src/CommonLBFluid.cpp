@@ -108,8 +108,8 @@ void CommonLBFluid<Real>::compile() {
     sphereCoupleKernel = kernel("sphereCouple", 9);
     sphereBounceKernel = kernel("sphereBounce", 10);
     sphereLinksKernel = kernel("sphereLinks", 11);
-    coverKernel = kernel("coverUncover", 12);
-    setOwnersKernel = kernel("setOwners", 4);
+    coverKernel = kernel("coverUncover", 10);
+    setOwnersKernel = kernel("setOwners", 5);
     compiledQuadratic = this->params.quadratic;
     compiledForce = this->params.hasForce();
 }
@@ -237,19 +237,18 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
     uploadOwners();
     if (this->solid.isKept() && !changed.empty()) {
         const int count = changed.size();
-        vector<int> at(count), owner(count);
+        vector<int> records(2*count); // (node, owner)
         for (int i = 0; i < count; i++) {
-            at[i] = (int) changed[i];
-            owner[i] = this->solid.ownerOf(changed[i]);
+            records[2*i] = (int) changed[i];
+            records[2*i+1] = this->solid.ownerOf(changed[i]);
         }
-        reserveArray(backend, changedNodes, count, sizeof(int), "lbChangedNodes");
-        reserveArray(backend, changedOwners, count, sizeof(int), "lbChangedOwners");
-        changedNodes.uploadSubArray(at.data(), 0, count);
-        changedOwners.uploadSubArray(owner.data(), 0, count);
+        reserveArray(backend, changedNodes, 2*count, sizeof(int), "lbChangedNodes");
+        changedNodes.uploadSubArray(records.data(), 0, 2*count);
         setOwnersKernel->setArg(0, owners);
         setOwnersKernel->setArg(1, changedNodes);
-        setOwnersKernel->setArg(2, changedOwners);
-        setOwnersKernel->setArg(3, count);
+        setOwnersKernel->setArg(2, 2);
+        setOwnersKernel->setArg(3, 1);
+        setOwnersKernel->setArg(4, count);
         launch(setOwnersKernel, count);
     }
     if (numSpheres == 0) {
@@ -330,8 +329,7 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         }
         reserveArray(backend, linkStart, numSpheres, sizeof(int), "lbSphereLinkStart");
         reserveArray(backend, linkEnd, numSpheres, sizeof(int), "lbSphereLinkEnd");
-        reserveArray(backend, linkBoxes, 20*numSpheres, sizeof(int), "lbSphereBoxes");
-        reserveArray(backend, linkWhich, numSpheres, sizeof(int), "lbSphereLinkBuilds");
+        reserveArray(backend, linkBoxes, 21*numSpheres, sizeof(int), "lbSphereBoxes"); // the boxes, then which spheres to build
         reserveArray(backend, linkResults, resultSize*numSpheres, sizeof(long long), "lbSphereLinkSums");
         reserveArray(backend, linkDirections, room, sizeof(int), "lbSphereLinkDirections");
         reserveArray(backend, linkSlots[0], room, sizeof(long long), "lbSphereLinkSlots");
@@ -342,8 +340,9 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         reserveArray(backend, sphereMotion, 6*numSpheres, calcSize, "lbSphereMotion");
         if (everything)
             linkStart.uploadSubArray(first.data(), 0, numSpheres);
-        linkBoxes.uploadSubArray(boxes.data(), 0, 20*numSpheres);
-        linkWhich.uploadSubArray(which.data(), 0, which.size());
+        vector<int> upload(boxes);
+        upload.insert(upload.end(), which.begin(), which.end());
+        linkBoxes.uploadSubArray(upload.data(), 0, upload.size());
         sphereLinksKernel->setArg(0, owners);
         sphereLinksKernel->setArg(1, linkBoxes);
         sphereLinksKernel->setArg(2, walls);
@@ -353,7 +352,7 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         sphereLinksKernel->setArg(6, linkArms);
         sphereLinksKernel->setArg(7, linkEnd);
         sphereLinksKernel->setArg(8, linkResults);
-        sphereLinksKernel->setArg(9, linkWhich);
+        sphereLinksKernel->setArg(9, numSpheres);
         sphereLinksKernel->setArg(10, (int) which.size());
         launch(sphereLinksKernel, 64*which.size()); // a work group of 64 per sphere
         results.resize(linkResults.getSize());
@@ -499,28 +498,27 @@ template <class Real>
 void CommonLBFluid<Real>::coverAndUncover(const vector<long long>& nodes, const vector<LBFluid::Sphere>& newSpheres, bool impulses,
                                           vector<LBFluid::Wrench>& impulse) {
     // Eq. 15 on the device, one work item per node (coverUncover); the impulses come back per node
-    // and the core adds them up in node order.
+    // and the core adds them up in node order. The map after the move goes to the device with the
+    // links (linkSpheres), which the core's move does next.
     impulse.assign(nodes.size(), LBFluid::Wrench());
     if (nodes.empty())
         return;
     toDevice();
     uploadOwners(); // the map before the move, where the device has none yet
     const int count = nodes.size();
-    vector<int> at(count), before(count), after(count), marked(count);
+    // per node: its index, its owner before and its mark (solid after the move: the new owner; else -2)
+    vector<int> records(3*count);
     for (int i = 0; i < count; i++) {
-        at[i] = (int) nodes[i];
-        before[i] = this->solid.ownerOf(nodes[i]);
-        after[i] = this->solid.proposedOwner(nodes[i]);
-        marked[i] = (after[i] >= 0 ? after[i] : -2);
+        const int after = this->solid.proposedOwner(nodes[i]);
+        records[3*i] = (int) nodes[i];
+        records[3*i+1] = this->solid.ownerOf(nodes[i]);
+        records[3*i+2] = (after >= 0 ? after : -2);
     }
     const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
-    reserveArray(backend, turnedNodes, count, sizeof(int), "lbTurnedNodes");
-    reserveArray(backend, turnedBefore, count, sizeof(int), "lbTurnedBefore");
-    reserveArray(backend, turnedOwners, count, sizeof(int), "lbTurnedOwners");
+    reserveArray(backend, turnedNodes, 3*count, sizeof(int), "lbTurnedNodes");
     reserveArray(backend, turnedImpulses, 6*count, calcSize, "lbTurnedImpulses");
     reserveArray(backend, movedSpheres, 9*newSpheres.size(), calcSize, "lbMovedSpheres");
-    turnedNodes.uploadSubArray(at.data(), 0, count);
-    turnedBefore.uploadSubArray(before.data(), 0, count);
+    turnedNodes.uploadSubArray(records.data(), 0, 3*count);
     vector<double> spheres(9*newSpheres.size());
     for (size_t s = 0; s < newSpheres.size(); s++)
         for (int d = 0; d < 3; d++) {
@@ -530,15 +528,12 @@ void CommonLBFluid<Real>::coverAndUncover(const vector<long long>& nodes, const 
         }
     uploadCalc(movedSpheres, spheres, doubleArithmetic);
     // the turned nodes marked in the map, so that the neighbours fluid before and after read -1
-    auto setOwners = [&](const vector<int>& owners) {
-        turnedOwners.uploadSubArray(owners.data(), 0, count);
-        setOwnersKernel->setArg(0, this->owners);
-        setOwnersKernel->setArg(1, turnedNodes);
-        setOwnersKernel->setArg(2, turnedOwners);
-        setOwnersKernel->setArg(3, count);
-        launch(setOwnersKernel, count);
-    };
-    setOwners(marked);
+    setOwnersKernel->setArg(0, this->owners);
+    setOwnersKernel->setArg(1, turnedNodes);
+    setOwnersKernel->setArg(2, 3);
+    setOwnersKernel->setArg(3, 2);
+    setOwnersKernel->setArg(4, count);
+    launch(setOwnersKernel, count);
     int walls = 0;
     for (int d = 0; d < 3; d++)
         walls |= (this->grid.walls[d] ? 1 << d : 0);
@@ -547,17 +542,13 @@ void CommonLBFluid<Real>::coverAndUncover(const vector<long long>& nodes, const 
     coverKernel->setArg(2, (int) this->parity());
     coverKernel->setArg(3, this->owners);
     coverKernel->setArg(4, turnedNodes);
-    coverKernel->setArg(5, turnedBefore);
-    coverKernel->setArg(6, turnedOwners);
-    coverKernel->setArg(7, movedSpheres);
-    coverKernel->setArg(8, walls);
-    coverKernel->setArg(9, impulses ? 1 : 0);
-    coverKernel->setArg(10, turnedImpulses);
-    coverKernel->setArg(11, count);
-    // (turnedOwners holds the marks: the kernel tells covered from uncovered by after >= 0, the same for both)
+    coverKernel->setArg(5, movedSpheres);
+    coverKernel->setArg(6, walls);
+    coverKernel->setArg(7, impulses ? 1 : 0);
+    coverKernel->setArg(8, turnedImpulses);
+    coverKernel->setArg(9, count);
     launch(coverKernel, count);
     hostCurrent = false;
-    setOwners(after); // the map after the move at these nodes (the core commits it next)
     if (!impulses)
         return;
     vector<double> values;
