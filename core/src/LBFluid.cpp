@@ -31,12 +31,16 @@ int LBFluid::numThreads() const {
     return threads == NULL ? 1 : threads->getNumThreads();
 }
 
-void LBFluid::forRanges(long long count, const function<void(long long, long long)>& body, long long grain) const {
+void LBFluid::forRanges(long long count, const function<void(long long, long long)>& body, long long grain, bool fixedSplit) const {
     // Every body here works element by element, so the result does not depend on the split. Waking
     // the threads costs more than a few thousand elements of work, so small passes run here.
     const int T = numThreads();
     if (T == 1 || count < T*grain) {
         body(0, count);
+        return;
+    }
+    if (fixedSplit) {
+        threads->run([&](int t) { body(count*t/T, count*(t+1)/T); });
         return;
     }
     // In chunks taken in turn, so that a thread done early takes more (the spheres' passes vary sphere

@@ -48,7 +48,7 @@ LBFluidT<Real>::LBFluidT(const LBGrid& grid, const Parameters& parameters, Worke
         for (int q = 0; q < lattice::Q; q++)
             for (long long x = begin; x < end; x++)
                 g[q*stride + x] = rest[q];
-    });
+    }, 4096, true);
 }
 
 template <class Real>

@@ -139,7 +139,9 @@ public:
     std::vector<std::vector<SphereLink>> sphere; // per sphere
     std::vector<LinkMoments> moments;     // per sphere
     std::vector<std::vector<HotLink>> hot;  // per sphere, its links as HotLink records, in their order (made with them)
-    std::vector<std::vector<double>> posts; // per sphere, its links' post-collision populations (couple to bounce-back)
+    // per sphere, its links' post-collision populations, written by couple() and read by the bounce-back
+    // that follows it (no move comes between them; a relink leaves stale values until the next couple())
+    std::vector<std::vector<double>> posts;
 private:
     /** A sphere's HotLink records from its links (while they are in the cache), and room for its posts. */
     void makeHot(int s);

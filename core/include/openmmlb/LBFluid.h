@@ -144,11 +144,13 @@ public:
     void readState(std::istream& stream);
 protected:
     /**
-     * Split [0, count) into contiguous ranges, one per thread, and run body(begin, end) on each; with
-     * fewer than grain elements per thread, run it here on the whole range.
+     * Run body(begin, end) over contiguous ranges covering [0, count) on the threads, which take chunks
+     * in turn (each body works element by element, so any split gives the same numbers); with fewer
+     * than grain elements per thread, run it here on the whole range. fixedSplit: one range per thread,
+     * as the sweep splits the rows (for the first touch of the populations, which places their pages).
      */
     void forRanges(long long count, const std::function<void(long long begin, long long end)>& body,
-                   long long grain = 4096) const;
+                   long long grain = 4096, bool fixedSplit = false) const;
     /** Whether a sweep over the whole grid is worth the threads. */
     bool threadedSweep() const {
         return numThreads() > 1 && grid.numNodes() >= 16384;

@@ -300,13 +300,13 @@ LB_DEVICE int linkSource(const int* y, int q, int walls, LB_GLOBAL const int* ow
  * nodes the sphere can reach, rotation[3] (where along each axis the wrapped coordinates begin to ascend,
  * so that the box is walked in node order), above[3] and below[3] (on a periodic axis a link whose
  * 2b = 2x + c_q lies above 'above' is taken one box down, below 'below' one up: the image nearest the
- * centre, as BoundaryLinks::makeLink has it), the first place of its links, shift[3] (2 x the whole
- * boxes of its image) and its capacity. The group walks the box in chunks of LINK_GROUP nodes, each
+ * centre, as BoundaryLinks::makeLink has it), the first place of its links, 3 unused, and its capacity
+ * (the image's whole boxes, which BoundaryLinks adds to b, cancel in the arms; the host adds them to A). The group walks the box in chunks of LINK_GROUP nodes, each
  * item a node, and places each node's links after those of the nodes before it (an ordered prefix sum).
  * Then the links' arms about the anchor A (the first link's boundary point), (b - A) x c_q, and the
  * exact sums of BoundaryLinks::LinkMoments in integers (half-integer arms doubled): per speed cc (6),
  * 2 ca (9), 4 aa (6). result, 46 per sphere: the number of links (more than the capacity: none were
- * kept, the host makes room), 2A, the 42 sums; end: where its links end. The numBuilt spheres to build
+ * kept, the host makes room), 2A on the grid, the 42 sums; end: where its links end. The numBuilt spheres to build
  * follow the boxes in box.
  */
 LB_KERNEL void sphereLinks(LB_GLOBAL const int* LB_RESTRICT owner, LB_GLOBAL const int* LB_RESTRICT box, int walls,
@@ -315,7 +315,7 @@ LB_KERNEL void sphereLinks(LB_GLOBAL const int* LB_RESTRICT owner, LB_GLOBAL con
                            int numSpheres, int numBuilt) {
     LB_LOCAL int offset[LINK_GROUP];
     LB_LOCAL int total[1];
-    LB_LOCAL int partial[LINK_SUMS*LINK_GROUP];
+    LB_LOCAL lb_int64 partial[LINK_SUMS*LINK_GROUP];
     const int item = LB_LOCAL_ID;
     const int n[3] = {NX, NY, NZ};
     LB_GLOBAL const int* which = box + 20*numSpheres; // the spheres to build, after the boxes
@@ -366,7 +366,7 @@ LB_KERNEL void sphereLinks(LB_GLOBAL const int* LB_RESTRICT owner, LB_GLOBAL con
                             int twice = 2*x[d] + c[d]; // 2b, b = x + c/2
                             if (!((walls >> d) & 1))
                                 twice += (twice > b[9+d] ? -2*n[d] : (twice < b[12+d] ? 2*n[d] : 0));
-                            arm[3*at+d] = (calc) (twice + b[16+d]); // 2b in the sphere's image, until the arms below
+                            arm[3*at+d] = (calc) twice; // 2b, until the arms below (the image's whole boxes cancel in b - A)
                         }
                     }
                     l++;
@@ -387,7 +387,7 @@ LB_KERNEL void sphereLinks(LB_GLOBAL const int* LB_RESTRICT owner, LB_GLOBAL con
             for (int d = 0; d < 3; d++)
                 A[d] = (int) arm[3*start+d];
         LB_BARRIER;
-        int p[LINK_SUMS];
+        lb_int64 p[LINK_SUMS]; // 4 a a grows as the radius^4: 32 bits would overflow from a radius of about 140
         for (int k = 0; k < LINK_SUMS; k++)
             p[k] = 0;
         for (int l = item; l < count; l += LINK_GROUP) {
@@ -406,7 +406,7 @@ LB_KERNEL void sphereLinks(LB_GLOBAL const int* LB_RESTRICT owner, LB_GLOBAL con
             for (int i = 0; i < 3; i++)
                 for (int j = i; j < 3; j++) {
                     p[k] += c[i]*c[j];
-                    p[k+15] += a[i]*a[j];
+                    p[k+15] += (lb_int64) a[i]*a[j];
                     k++;
                 }
             for (int i = 0; i < 3; i++)

@@ -231,8 +231,6 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
     // own links only when a query needs them.
     const int numSpheres = this->spheres.size();
     this->sphereLinksVersion++;
-    this->links.sphere.clear();
-    hostLinksStale = true;
     // the map on the device: whole when stale, then at the nodes whose owner changed
     uploadOwners();
     if (this->solid.isKept() && !changed.empty()) {
@@ -251,8 +249,19 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         setOwnersKernel->setArg(4, count);
         launch(setOwnersKernel, count);
     }
+    if (numSpheres == 0 || !this->solid.isKept()) {
+        this->links.sphere.clear();
+        hostLinksStale = true;
+    }
     if (numSpheres == 0) {
         this->links.moments.clear();
+        this->links.numSphereLinks = 0;
+        linkCapacity.clear();
+        return;
+    }
+    if (!this->solid.isKept()) {
+        // no map (every node fluid): no links, as the host's BoundaryLinks finds
+        this->links.moments.assign(numSpheres, BoundaryLinks::LinkMoments());
         this->links.numSphereLinks = 0;
         linkCapacity.clear();
         return;
@@ -290,7 +299,7 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
                 below--;
             b[9+d] = above;
             b[12+d] = below;
-            b[16+d] = (grid.walls[d] ? 0 : (int) (2*n*floor(sphere.centre[d]/n))); // 2 x whole boxes
+            b[16+d] = 0; // (the image's whole boxes are added to the anchor below)
         }
     }
     if (linkCapacity.size() != (size_t) numSpheres) {
@@ -313,6 +322,8 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
                 which.push_back(s);
         if (which.empty())
             break;
+        this->links.sphere.clear(); // the host's links, built again when a query needs them
+        hostLinksStale = true;
         vector<int> first(numSpheres);
         long long room = 0;
         for (int s = 0; s < numSpheres; s++) {
@@ -354,7 +365,13 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         sphereLinksKernel->setArg(8, linkResults);
         sphereLinksKernel->setArg(9, numSpheres);
         sphereLinksKernel->setArg(10, (int) which.size());
-        launch(sphereLinksKernel, 64*which.size()); // a work group of 64 per sphere
+        if (sphereLinksKernel->getMaxBlockSize() < 64) {
+            stringstream msg;
+            msg << "LBFluidForce: the " << backend.platformName() << " device " << backend.deviceName() << " runs work groups of at most "
+                << sphereLinksKernel->getMaxBlockSize() << " items for the sphere links' kernel, which needs 64";
+            throw OpenMMException(msg.str());
+        }
+        launch(sphereLinksKernel, 64*which.size()); // a work group of 64 (LINK_GROUP) per sphere
         results.resize(linkResults.getSize());
         linkResults.download(results.data());
         bool fits = true;
@@ -379,8 +396,12 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         linkCount[s] = r[0];
         if (r[0] == 0)
             continue;
-        for (int d = 0; d < 3; d++)
-            m.anchor[d] = 0.5*r[1+d];
+        for (int d = 0; d < 3; d++) {
+            // the first link's b in the image nearest the centre: on the grid plus whole boxes (BoundaryLinks::imageOf)
+            const int n = grid.n[d];
+            const double shift = (grid.walls[d] ? 0.0 : n*floor(this->spheres[s].centre[d]/n));
+            m.anchor[d] = 0.5*r[1+d] + shift;
+        }
         for (int speed = 0; speed < 2; speed++) {
             const long long* sums = r + 4 + 21*speed;
             int k = 0;
@@ -406,7 +427,9 @@ void CommonLBFluid<Real>::hostLinks() const {
     if (!hostLinksStale)
         return;
     BoundaryLinks& links = const_cast<BoundaryLinks&>(this->links);
-    links.buildSpheres(this->grid, this->solid, this->spheres, this->stride); // the same links and sums as the device's
+    const vector<BoundaryLinks::LinkMoments> moments = links.moments; // the device's (buildSpheres gives the same)
+    links.buildSpheres(this->grid, this->solid, this->spheres, this->stride);
+    links.moments = moments;
     hostLinksStale = false;
 }
 
