@@ -2,6 +2,8 @@
 free spheres against the Reference platform, its float arithmetic, and which platform openmm-lb takes when none
 is named. The physics tests marked opencl run on it as on the other platforms."""
 
+import re
+
 import numpy as np
 import openmm as mm
 import pytest
@@ -68,11 +70,15 @@ def fixed_spheres(platform_name, storage, properties):
 
 @pytest.mark.parametrize("storage", PRECISIONS)
 def test_fixed_spheres_match_the_reference_platform(storage):
-    """Fixed spheres: the solid map on the device, the links' sums on the device, the hydrodynamic forces into OpenMM's force accumulation. The fluid to the bit (double arithmetic); the
-    State's forces to the fixed-point rounding of OpenMM's accumulation, 2^-32 kJ/mol/nm."""
+    """Fixed spheres: the solid map on the device, the links built from it and summed there (one cut by a wall),
+    the hydrodynamic forces into OpenMM's force accumulation. The fluid to the bit (double arithmetic), the
+    device's count of links the host's; the State's forces to the fixed-point rounding of OpenMM's
+    accumulation, 2^-32 kJ/mol/nm."""
     expected = fixed_spheres("Reference", storage, {})
     found = fixed_spheres("OpenCL", storage, {"Precision": "double"})
     assert "2 spheres" in found[5]
+    links = [int(re.search(r"\((\d+) links", variant).group(1)) for variant in (found[5], expected[5])]
+    assert links[0] == links[1] > 300
     for a, b in zip(found[:2], expected[:2]):
         assert np.array_equal(a, b)
     assert np.abs(expected[2]).max() > 0.1  # the sheared fluid drags the spheres
@@ -108,10 +114,11 @@ def free_sphere(platform_name, storage, properties, centre=(14.1, 8.2, 11.3)):
 @pytest.mark.parametrize("centre", [(14.1, 8.2, 11.3), (27.4, 21.5, 0.8)], ids=["inside", "across-the-corner"])
 @pytest.mark.parametrize("storage", PRECISIONS)
 def test_a_free_sphere_follows_the_reference_platform_to_the_bit(storage, centre):
-    """The moving sphere's links on the device (eq. 14's sums and eq. 13 from the moving surface, one work item per
-    sphere in the links' order) and eq. 15 at the nodes it covers and uncovers (one per node), the rest of its
-    moves in the core; also across the periodic boundaries of all three axes: with double arithmetic every number
-    is the Reference's."""
+    """The moving sphere's links built on the device from its map at every move (in the core's order, with the
+    drag's exact sums) and summed there (eq. 14 and eq. 13 from the moving surface, one work item per sphere in
+    the links' order), eq. 15 at the nodes it covers and uncovers (one per node), the map's proposal in the
+    core; also across the periodic boundaries of all three axes: with double arithmetic every number is the
+    Reference's."""
     expected = free_sphere("Reference", storage, {}, centre)
     found = free_sphere("OpenCL", storage, {"Precision": "double"}, centre)
     assert np.abs(expected[0][0] - centre).max() > 0.4 and np.abs(expected[2]).max() > 1e-3
