@@ -164,6 +164,16 @@ inline void setCouette(Scene& scene, double U) {
     scene.fluid->setVelocityField(*scene.context, u);
 }
 
+/**
+ * The resolution of a platform's force sums: OpenMM's device platforms add every force into 64-bit fixed
+ * point, 2^-32 kJ/mol/nm a unit, truncating, so each particle's force is off by up to that per component
+ * and the forces of a pair no longer cancel exactly; Reference and CPU add in double (0: round-off only).
+ */
+inline double forceResolution(const Platform& platform) {
+    const std::string name = platform.getName();
+    return (name == "OpenCL" || name == "CUDA") ? 1.0/4294967296.0 : 0.0;
+}
+
 inline std::vector<Vec3> positionsOf(Context& context) {
     return context.getState(State::Positions).getPositions();
 }

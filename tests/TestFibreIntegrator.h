@@ -116,16 +116,22 @@ void testStraightFibreStaysStraight(Platform& platform) {
     dir /= norm(dir);
     addFibre(scene, 5, 6.0, Vec3(7.3, 11.6, 12.2), dir, 1.0, 3.75); // off the lattice's symmetry
     Context& context = makeContext(scene, platform);
-    scene.integrator.step(200);
+    const int steps = 200;
+    scene.integrator.step(steps);
     const vector<Vec3> x = positionsOf(context);
     // By symmetry a straight fibre in fluid at rest feels nothing: it stays where it is and straight
     // to round-off (measured: moved 6e-16 D, off its axis 3e-16 D on Reference; 7e-12 D and 1e-12 D on
-    // CPU, whose bending force, OpenMM's CustomCompoundBondForce, rounds differently).
+    // CPU, whose bending force, OpenMM's CustomCompoundBondForce, rounds differently). On a device
+    // platform each force is off by up to its fixed-point resolution e per component: a free sphere
+    // would drift at most sqrt(3) e dt^2 n(n+1)/(2m) in n steps (the fluid's drag only slows it), and
+    // the axis moves with two of them.
+    const double dt = scene.integrator.getStepSize(), m = scene.system->getParticleMass(0);
+    const double drift = sqrt(3.0)*forceResolution(platform)*dt*dt*steps*(steps + 1)/(2*m);
     for (int i = 0; i < 5; i++) {
-        ASSERT(norm(x[i] - scene.positions[i]) < 2e-11*6.0);
+        ASSERT(norm(x[i] - scene.positions[i]) < 2e-11*6.0 + drift);
         const Vec3 r = x[i] - x[0];
         const Vec3 axis = (x[4] - x[0])/norm(x[4] - x[0]);
-        ASSERT(norm(r - axis*r.dot(axis)) < 3e-12*6.0);
+        ASSERT(norm(r - axis*r.dot(axis)) < 3e-12*6.0 + 3*drift);
     }
 }
 
@@ -160,7 +166,8 @@ void testBendingFibreKeepsBondsAndContacts(Platform& platform) {
 }
 
 /** Energy (synchronised at full steps) spread and angular-momentum drift of a bent, spinning dry fibre. */
-static void runDryFlexible(Platform& platform, double dt, double& spread, double& momentumDrift, int substeps = 1) {
+static void runDryFlexible(Platform& platform, double dt, double& spread, double& momentumDrift, int substeps = 1,
+                           double* roundingDrift = NULL) {
     const double D = 8.0, totalTime = 400.0;
     Scene scene;
     makeBox(scene, 0, 0, 0, 0, -1, LBFluidForce::Linear, 400.0, dt);
@@ -173,8 +180,13 @@ static void runDryFlexible(Platform& platform, double dt, double& spread, double
     scene.integrator.step(1); // the first step projects the random velocities onto the constraints
     vector<double> energies;
     vector<Vec3> momenta;
+    double arms = 0; // the largest sum of |R_i| seen, for the angular momentum a force rounding can give
     for (int sample = 0; sample < (int) (totalTime/dt/10); sample++) {
         State s1 = context.getState(State::Positions | State::Velocities | State::Energy);
+        double sum = 0;
+        for (int i = 0; i < 5; i++)
+            sum += norm(s1.getPositions()[i]);
+        arms = max(arms, 1.5*sum); // (the positions between samples: the fibre moves little in 10 steps)
         vector<Vec3> w1, w2;
         scene.integrator.getAngularVelocities(w1);
         scene.integrator.step(1);
@@ -203,16 +215,20 @@ static void runDryFlexible(Platform& platform, double dt, double& spread, double
     for (const Vec3& L : momenta)
         for (int d = 0; d < 3; d++)
             momentumDrift = max(momentumDrift, fabs(L[d] - momenta[0][d])/scale);
+    // forces off by up to e per component give each step a torque of at most sqrt(3) e sum |R_i| about the origin
+    if (roundingDrift != NULL)
+        *roundingDrift = sqrt(3.0)*forceResolution(platform)*arms*totalTime/scale;
 }
 
 /** Dry: angular momentum conserved, energy error second order in the step (halving it quarters the error). */
 void testDryFlexibleFibreConservesAsLeapFrogAllows(Platform& platform) {
-    double spread1, drift1, spread2, drift2;
-    runDryFlexible(platform, 1.0, spread1, drift1);
-    runDryFlexible(platform, 0.5, spread2, drift2);
+    double spread1, drift1, spread2, drift2, rounding1, rounding2;
+    runDryFlexible(platform, 1.0, spread1, drift1, 1, &rounding1);
+    runDryFlexible(platform, 0.5, spread2, drift2, 1, &rounding2);
     ASSERT(spread1 < 0.02);
     ASSERT(spread2 < spread1/3);
-    ASSERT(drift1 <= 5e-10 && drift2 <= 5e-10); // round-off (measured 5.6e-13 on Reference, 1.6e-10 on CPU)
+    // round-off (measured 5.6e-13 on Reference, 1.6e-10 on CPU), and a device platform's force rounding
+    ASSERT(drift1 <= 5e-10 + rounding1 && drift2 <= 5e-10 + rounding2);
 }
 
 /**
@@ -604,11 +620,14 @@ void testMomentumOfFluidAndMovingFibre(Platform& platform) {
     };
     const Vec3 p0 = total();
     const double mass0 = scene.fluid->getTotalMass(context);
+    // round-off, and on a device platform the forces' fixed-point rounding: up to e per component and
+    // particle, so at most 5 e dt of momentum a step (the bending forces no longer cancel exactly)
+    const double dt = scene.integrator.getStepSize();
     for (int block = 1; block <= 4; block++) {
         scene.integrator.step(25);
         const Vec3 p = total();
         for (int d = 0; d < 3; d++)
-            ASSERT_ABS_TOL(p0[d], p[d], 1e-12*norm(p0)*25*block);
+            ASSERT_ABS_TOL(p0[d], p[d], 1e-12*norm(p0)*25*block + 5*forceResolution(platform)*dt*25*block);
     }
     ASSERT(norm(positionsOf(context)[0] - scene.positions[0]) > 1.0); // it crossed nodes: covering and uncovering happened
     // The fluid mass changes by the nodes covered and uncovered (reported, not conserved).
