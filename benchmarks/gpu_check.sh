@@ -23,15 +23,19 @@ step "devices"
 (nvidia-smi -L || true; clinfo -l || true) 2>&1 | tee "$OUT/devices.txt"
 lscpu | grep -E "Model name|Flags" | cut -c1-200 > "$OUT/host.txt"
 
-step "OpenCL C++ tests"
-if [ -x build/tests/tests/TestOpenCLLBFluidForce ]; then
-  timeout 300 build/tests/tests/TestOpenCLLBFluidForce > "$OUT/ctest_opencl.log" 2>&1
-  code=$?
-  [ $code -ne 0 ] && status=1
-  echo "TestOpenCLLBFluidForce: exit $code$([ $code -eq 124 ] && echo ' (timed out after 300 s)')"; grep -v WARNING "$OUT/ctest_opencl.log" | tail -2
-else
-  echo "build/tests/tests/TestOpenCLLBFluidForce is missing: build with bash scripts/run_tests.sh first"; status=1
-fi
+step "C++ tests on the device (OpenCL, and CUDA where OpenMM has it: the fluid's and the fibres' bodies)"
+for t in TestOpenCLLBFluidForce TestOpenCLFibreIntegrator TestCudaLBFluidForce TestCudaFibreIntegrator; do
+  if [ -x build/tests/tests/$t ]; then
+    timeout 300 build/tests/tests/$t > "$OUT/ctest_$t.log" 2>&1
+    code=$?
+    [ $code -ne 0 ] && [ $code -ne 77 ] && status=1
+    echo "$t: exit $code$([ $code -eq 124 ] && echo ' (timed out after 300 s)')$([ $code -eq 77 ] && echo ' (skipped: no CUDA platform)')"
+    grep -v WARNING "$OUT/ctest_$t.log" | tail -2
+  else
+    echo "build/tests/tests/$t is missing (built where its platform's headers are found: bash scripts/run_tests.sh)"
+    case $t in TestOpenCL*) status=1 ;; esac
+  fi
+done
 
 step "OpenCL and CUDA Python tests (CUDA where OpenMM has it: openmm-cuda-12 with its runtime wheels)"
 $PY -c "import openmmlb; print('openmm-lb kernels on:', openmmlb.platformNames())"
