@@ -286,6 +286,10 @@ void CoreIntegrateFibreStepKernel::execute(ContextImpl& context, const FibreInte
     (*data.stepCount)++;
     seam->endStep(context);
     step.ended = true;
+    for (Fibre& fibre : fibres) {
+        fibre.loadedPositions.clear(); // from here on a change of the particles is the user's
+        fibre.loadedVelocities.clear();
+    }
 }
 
 void CoreIntegrateFibreStepKernel::checkWalls(const vector<Vec3>& positions, const vector<Vec3>& velocities, const vector<Vec3>& systemForces,
@@ -355,8 +359,28 @@ void CoreIntegrateFibreStepKernel::setAngularVelocities(ContextImpl& context, co
 
 void CoreIntegrateFibreStepKernel::stateChanged(ContextImpl& context) {
     lock_guard<recursive_mutex> guard(lock);
+    // A rigid fibre's L is state: it is derived again from its particles only if they changed. OpenMM
+    // tells the integrator of positions and velocities right after it loads a checkpoint too, when
+    // they are the checkpoint's and L is the checkpoint's (deriving it there would leave the run).
+    bool loaded = false;
+    for (const Fibre& fibre : fibres)
+        loaded = loaded || !fibre.loadedPositions.empty();
+    const vector<Vec3>* positions = NULL;
+    const vector<Vec3>* velocities = NULL;
+    if (loaded) {
+        ParticleArrays data = seam->particles(context);
+        positions = data.positions;
+        velocities = data.velocities;
+    }
     for (Fibre& fibre : fibres) {
-        fibre.angularMomentumKnown = false;
+        bool asLoaded = !fibre.loadedPositions.empty();
+        for (size_t k = 0; asLoaded && k < fibre.particles.size(); k++)
+            asLoaded = ((*positions)[fibre.particles[k]] == fibre.loadedPositions[k] && (*velocities)[fibre.particles[k]] == fibre.loadedVelocities[k]);
+        if (!asLoaded) {
+            fibre.angularMomentumKnown = false;
+            fibre.loadedPositions.clear();
+            fibre.loadedVelocities.clear();
+        }
         fibre.lastSpins.clear();
         fibre.flips = 0;
         fibre.growth = 1;
@@ -438,6 +462,18 @@ void CoreIntegrateFibreStepKernel::loadSnapshot(ContextImpl& context, istream& s
         readChecked(stream, fibre.twist.data(), sizeof(double)*fibre.twist.size(), "a fibre's twists");
         readChecked(stream, &fibre.angularMomentum, sizeof(Vec3), "a fibre's angular momentum");
         readChecked(stream, &fibre.angularMomentumKnown, sizeof(bool), "a fibre's angular momentum");
+    }
+    // the particles as loaded (OpenMM restores them before the integrator's part), for stateChanged()
+    ParticleArrays data = seam->particles(context);
+    for (Fibre& fibre : fibres) {
+        fibre.loadedPositions.clear();
+        fibre.loadedVelocities.clear();
+        if (!fibre.rigid || !fibre.angularMomentumKnown)
+            continue;
+        for (int p : fibre.particles) {
+            fibre.loadedPositions.push_back((*data.positions)[p]);
+            fibre.loadedVelocities.push_back((*data.velocities)[p]);
+        }
     }
     if (fluid != NULL) {
         fluid->loadCheckpoint(context, stream);

@@ -245,6 +245,41 @@ def test_checkpoint_of_a_flexible_fibre_with_substeps_and_torsion_is_bit_identic
         assert np.array_equal(a, b)
 
 
+def test_checkpoint_of_a_rigid_fibre_is_bit_identical(platform):
+    # A rigid fibre's angular momentum about its centre of mass is state (re-derived from its spheres'
+    # velocities it would drift). OpenMM tells the integrator of new positions and velocities right after
+    # it loads a checkpoint; that must keep the checkpoint's L (it had re-derived it: 2.6e-7 of the
+    # positions after 30 steps). A change from outside still derives it anew.
+    system, fluid, integrator = openmmlb.fluidBox((30, 24, 24), tau=1.0, wall_speed=0.05)
+    builder = openmmlb.FibreBuilder(system, integrator, fluid)
+    builder.addFibre(5, 4.0, start=(7, 12.3, 11.7), direction=(1, 0.2, 0.1), density=1.0, young_modulus=37.5, rigid=True)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(builder.getPositions())
+    fluid.setVelocityField(context, openmmlb.couetteProfile(fluid, 0.05))
+    integrator.step(40)
+    checkpoint = context.createCheckpoint()
+
+    def run():
+        integrator.step(30)
+        s = context.getState(getPositions=True, getVelocities=True)
+        return [s.getPositions(asNumpy=True)._value, s.getVelocities(asNumpy=True)._value, spins(integrator),
+                fluid.getVelocityField(context)]
+
+    first = run()
+    context.loadCheckpoint(checkpoint)
+    second = run()
+    for a, b in zip(first, second):
+        assert np.array_equal(a, b)
+    assert np.abs(spins(integrator)).max() > 1e-3  # it turns
+    # the same velocities set from outside after a step: L derived from them, a different run
+    context.loadCheckpoint(checkpoint)
+    integrator.step(1)
+    context.setVelocities(context.getState(getVelocities=True).getVelocities())
+    integrator.step(29)
+    rederived = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    assert 0 < np.abs(rederived - first[0]).max() < 1e-4 * np.abs(first[0]).max()
+
+
 @pytest.mark.parametrize("gap", [0.3, 0.05, -0.1])
 def test_wall_repulsion_follows_eq_18_at_both_walls(platform, gap):
     # Eq. 18 against a wall: F = K exp(-H g/D) for the surface gap g >= 0 and K for g < 0, pointing away

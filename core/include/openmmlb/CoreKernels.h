@@ -144,6 +144,9 @@ private:
         std::vector<double> twist;    // per bond, rad
         OpenMM::Vec3 angularMomentum; // rigid fibres: L about the centre of mass
         bool angularMomentumKnown;    // false until derived from the particles' velocities
+        // rigid fibres after a checkpoint was loaded: its particles' positions and velocities as loaded,
+        // so that the Context's notices that follow a load (OpenMM's stateChanged) keep the loaded L
+        std::vector<OpenMM::Vec3> loadedPositions, loadedVelocities;
         double bendingConstant = 0;   // the largest kb = EI/D of its joints (kJ/mol), from FibreForces' bending
         double modeFrequency = 0;     // estimated omega of the stiffest elastic mode, 1/ps
         int substeps = 1;             // what this fibre needs (set or automatic)
