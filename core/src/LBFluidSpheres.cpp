@@ -159,14 +159,8 @@ void LBFluid::linkSpheres(bool all, const vector<long long>& changed) {
     // The links follow the map: a sphere changes only those at its changed nodes.
     if (all) {
         links.buildSpheres(grid, solid, spheres, stride);
-        sphereLinksVersion++;
         return;
     }
-    for (size_t s = 0; s < spheres.size(); s++)
-        if (!changedNodes[s].empty()) {
-            sphereLinksVersion++;
-            break;
-        }
     const long long grain = (links.numSphereLinks >= 2048 ? 1 : spheres.size()+1); // threads only for many links
     forRanges(spheres.size(), [&](long long begin, long long end) {
         for (long long s = begin; s < end; s++) {

@@ -213,6 +213,20 @@ def test_unequal_spheres_keep_their_bonds_and_roll_without_slip(platform):
     assert np.linalg.norm(w1 - spin0) > 1e-3  # the contacts did act: the spins changed
 
 
+def continuations(context, integrator, fluid, checkpoint, steps, more=lambda: []):
+    """The state after `steps` more steps (positions, velocities, spins, velocity field, then more()), from
+    where the Context is and again from checkpoint."""
+    def run():
+        integrator.step(steps)
+        s = context.getState(getPositions=True, getVelocities=True)
+        return [s.getPositions(asNumpy=True)._value, s.getVelocities(asNumpy=True)._value, spins(integrator),
+                fluid.getVelocityField(context)] + more()
+
+    first = run()
+    context.loadCheckpoint(checkpoint)
+    return first, run()
+
+
 def test_checkpoint_of_a_flexible_fibre_with_substeps_and_torsion_is_bit_identical(platform):
     # A flexible, twisting fibre with 3 substeps in a Couette cell: loading a checkpoint and stepping
     # again gives the same positions, velocities, spins, twists and fluid to the last bit.
@@ -229,18 +243,10 @@ def test_checkpoint_of_a_flexible_fibre_with_substeps_and_torsion_is_bit_identic
     integrator.step(15)
     checkpoint = context.createCheckpoint()
 
-    def run():
-        integrator.step(15)
-        s = context.getState(getPositions=True, getVelocities=True)
-        return [s.getPositions(asNumpy=True)._value, s.getVelocities(asNumpy=True)._value, spins(integrator),
-                np.array(integrator.getFibreTwists(fibre.index)), fluid.getVelocityField(context),
-                fluid.getDensityField(context)]
-
-    first = run()
-    context.loadCheckpoint(checkpoint)
-    second = run()
+    first, second = continuations(context, integrator, fluid, checkpoint, 15, lambda: [
+        np.array(integrator.getFibreTwists(fibre.index)), fluid.getDensityField(context)])
     assert integrator.getSubsteps() == 3
-    assert np.abs(first[3]).max() > 1e-4  # it twisted
+    assert np.abs(first[4]).max() > 1e-4  # it twisted
     for a, b in zip(first, second):
         assert np.array_equal(a, b)
 
@@ -259,15 +265,7 @@ def test_checkpoint_of_a_rigid_fibre_is_bit_identical(platform):
     integrator.step(40)
     checkpoint = context.createCheckpoint()
 
-    def run():
-        integrator.step(30)
-        s = context.getState(getPositions=True, getVelocities=True)
-        return [s.getPositions(asNumpy=True)._value, s.getVelocities(asNumpy=True)._value, spins(integrator),
-                fluid.getVelocityField(context)]
-
-    first = run()
-    context.loadCheckpoint(checkpoint)
-    second = run()
+    first, second = continuations(context, integrator, fluid, checkpoint, 30)
     for a, b in zip(first, second):
         assert np.array_equal(a, b)
     assert np.abs(spins(integrator)).max() > 1e-3  # it turns

@@ -226,7 +226,6 @@ protected:
     bool bouncedInPlace = false;
     std::vector<Sphere> bounceVelocities; // the spheres as the last bounce-back saw them
     std::vector<Coupling> atRest;         // per sphere, the last couple()'s wrench at rest (no impulses) and drag
-    long long sphereLinksVersion = 0;     // counts the changes of the sphere links (for platforms that copy them)
     std::vector<char> linksChanged;       // per sphere, whether the last move can have changed its links (where !relinksOnHost())
 private:
     std::vector<long long> changes;                   // the nodes whose owner a move changes

@@ -54,6 +54,10 @@ private:
     /** The solid map on the device (for the sweep and the walls), if there are spheres: whole when
      *  stale (placement, checkpoints), else coverAndUncover has set the nodes a move turned. */
     void uploadOwners();
+    /** The map at count nodes from records of stride ints on the device: the node first, its owner at field. */
+    void setOwners(OpenMM::ComputeArray& records, int stride, int field, int count);
+    /** Bit d set for walls on axis d (the kernels' walls argument). */
+    int wallBits() const;
     /** Bring the host copy up to date (after sweeps or bounce-backs on the device). */
     void toHost() const;
     /** Send the host copy to the device, if it changed there. */

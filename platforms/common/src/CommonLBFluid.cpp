@@ -230,7 +230,6 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
     // sums of its LinkMoments), the sums read back into links.moments for the drag; the host builds its
     // own links only when a query needs them.
     const int numSpheres = this->spheres.size();
-    this->sphereLinksVersion++;
     // the map on the device: whole when stale, then at the nodes whose owner changed
     uploadOwners();
     if (this->solid.isKept() && !changed.empty()) {
@@ -242,25 +241,12 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         }
         reserveArray(backend, changedNodes, 2*count, sizeof(int), "lbChangedNodes");
         changedNodes.uploadSubArray(records.data(), 0, 2*count);
-        setOwnersKernel->setArg(0, owners);
-        setOwnersKernel->setArg(1, changedNodes);
-        setOwnersKernel->setArg(2, 2);
-        setOwnersKernel->setArg(3, 1);
-        setOwnersKernel->setArg(4, count);
-        launch(setOwnersKernel, count);
+        setOwners(changedNodes, 2, 1, count);
     }
     if (numSpheres == 0 || !this->solid.isKept()) {
+        // no spheres, or no map (every node fluid): no links, as the host's BoundaryLinks finds
         this->links.sphere.clear();
         hostLinksStale = true;
-    }
-    if (numSpheres == 0) {
-        this->links.moments.clear();
-        this->links.numSphereLinks = 0;
-        linkCapacity.clear();
-        return;
-    }
-    if (!this->solid.isKept()) {
-        // no map (every node fluid): no links, as the host's BoundaryLinks finds
         this->links.moments.assign(numSpheres, BoundaryLinks::LinkMoments());
         this->links.numSphereLinks = 0;
         linkCapacity.clear();
@@ -309,9 +295,7 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         linkCount.assign(numSpheres, 0);
     }
     const int calcSize = (doubleArithmetic ? sizeof(double) : sizeof(float));
-    int walls = 0;
-    for (int d = 0; d < 3; d++)
-        walls |= (grid.walls[d] ? 1 << d : 0);
+    const int walls = wallBits();
     const int resultSize = 46;
     vector<long long> results;
     vector<int> which;
@@ -551,15 +535,8 @@ void CommonLBFluid<Real>::coverAndUncover(const vector<long long>& nodes, const 
         }
     uploadCalc(movedSpheres, spheres, doubleArithmetic);
     // the turned nodes marked in the map, so that the neighbours fluid before and after read -1
-    setOwnersKernel->setArg(0, this->owners);
-    setOwnersKernel->setArg(1, turnedNodes);
-    setOwnersKernel->setArg(2, 3);
-    setOwnersKernel->setArg(3, 2);
-    setOwnersKernel->setArg(4, count);
-    launch(setOwnersKernel, count);
-    int walls = 0;
-    for (int d = 0; d < 3; d++)
-        walls |= (this->grid.walls[d] ? 1 << d : 0);
+    setOwners(turnedNodes, 3, 2, count);
+    const int walls = wallBits();
     coverKernel->setArg(0, populations);
     coverKernel->setArg(1, collision);
     coverKernel->setArg(2, (int) this->parity());
@@ -579,6 +556,24 @@ void CommonLBFluid<Real>::coverAndUncover(const vector<long long>& nodes, const 
     for (int i = 0; i < count; i++)
         for (int a = 0; a < 6; a++)
             impulse[i].w[a] = values[6*i+a];
+}
+
+template <class Real>
+void CommonLBFluid<Real>::setOwners(ComputeArray& records, int stride, int field, int count) {
+    setOwnersKernel->setArg(0, owners);
+    setOwnersKernel->setArg(1, records);
+    setOwnersKernel->setArg(2, stride);
+    setOwnersKernel->setArg(3, field);
+    setOwnersKernel->setArg(4, count);
+    launch(setOwnersKernel, count);
+}
+
+template <class Real>
+int CommonLBFluid<Real>::wallBits() const {
+    int walls = 0;
+    for (int d = 0; d < 3; d++)
+        walls |= (this->grid.walls[d] ? 1 << d : 0);
+    return walls;
 }
 
 template <class Real>
