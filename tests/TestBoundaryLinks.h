@@ -10,6 +10,8 @@
 
 #include "TestHarness.h"
 #include "openmmlb/BoundaryLinks.h"
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -83,6 +85,125 @@ inline void testRelinkingIsARebuild() {
         }
     }
     ASSERT(relinked > 1000); // the moves did change the links
+}
+
+/*
+ * The solid map as proposals follow the spheres' surfaces (SolidMap::propose) against its
+ * definition evaluated at every node: a node belongs to the sphere it lies strictly inside, the one
+ * it is deeper in (smaller |x - R| - a) where it lies in two. Over many moves, small (followed) and
+ * large (a sphere's box scanned again), with spheres that meet (every box scanned), through walls
+ * and periodic edges; the proposal must name every node whose owner changes.
+ */
+inline void testMapFollowsTheSpheres() {
+    using namespace OpenMM;
+    using namespace OpenMMLB;
+    using namespace std;
+    for (int layout = 0; layout < 2; layout++) {
+        LBGrid grid;
+        grid.n[0] = 26;
+        grid.n[1] = 23;
+        grid.n[2] = 21;
+        for (int d = 0; d < 3; d++)
+            grid.walls[d] = (layout == 0 ? d == 0 : d != 0);
+        unsigned long long state = 5 + layout;
+        auto uniform = [&]() {
+            state = state*6364136223846793005ULL + 1442695040888963407ULL;
+            return (state >> 11)*(1.0/9007199254740992.0);
+        };
+        const int count = 6;
+        const double radii[count] = {1.4, 2.6, 2.2, 3.1, 1.0, 1.9};
+        vector<LBSphere> spheres(count);
+        double velocity[count][3];
+        for (int s = 0; s < count; s++) {
+            spheres[s].radius = radii[s];
+            for (int d = 0; d < 3; d++) {
+                spheres[s].centre[d] = radii[s] + 0.5 + (grid.n[d] - 2*radii[s] - 1)*uniform();
+                velocity[s][d] = 0.08*(uniform() - 0.5);
+            }
+        }
+        // the definition, node by node (minimum images; the centres are never wrapped): the owner,
+        // and how many spheres the node lies in
+        auto define = [&](long long node, int& inside) {
+            int x[3];
+            grid.coordinates(node, x);
+            int best = -1;
+            double bestDepth = 0;
+            inside = 0;
+            for (int s = 0; s < count; s++) {
+                double r2 = 0;
+                for (int d = 0; d < 3; d++) {
+                    double dx = x[d] - spheres[s].centre[d];
+                    if (!grid.walls[d])
+                        dx -= grid.n[d]*floor(dx/grid.n[d] + 0.5);
+                    r2 += dx*dx;
+                }
+                if (!(r2 < radii[s]*radii[s]))
+                    continue;
+                inside++;
+                const double depth = sqrt(r2) - radii[s];
+                if (best < 0 || depth < bestDepth) {
+                    best = s;
+                    bestDepth = depth;
+                }
+            }
+            return best;
+        };
+        SolidMap map(grid);
+        const long long N = grid.numNodes();
+        long long changes = 0, proposals = 0, met = 0;
+        vector<char> named(N);
+        vector<int> expected(N);
+        for (int step = 0; step < 1000; step++) {
+            for (int s = 0; s < count; s++)
+                for (int d = 0; d < 3; d++) {
+                    double& x = spheres[s].centre[d];
+                    x += velocity[s][d];
+                    if (grid.walls[d] && (x < radii[s] + 0.5 || x > grid.n[d] - 1.5 - radii[s]))
+                        velocity[s][d] = -velocity[s][d]; // turn back at the walls
+                }
+            if (step % 97 == 50) {
+                // a jump of a few nodes: the sphere's box is scanned again
+                const int s = step % count;
+                for (int d = 0; d < 3; d++)
+                    if (!grid.walls[d])
+                        spheres[s].centre[d] += 3.0*uniform();
+            }
+            const long long before = map.numFullScans();
+            const vector<long long>& candidates = map.propose(spheres);
+            proposals += (map.numFullScans() == before);
+            fill(named.begin(), named.end(), 0);
+            for (long long node : candidates)
+                named[node] = 1;
+            bool inTwo = false;
+            for (long long node = 0; node < N; node++) {
+                int inside;
+                expected[node] = define(node, inside);
+                inTwo = inTwo || inside > 1;
+                ASSERT_EQUAL(expected[node], map.proposedOwner(node));
+                if (map.ownerOf(node) != expected[node]) {
+                    ASSERT(named[node]);
+                    changes++;
+                }
+            }
+            met += inTwo;
+            map.commit();
+            vector<int> counts(count, 0);
+            long long solid = 0;
+            for (long long node = 0; node < N; node++) {
+                ASSERT_EQUAL(expected[node], map.ownerOf(node));
+                if (expected[node] >= 0) {
+                    counts[expected[node]]++;
+                    solid++;
+                }
+            }
+            ASSERT(map.nodeCounts(count) == counts);
+            ASSERT_EQUAL(solid, map.numSolidNodes());
+        }
+        // the moves changed the map, most proposals followed the surfaces, and spheres did meet
+        ASSERT(changes > 3000);
+        ASSERT(proposals > 300);
+        ASSERT(met > 50);
+    }
 }
 
 #endif

@@ -588,6 +588,8 @@ void runTests(Platform& platform) {
     TIMED(testLatticeMoments());
     TIMED(testCollisionMoments());
     TIMED(testRelinkingIsARebuild());
+    if (platform.getName() == "Reference")
+        TIMED(testMapFollowsTheSpheres()); // the core's map, the same on every platform
     for (double tau : {0.52, 0.6, 0.8, 1.0, 1.5})
         TIMED(testCouetteIsExact(platform, tau, LBFluidForce::Linear));
     for (double tau : {0.6, 1.0})

@@ -75,7 +75,7 @@ string LBFluid::describe() const {
     if (spheres.empty())
         s << ", no solids";
     else
-        s << ", " << spheres.size() << " spheres (" << links.numSphereLinks << " links, " << solid.nodes().size() << " solid nodes)";
+        s << ", " << spheres.size() << " spheres (" << links.numSphereLinks << " links, " << solid.numSolidNodes() << " solid nodes)";
     return s.str();
 }
 

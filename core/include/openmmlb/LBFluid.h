@@ -101,10 +101,7 @@ public:
     }
     /** How many nodes each sphere covers. */
     std::vector<int> solidNodeCounts() const {
-        std::vector<int> counts(spheres.size(), 0);
-        for (long long node : solid.nodes())
-            counts[solid.ownerOf(node)]++;
-        return counts;
+        return solid.nodeCounts(spheres.size());
     }
     /** The wrench the fluid exerted on each sphere in the last step (links plus impulses). */
     const std::vector<Wrench>& getAppliedWrenches() const {
