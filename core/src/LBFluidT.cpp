@@ -1,6 +1,7 @@
 /* The populations of one precision and the plain sweep, couple and bounce-back: the readable specification. */
 
 #include "openmmlb/LBFluid.h"
+#include "openmmlb/MemoryStream.h"
 #include "openmm/OpenMMException.h"
 #include "openmmlb/WorkerPool.h"
 #include "openmmlb/CheckpointIO.h"
@@ -310,7 +311,22 @@ void LBFluidT<Real>::totals(double& mass, double momentum[3]) const {
 
 template <class Real>
 void LBFluidT<Real>::writePopulations(ostream& stream) const {
-    stream.write((const char*) g, sizeof(Real)*lattice::Q*stride);
+    const char* data = (const char*) g;
+    const size_t bytes = sizeof(Real)*lattice::Q*stride;
+    MemoryBuffer* memory = dynamic_cast<MemoryBuffer*>(stream.rdbuf());
+    if (memory == NULL || numThreads() == 1) {
+        stream.write(data, bytes);
+        return;
+    }
+    // the integrator's recovery copy in memory: on the threads, a block each
+    const vector<pair<char*, size_t>> pieces = memory->reserve(bytes);
+    vector<size_t> offsets(pieces.size() + 1, 0);
+    for (size_t p = 0; p < pieces.size(); p++)
+        offsets[p+1] = offsets[p] + pieces[p].second;
+    forRanges(pieces.size(), [&](long long begin, long long end) {
+        for (long long p = begin; p < end; p++)
+            memcpy(pieces[p].first, data + offsets[p], pieces[p].second);
+    }, 1);
 }
 
 template <class Real>

@@ -109,3 +109,26 @@ def test_an_unknown_build_is_refused(monkeypatch):
     with pytest.raises(mm.OpenMMException, match=r"LBFluidForce: OPENMMLB_CPU_ISA = 'avx10' is not an instruction set the CPU "
                                                  r"sweep is built for; use one of avx512, avx2, x86-64 \(this CPU runs .*x86-64\)"):
         _run("CPU", openmmlb.LBFluidForce.Double, openmmlb.LBFluidForce.Linear, False, (4, 4, 8), steps=1)
+
+
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_the_first_unstable_node_is_named_however_the_threads_share_the_rows(threads):
+    """Two nodes driven past Mach 1 in one sweep, in the rows each of two threads sweeps first (which take the
+    rest of each other's rows when done): the message names the first in node order, (3, 5, 7), on 1 and 2
+    threads."""
+    n = (32, 24, 24)  # large enough for the threaded sweep
+    fluid = openmmlb.LBFluidForce(*n, 1.0)
+    fluid.setViscosity(0.1)
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(n[0], 0, 0), mm.Vec3(0, n[1], 0), mm.Vec3(0, 0, n[2]))
+    system.addForce(fluid)
+    system.addParticle(0.0)
+    integrator = openmmlb.FibreIntegrator(1.0)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName("CPU"), {"Threads": threads})
+    context.setPositions([mm.Vec3(0, 0, 0)])
+    u = np.zeros(n + (3,))
+    u[27, 20, 3] = (0.0, 3.0, 0.0)  # the second thread's rows
+    u[3, 5, 7] = (2.5, 0.0, 0.0)    # the first thread's
+    fluid.setVelocityField(context, u)
+    with pytest.raises(mm.OpenMMException, match=r"node \(3, 5, 7\)"):
+        integrator.step(1)

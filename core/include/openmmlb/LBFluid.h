@@ -144,7 +144,7 @@ protected:
      * Run body(begin, end) over contiguous ranges covering [0, count) on the threads, which take chunks
      * in turn (each body works element by element, so any split gives the same numbers); with fewer
      * than grain elements per thread, run it here on the whole range. fixedSplit: one range per thread,
-     * as the sweep splits the rows (for the first touch of the populations, which places their pages).
+     * the sweep's first share of the rows (for the first touch of the populations, which places their pages).
      */
     void forRanges(long long count, const std::function<void(long long begin, long long end)>& body,
                    long long grain = 4096, bool fixedSplit = false) const;

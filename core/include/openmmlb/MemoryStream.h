@@ -12,6 +12,7 @@
 #include <new>
 #include <streambuf>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace OpenMMLB {
@@ -40,6 +41,26 @@ public:
     void rewind() {
         reading = 0;
         showBlock();
+    }
+    /**
+     * The next count bytes of the stream as places to fill (pieces of its blocks, in order), so that
+     * several threads can write them at once; the stream holds them from here on.
+     */
+    std::vector<std::pair<char*, size_t>> reserve(size_t count) {
+        std::vector<std::pair<char*, size_t>> pieces;
+        while (count > 0) {
+            if (writing == blocks.size() || used[writing] == blockSize) {
+                if (writing < blocks.size())
+                    writing++;
+                if (writing == blocks.size())
+                    addBlock();
+            }
+            const size_t n = std::min(blockSize - used[writing], count);
+            pieces.push_back(std::make_pair(blocks[writing].get() + used[writing], n));
+            used[writing] += n;
+            count -= n;
+        }
+        return pieces;
     }
     /** Give the memory back. */
     void release() {

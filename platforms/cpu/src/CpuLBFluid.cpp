@@ -1,4 +1,5 @@
 #include "CpuLBFluid.h"
+#include <atomic>
 #include "openmm/OpenMMException.h"
 #include "openmmlb/WorkerPool.h"
 #include <cstdlib>
@@ -114,20 +115,34 @@ void CpuLBFluid<Real>::sweep() {
     for (int d = 0; d < 3; d++)
         call.acceleration[d] = this->params.acceleration[d];
     call.parity = this->parity();
-    auto run = [&](int t, int threads) {
-        vector<Real> scratch;
-        const long long begin = rows*t/threads, end = rows*(t+1)/threads;
-        sweepRows(call, begin, end, scratch, trouble[t]);
-    };
     if (this->threadedSweep()) {
-        this->threads->run([&](int t) { run(t, T); });
+        // Each thread sweeps its own share of the rows (the pages it touched first) in chunks, then
+        // takes what is left of the others': a thread that another tenant slows down holds no one up.
+        const long long chunk = max(16LL, rows/(32*T));
+        vector<atomic<long long>> cursor(T);
+        for (int t = 0; t < T; t++)
+            cursor[t] = rows*t/T;
+        this->threads->run([&](int t) {
+            vector<Real> scratch;
+            for (int k = 0; k < T; k++) {
+                const int share = (t + k) % T;
+                const long long end = rows*(share+1)/T;
+                for (long long begin; (begin = cursor[share].fetch_add(chunk)) < end; )
+                    sweepRows(call, begin, min(end, begin + chunk), scratch, trouble[t]);
+            }
+        });
     }
-    else
-        run(0, 1); // a small grid: waking the threads would cost more than the sweep
-    // The first unstable node in node order, whatever the number of threads.
+    else {
+        vector<Real> scratch;
+        sweepRows(call, 0, rows, scratch, trouble[0]); // a small grid: waking the threads would cost more than the sweep
+    }
+    // The first unstable node in node order, whatever the number of threads and however they shared the rows.
+    int first = -1;
     for (int t = 0; t < T; t++)
-        if (trouble[t].node >= 0)
-            this->stopUnstable(trouble[t].node, trouble[t].rho, trouble[t].speed);
+        if (trouble[t].node >= 0 && (first < 0 || trouble[t].node < trouble[first].node))
+            first = t;
+    if (first >= 0)
+        this->stopUnstable(trouble[first].node, trouble[first].rho, trouble[first].speed);
 }
 
 template <class Real>

@@ -552,7 +552,7 @@ void sweepRows(const SweepCall<Real>& call, long long begin, long long end, vect
         const bool unstableRow = (parity == 0 ? runRow(even) : runRow(odd));
         const Real* rhoRow = scratch.data();
         const Real* mmRow = scratch.data() + nz;
-        if (unstableRow && trouble.node < 0)
+        if (unstableRow && (trouble.node < 0 || base < trouble.node)) // the first in node order
             for (int z = 0; z < nz; z++)
                 if (!lattice::stable<Real>(rhoRow[z], mmRow[z])) {
                     trouble.node = base + z;
