@@ -47,22 +47,28 @@ inline void testPairRepulsionIsOpenMMs() {
             force->addExclusion(i, i + 1);
         system.addForce(force);
         OpenMMLB::PairRepulsion repulsion(*force);
-        vector<Vec3> ours(n);
-        repulsion.addForces(1.3, 10.0, box, positions, ours);
         VerletIntegrator integrator(0.001);
         Context context(system, integrator, Platform::getPlatformByName("Reference"));
-        context.setPositions(positions);
-        const vector<Vec3> reference = context.getState(State::Forces).getForces();
-        double largest = 0;
-        int touched = 0;
-        for (int i = 0; i < n; i++) {
-            largest = max(largest, sqrt(reference[i].dot(reference[i])));
-            touched += reference[i].dot(reference[i]) > 1e-6;
+        // without a periodic cut-off the cells cover the spheres' extent: also with one sphere far out,
+        // which makes it wide (and its cells fewer)
+        for (int far = 0; far < (method == CustomNonbondedForce::CutoffNonPeriodic ? 2 : 1); far++) {
+            if (far)
+                positions[5] += Vec3(400.0, -300.0, 250.0);
+            vector<Vec3> ours(n);
+            repulsion.addForces(1.3, 10.0, box, positions, ours);
+            context.setPositions(positions);
+            const vector<Vec3> reference = context.getState(State::Forces).getForces();
+            double largest = 0;
+            int touched = 0;
+            for (int i = 0; i < n; i++) {
+                largest = max(largest, sqrt(reference[i].dot(reference[i])));
+                touched += reference[i].dot(reference[i]) > 1e-6;
+            }
+            ASSERT(touched > n/3);  // the scene tests something
+            for (int i = 0; i < n; i++)
+                for (int k = 0; k < 3; k++)
+                    ASSERT_ABS_TOL(reference[i][k], ours[i][k], 1e-12*largest);
         }
-        ASSERT(touched > n/3);  // the scene tests something
-        for (int i = 0; i < n; i++)
-            for (int k = 0; k < 3; k++)
-                ASSERT_ABS_TOL(reference[i][k], ours[i][k], 1e-12*largest);
     }
 }
 

@@ -75,18 +75,43 @@ void PairRepulsion::addForces(double K, double H, const Vec3& box, const vector<
                 d[k] -= box[k]*floor(d[k]/box[k] + 0.5);
         return d;
     };
+    // Cells at least a cut-off wide: over the box with a periodic cut-off (the nearest image), over the
+    // spheres' extent without one (walls: no image, so any number of cells a side will do).
     int cells[3] = {1, 1, 1};
+    Vec3 low, size = box;
     if (periodic)
         for (int k = 0; k < 3; k++)
             cells[k] = max(1, (int) floor(box[k]/cutoff));
-    if (!periodic || cells[0] < 3 || cells[1] < 3 || cells[2] < 3) {
+    else if (method == CustomNonbondedForce::CutoffNonPeriodic && count > 0) {
+        Vec3 high = positions[spheres[0]];
+        low = high;
+        for (int i = 1; i < count; i++)
+            for (int k = 0; k < 3; k++) {
+                low[k] = min(low[k], positions[spheres[i]][k]);
+                high[k] = max(high[k], positions[spheres[i]][k]);
+            }
+        for (int k = 0; k < 3; k++) {
+            size[k] = high[k] - low[k];
+            cells[k] = (int) max(1.0, min(floor(size[k]/cutoff), 1024.0));
+        }
+        // no more cells than a few per sphere (a sphere far from the rest would make most of them empty)
+        while ((long long) cells[0]*cells[1]*cells[2] > 8LL*count + 64) {
+            int widest = 0;
+            for (int k = 1; k < 3; k++)
+                if (cells[k] > cells[widest])
+                    widest = k;
+            cells[widest] = (cells[widest] + 1)/2;
+        }
+    }
+    const bool wrap = periodic;
+    if (method == CustomNonbondedForce::NoCutoff || (wrap && (cells[0] < 3 || cells[1] < 3 || cells[2] < 3))) {
         // every pair once, in index order (a cell list of fewer than 3 cells a side would meet a pair twice)
         for (int i = 0; i < count; i++)
             for (int j = i + 1; j < count; j++)
                 addPair(spheres[i], spheres[j], separation(i, j), K, H, forces);
         return;
     }
-    // the cell list: each sphere in the cell of its wrapped position; the lists in index order
+    // the cell list: each sphere in the cell of its (wrapped) position; the lists in index order
     const int numCells = cells[0]*cells[1]*cells[2];
     cellStart.assign(numCells, -1);
     cellNext.assign(count, -1);
@@ -95,8 +120,8 @@ void PairRepulsion::addForces(double K, double H, const Vec3& box, const vector<
         const Vec3& x = positions[spheres[i]];
         int index[3];
         for (int k = 0; k < 3; k++) {
-            const double wrapped = x[k] - box[k]*floor(x[k]/box[k]);
-            index[k] = min(cells[k] - 1, (int) (wrapped/box[k]*cells[k]));
+            const double place = (wrap ? x[k] - box[k]*floor(x[k]/box[k]) : x[k] - low[k]);
+            index[k] = (size[k] > 0 ? max(0, min(cells[k] - 1, (int) (place/size[k]*cells[k]))) : 0);
         }
         const int cell = (index[0]*cells[1] + index[1])*cells[2] + index[2];
         if (last[cell] < 0)
@@ -116,9 +141,17 @@ void PairRepulsion::addForces(double K, double H, const Vec3& box, const vector<
                     for (int j = cellNext[i]; j >= 0; j = cellNext[j])
                         addPair(spheres[i], spheres[j], separation(i, j), K, H, forces);
                     for (const int* s : shell) {
-                        const int nx = (cx + s[0] + cells[0]) % cells[0], ny = (cy + s[1] + cells[1]) % cells[1],
-                                  nz = (cz + s[2] + cells[2]) % cells[2];
-                        for (int j = cellStart[(nx*cells[1] + ny)*cells[2] + nz]; j >= 0; j = cellNext[j])
+                        int n[3] = {cx + s[0], cy + s[1], cz + s[2]};
+                        bool inside = true;
+                        for (int k = 0; k < 3; k++) {
+                            if (wrap)
+                                n[k] = (n[k] + cells[k]) % cells[k];
+                            else
+                                inside = inside && n[k] >= 0 && n[k] < cells[k];
+                        }
+                        if (!inside)
+                            continue;
+                        for (int j = cellStart[(n[0]*cells[1] + n[1])*cells[2] + n[2]]; j >= 0; j = cellNext[j])
                             addPair(spheres[i], spheres[j], separation(i, j), K, H, forces);
                     }
                 }

@@ -14,8 +14,8 @@ namespace OpenMMLB {
 /**
  * The short-range repulsion of eq. 18 between spheres, F = K exp[-H (r - D)/D] for r >= D and K
  * inside (D the sum of the radii), of a CustomNonbondedForce with FibreForces::repulsionEnergy(),
- * evaluated by the integrator in one fixed order: a cell list over the box, cells and the pairs in
- * them in index order. OpenMM's CPU kernel for a CustomNonbondedForce hands blocks of pairs to its
+ * evaluated by the integrator in one fixed order: a cell list (over the box with a periodic cut-off,
+ * over the spheres' extent with a non-periodic one), cells and the pairs in them in index order. OpenMM's CPU kernel for a CustomNonbondedForce hands blocks of pairs to its
  * threads as they come free, so its force sums, and with them a whole run, change in the last bits
  * from one run to the next on more than one thread; these do not. The cut-off semantics are the
  * force's own: NoCutoff (every pair, no periodic image), CutoffNonPeriodic, CutoffPeriodic (the
