@@ -89,10 +89,13 @@ inline void testRelinkingIsARebuild() {
 
 /*
  * The solid map as proposals follow the spheres' surfaces (SolidMap::propose) against its
- * definition evaluated at every node: a node belongs to the sphere it lies strictly inside, the one
- * it is deeper in (smaller |x - R| - a) where it lies in two. Over many moves, small (followed) and
- * large (a sphere's box scanned again), with spheres that meet (every box scanned), through walls
- * and periodic edges; the proposal must name every node whose owner changes.
+ * definition evaluated at every node (a node belongs to the sphere it lies strictly inside, the one
+ * it is deeper in, smaller |x - R| - a, where it lies in two) and against a full scan, to the bit.
+ * Over many moves: drifting, jittering (spheres come back over nodes they crossed), oscillating,
+ * jumping (a box scanned again), meeting (every box scanned); through walls and periodic edges, with
+ * centres many boxes away; with a sphere taken away and back, a radius changed, the map assigned from
+ * itself (as from a checkpoint) and a proposal never committed. The proposal must name every node whose
+ * owner changes, once.
  */
 inline void testMapFollowsTheSpheres() {
     using namespace OpenMM;
@@ -111,36 +114,36 @@ inline void testMapFollowsTheSpheres() {
             return (state >> 11)*(1.0/9007199254740992.0);
         };
         const int count = 6;
-        const double radii[count] = {1.4, 2.6, 2.2, 3.1, 1.0, 1.9};
+        const double radii[count] = {1.4, 2.2, 1.9, 2.4, 1.0, 1.7};
         vector<LBSphere> spheres(count);
         double velocity[count][3];
         for (int s = 0; s < count; s++) {
             spheres[s].radius = radii[s];
             for (int d = 0; d < 3; d++) {
-                spheres[s].centre[d] = radii[s] + 0.5 + (grid.n[d] - 2*radii[s] - 1)*uniform();
+                spheres[s].centre[d] = radii[s] + 1.0 + (grid.n[d] - 2*radii[s] - 2)*uniform();
                 velocity[s][d] = 0.08*(uniform() - 0.5);
             }
         }
         // the definition, node by node (minimum images; the centres are never wrapped): the owner,
         // and how many spheres the node lies in
-        auto define = [&](long long node, int& inside) {
+        auto define = [&](const vector<LBSphere>& at, long long node, int& inside) {
             int x[3];
             grid.coordinates(node, x);
             int best = -1;
             double bestDepth = 0;
             inside = 0;
-            for (int s = 0; s < count; s++) {
+            for (int s = 0; s < (int) at.size(); s++) {
                 double r2 = 0;
                 for (int d = 0; d < 3; d++) {
-                    double dx = x[d] - spheres[s].centre[d];
+                    double dx = x[d] - at[s].centre[d];
                     if (!grid.walls[d])
                         dx -= grid.n[d]*floor(dx/grid.n[d] + 0.5);
                     r2 += dx*dx;
                 }
-                if (!(r2 < radii[s]*radii[s]))
+                if (!(r2 < at[s].radius*at[s].radius))
                     continue;
                 inside++;
-                const double depth = sqrt(r2) - radii[s];
+                const double depth = sqrt(r2) - at[s].radius;
                 if (best < 0 || depth < bestDepth) {
                     best = s;
                     bestDepth = depth;
@@ -150,17 +153,26 @@ inline void testMapFollowsTheSpheres() {
         };
         SolidMap map(grid);
         const long long N = grid.numNodes();
-        long long changes = 0, proposals = 0, met = 0;
+        long long changes = 0, followed = 0, met = 0;
         vector<char> named(N);
         vector<int> expected(N);
         for (int step = 0; step < 1000; step++) {
-            for (int s = 0; s < count; s++)
+            for (int s = 0; s < count; s++) {
+                if (uniform() < 0.3)
+                    for (int d = 0; d < 3; d++)
+                        velocity[s][d] = 0.08*(uniform() - 0.5); // jitter: back over nodes just crossed
                 for (int d = 0; d < 3; d++) {
                     double& x = spheres[s].centre[d];
                     x += velocity[s][d];
-                    if (grid.walls[d] && (x < radii[s] + 0.5 || x > grid.n[d] - 1.5 - radii[s]))
+                    if (grid.walls[d] && (x < spheres[s].radius + 0.5 || x > grid.n[d] - 1.5 - spheres[s].radius)) {
                         velocity[s][d] = -velocity[s][d]; // turn back at the walls
+                        x += 2*velocity[s][d];
+                    }
                 }
+            }
+            // sphere 0 swings to and fro along z by up to 0.45 nodes (within its shell: followed throughout)
+            const double swing = 0.45*sin(0.9*step) - 0.45*sin(0.9*(step - 1));
+            spheres[0].centre[2] += (grid.walls[2] ? 0.0 : swing);
             if (step % 97 == 50) {
                 // a jump of a few nodes: the sphere's box is scanned again
                 const int s = step % count;
@@ -168,18 +180,38 @@ inline void testMapFollowsTheSpheres() {
                     if (!grid.walls[d])
                         spheres[s].centre[d] += 3.0*uniform();
             }
+            if (step == 300 || step == 700)
+                for (int s = 0; s < count; s++)
+                    for (int d = 0; d < 3; d++)
+                        if (!grid.walls[d])
+                            spheres[s].centre[d] += (step == 300 ? 2 : -5)*grid.n[d]; // other images
+            if (step == 600)
+                spheres[4].radius = 1.3; // a radius changed
+            // a sphere taken away for a while, and a proposal never committed
+            const vector<LBSphere> at = (step >= 400 && step < 430 ? vector<LBSphere>(spheres.begin(), spheres.end() - 1) : spheres);
+            if (step == 500) {
+                vector<LBSphere> elsewhere = at;
+                for (LBSphere& sphere : elsewhere)
+                    sphere.centre[1] += 0.3;
+                map.propose(elsewhere);
+            }
             const long long before = map.numFullScans();
-            const vector<long long>& candidates = map.propose(spheres);
-            proposals += (map.numFullScans() == before);
+            const vector<long long>& candidates = map.propose(at);
+            followed += (map.numFullScans() == before);
+            SolidMap fresh(grid);
+            fresh.propose(at);
             fill(named.begin(), named.end(), 0);
-            for (long long node : candidates)
+            for (long long node : candidates) {
+                ASSERT(!named[node]); // each node once
                 named[node] = 1;
+            }
             bool inTwo = false;
             for (long long node = 0; node < N; node++) {
                 int inside;
-                expected[node] = define(node, inside);
+                expected[node] = define(at, node, inside);
                 inTwo = inTwo || inside > 1;
                 ASSERT_EQUAL(expected[node], map.proposedOwner(node));
+                ASSERT_EQUAL(fresh.proposedOwner(node), map.proposedOwner(node));
                 if (map.ownerOf(node) != expected[node]) {
                     ASSERT(named[node]);
                     changes++;
@@ -187,22 +219,28 @@ inline void testMapFollowsTheSpheres() {
             }
             met += inTwo;
             map.commit();
-            vector<int> counts(count, 0);
+            if (step % 211 == 100)
+                map.assign(vector<int>(map.ownerVector()), at.size()); // as from a checkpoint
+            vector<int> counts(at.size(), 0), rows(grid.n[0]*grid.n[1], 0);
             long long solid = 0;
             for (long long node = 0; node < N; node++) {
                 ASSERT_EQUAL(expected[node], map.ownerOf(node));
+                ASSERT_EQUAL(expected[node], map.proposedOwner(node));
                 if (expected[node] >= 0) {
                     counts[expected[node]]++;
+                    rows[node/grid.n[2]]++;
                     solid++;
                 }
             }
-            ASSERT(map.nodeCounts(count) == counts);
+            ASSERT(map.nodeCounts(at.size()) == counts);
             ASSERT_EQUAL(solid, map.numSolidNodes());
+            for (int r = 0; r < grid.n[0]*grid.n[1]; r++)
+                ASSERT_EQUAL(rows[r], map.rows()[r]);
         }
         // the moves changed the map, most proposals followed the surfaces, and spheres did meet
         ASSERT(changes > 3000);
-        ASSERT(proposals > 300);
-        ASSERT(met > 50);
+        ASSERT(followed > 400);
+        ASSERT(met > 20);
     }
 }
 

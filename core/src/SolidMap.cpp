@@ -28,6 +28,14 @@ void SolidMap::reach(const LBSphere& sphere, double centre[3], int lo[3], int hi
 }
 
 const vector<long long>& SolidMap::propose(const vector<LBSphere>& s) {
+    if (pending) {
+        // the last proposal was never committed (an error in between): drop it, and scan all
+        for (long long node : candidates)
+            next[node] = owner[node];
+        tracking = false;
+        tracks.clear();
+    }
+    pending = true;
     candidates.clear();
     proposed.clear();
     numStaged = 0;
@@ -66,6 +74,7 @@ void SolidMap::scan(const LBSphere& sphere, const double centre[3], vector<Insid
     if (track) {
         track->shell.clear();
         track->radius = sphere.radius;
+        track->reached = 0;
         for (int d = 0; d < 3; d++)
             track->centre[d] = centre[d];
     }
@@ -209,9 +218,10 @@ bool SolidMap::claim(long long node, int s) {
 }
 
 bool SolidMap::proposeMoves(const vector<LBSphere>& s) {
-    // A node's distance from a sphere's surface changes by at most the distance d the sphere moved
-    // since its last scan, so only the nodes of its shell within d (and a margin above the rounding
-    // of the tests) can have crossed it; their inside test is scan()'s, so the map is a full scan's.
+    // A node's distance from a sphere's surface changes by at most the distance the sphere moved, so
+    // since its last scan only the nodes of its shell within the farthest it has been from that
+    // centre (and a margin above the rounding of the tests) can have crossed it, either way; their
+    // inside test is scan()'s, so the map is a full scan's.
     const double margin = 1e-8;
     const int count = s.size();
     bool ok = true;
@@ -230,10 +240,11 @@ bool SolidMap::proposeMoves(const vector<LBSphere>& s) {
             const double dx = separation(d, centre[d], track.centre[d]);
             moved2 += dx*dx;
         }
-        const double moved = sqrt(moved2) + margin;
-        if (moved < kShell) {
+        // every node it crossed since the scan is within the farthest it has been (it may come back)
+        track.reached = max(track.reached, sqrt(moved2) + margin);
+        if (track.reached < kShell) {
             for (ShellNode& n : track.shell) {
-                if (n.gap > moved)
+                if (n.gap > track.reached)
                     break;
                 const bool in = inside(n.x, sphere, centre, lo, hi);
                 if (in == n.in)
@@ -288,6 +299,7 @@ bool SolidMap::proposeMoves(const vector<LBSphere>& s) {
 }
 
 void SolidMap::commit() {
+    pending = false;
     if (owner.empty())
         return;
     for (long long node : candidates) {
@@ -357,6 +369,7 @@ void SolidMap::assign(const vector<int>& owners, int numSpheres) {
     rowSolid.clear();
     tracks.clear();
     tracking = false; // the next proposal scans every sphere
+    pending = false;
     numStaged = 0;
     if (owner.empty())
         return;

@@ -56,8 +56,9 @@ public:
      *
      * Where no node lies in two spheres, a proposal follows each sphere's surface: it tests only the
      * nodes whose distance from the surface at the sphere's last full scan is within the distance
-     * the sphere moved since (plus a margin far above the rounding), which are the only ones that can
-     * have crossed it, and scans a sphere's box afresh once it has moved kShell from that scan. The
+     * the sphere has been from that scan's centre (plus a margin far above the rounding), which are the
+     * only ones that can have crossed it, either way, and scans a sphere's box afresh once it has been
+     * kShell from that centre. The
      * map is the one a scan of every sphere gives, to the bit (a node may pass from one sphere
      * straight to another, as at the contacts of a fibre's spheres); any node two spheres reach at
      * once makes the proposal scan every sphere, as do the first one, a change in the number of
@@ -68,7 +69,7 @@ public:
     int proposedOwner(long long node) const {
         return next[node];
     }
-    /** Make the proposed map the current one. */
+    /** Make the proposed map the current one. (A proposal not committed is dropped by the next.) */
     void commit();
     /** How many proposals scanned every sphere's box (for the tests). */
     long long numFullScans() const {
@@ -111,11 +112,13 @@ private:
         int x[3];
         bool in;
     };
-    /** What a proposal follows a sphere by: the centre (on the grid) and radius of its last scan, and
-     *  the nodes within kShell of that surface, nearest first. */
+    /** What a proposal follows a sphere by: the centre (on the grid) and radius of its last scan, the
+     *  farthest it has been from that centre since (a node it crossed on the way may need to flip back
+     *  when it returns), and the nodes within kShell of that surface, nearest first. */
     struct Track {
         double centre[3];
         double radius;
+        double reached;
         std::vector<ShellNode> shell;
     };
     /** Scan every sphere's box (the lower index claims first, a deeper one takes a node over). */
@@ -153,6 +156,7 @@ private:
     bool tracking = false;             // the current map may be followed (no node in two spheres)
     bool proposedTracking = false;     // and the proposed one
     bool proposedAll = false;          // the proposal scanned every sphere
+    bool pending = false;              // a proposal not yet committed
     long long fullScans = 0;
 };
 
