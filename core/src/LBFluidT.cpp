@@ -314,7 +314,7 @@ void LBFluidT<Real>::writePopulations(ostream& stream) const {
     const char* data = (const char*) g;
     const size_t bytes = sizeof(Real)*lattice::Q*stride;
     MemoryBuffer* memory = dynamic_cast<MemoryBuffer*>(stream.rdbuf());
-    if (memory == NULL || numThreads() == 1) {
+    if (memory == NULL) {
         stream.write(data, bytes);
         return;
     }

@@ -121,7 +121,9 @@ void PairRepulsion::addForces(double K, double H, const Vec3& box, const vector<
         int index[3];
         for (int k = 0; k < 3; k++) {
             const double place = (wrap ? x[k] - box[k]*floor(x[k]/box[k]) : x[k] - low[k]);
-            index[k] = (size[k] > 0 ? max(0, min(cells[k] - 1, (int) (place/size[k]*cells[k]))) : 0);
+            // clamped before the conversion (a position that is not finite goes to cell 0, not undefined)
+            const double at = (size[k] > 0 ? place/size[k]*cells[k] : 0.0);
+            index[k] = (at >= 0 ? (int) min(at, cells[k] - 1.0) : 0);
         }
         const int cell = (index[0]*cells[1] + index[1])*cells[2] + index[2];
         if (last[cell] < 0)

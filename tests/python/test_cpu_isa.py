@@ -115,7 +115,8 @@ def test_an_unknown_build_is_refused(monkeypatch):
 def test_the_first_unstable_node_is_named_however_the_threads_share_the_rows(threads):
     """Two nodes driven past Mach 1 in one sweep, in the rows each of two threads sweeps first (which take the
     rest of each other's rows when done): the message names the first in node order, (3, 5, 7), on 1 and 2
-    threads."""
+    threads. (Which thread sweeps which rows is the scheduler's; that a sweep keeps the first node whatever
+    order its rows come in is TestCpuLBFluidForce's testFirstUnstableNodeAcrossCalls.)"""
     n = (32, 24, 24)  # large enough for the threaded sweep
     fluid = openmmlb.LBFluidForce(*n, 1.0)
     fluid.setViscosity(0.1)
@@ -132,3 +133,23 @@ def test_the_first_unstable_node_is_named_however_the_threads_share_the_rows(thr
     fluid.setVelocityField(context, u)
     with pytest.raises(mm.OpenMMException, match=r"node \(3, 5, 7\)"):
         integrator.step(1)
+
+
+def test_a_failed_step_is_undone_from_a_snapshot_copied_on_two_threads():
+    """The recovery snapshot's populations are copied on the threads, a block of the in-memory checkpoint each
+    (48 x 40 x 40 in double: nine blocks): the fluid driven unstable is restored to the bit, as the same run
+    stepped to just before the failed step."""
+    import conftest
+
+    def scene():
+        fluid = openmmlb.LBFluidForce(48, 40, 40, 1.0)
+        fluid.setViscosity(conftest.tau_to_viscosity(0.52))
+        fluid.setBodyAcceleration(mm.Vec3(0.02, 0, 0))
+        system = conftest.fluid_system(fluid)
+        integrator = openmmlb.FibreIntegrator(1.0)
+        integrator.setRecoveryInterval(7)  # snapshots along the way, the last one a few steps before the failure
+        context = mm.Context(system, integrator, mm.Platform.getPlatformByName("CPU"), {"Threads": "2"})
+        context.setPositions([mm.Vec3(0, 0, 0)])
+        context._system = system
+        return fluid, integrator, context
+    assert "the fluid went unstable" in conftest.assert_failed_step_is_undone(scene, 100)

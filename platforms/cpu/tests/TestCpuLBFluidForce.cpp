@@ -1,11 +1,13 @@
 /*
  * The shared bodies of TestLBFluidForce.h on the CPU platform; and the CPU platform's own: the fluid
  * against the Reference platform (bit for bit after 200 steps, double precision), the same on 1
- * and 2 threads bit for bit, the kernel variant each scene gets, and its worker pool.
+ * and 2 threads bit for bit, the kernel variant each scene gets, its worker pool, and the first
+ * unstable node of a sweep whose rows come in any order.
  */
 #include "TestLBFluidForce.h"
 #include "PlatformComparison.h"
 #include "openmmlb/WorkerPool.h"
+#include "CpuSweep.h"
 #include <chrono>
 #include <thread>
 
@@ -61,8 +63,60 @@ static void testWorkerPool() {
     }
 }
 
+/**
+ * A sweep's threads take rows in any order (their own first, then what is left of the others'), so
+ * each build's row sweep must keep the first unstable node in node order across its calls: two
+ * nodes of negative density, the later rows swept first and then the earlier, in one SweepTrouble.
+ */
+static void testFirstUnstableNodeAcrossCalls() {
+    LBGrid grid;
+    grid.n[0] = 6;
+    grid.n[1] = 5;
+    grid.n[2] = 16;
+    const long long stride = PopulationLayout::strideFor(grid, sizeof(double)), rows = grid.n[0]*grid.n[1];
+    const long long low = grid.index(1, 2, 9), high = grid.index(4, 3, 2); // rows 7 and 23
+    void (*builds[3])(SweepKernels<double>&, SweepKernels<float>&) = {sweepKernelsBaseline, sweepKernelsAVX2, sweepKernelsAVX512};
+    const bool runs[3] = {true, (bool) __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"),
+                          (bool) __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                              __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq")};
+    for (int b = 0; b < 3; b++) {
+        if (!runs[b])
+            continue;
+        SweepKernels<double> doubles;
+        SweepKernels<float> floats;
+        builds[b](doubles, floats);
+        for (int order = 0; order < 2; order++) {
+            vector<double> g(15*stride, 0.0);
+            g[low] = g[high] = -3.0; // the rest population: rho = -2 there
+            SweepCall<double> call;
+            call.g = g.data();
+            call.stride = stride;
+            call.grid = &grid;
+            call.owner = NULL;
+            call.solidRows = NULL;
+            call.tau = 1.0;
+            call.acceleration[0] = call.acceleration[1] = call.acceleration[2] = 0.0;
+            call.parity = 0;
+            vector<double> scratch;
+            SweepTrouble trouble;
+            const long long split = rows/2;
+            if (order == 0) {
+                doubles.variants[0][0][0](call, split, rows, scratch, trouble);
+                doubles.variants[0][0][0](call, 0, split, scratch, trouble);
+            }
+            else {
+                doubles.variants[0][0][0](call, 0, split, scratch, trouble);
+                doubles.variants[0][0][0](call, split, rows, scratch, trouble);
+            }
+            ASSERT_EQUAL(low, trouble.node);
+            ASSERT_EQUAL_TOL(-2.0, trouble.rho, 1e-15);
+        }
+    }
+}
+
 void runPlatformTests(Platform& platform) {
     testWorkerPool();
+    testFirstUnstableNodeAcrossCalls();
     Platform& reference = Platform::getPlatformByName("Reference");
     const pair<const char*, void (*)(scenes::Scene&, Platform&)> cases[] = {
         {"quadratic, walls, body force", comparison::fluidScene<LBFluidForce::Quadratic, true, true>},
