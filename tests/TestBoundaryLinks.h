@@ -4,7 +4,7 @@
 /*
  * The sphere links as a move changes them node by node (BoundaryLinks::relinkSphere) against the
  * links built afresh from the solid map (buildSpheres): the same links, in the same order, with the
- * same boundary points, arms and drag sums, to the bit, over many random moves of overlapping
+ * same boundary points, arms, drag sums and records for the passes, to the bit, over many random moves of overlapping
  * spheres through walls and periodic edges.
  */
 
@@ -82,6 +82,12 @@ inline void testRelinkingIsARebuild() {
                 ASSERT(r2 < (radii[s] + 1.0)*(radii[s] + 1.0)); // the boundary point in the sphere's image
             }
             ASSERT(memcmp(&moved.moments[s], &fresh.moments[s], sizeof(BoundaryLinks::LinkMoments)) == 0);
+            // and the records the passes read (relinking remakes only those from its first change on)
+            const vector<BoundaryLinks::HotLink>& ha = moved.hot[s], &hb = fresh.hot[s];
+            ASSERT_EQUAL(hb.size(), ha.size());
+            ASSERT_EQUAL(hb.size(), moved.posts[s].size());
+            for (size_t l = 0; l < ha.size(); l++)
+                ASSERT(memcmp(&ha[l], &hb[l], sizeof(BoundaryLinks::HotLink)) == 0);
         }
     }
     ASSERT(relinked > 1000); // the moves did change the links
