@@ -225,6 +225,8 @@ inline void testMapFollowsTheSpheres() {
             }
             met += inTwo;
             map.commit();
+            if (step % 113 == 7)
+                map.commit(); // a commit with nothing proposed changes nothing
             if (step % 211 == 100)
                 map.assign(vector<int>(map.ownerVector()), at.size()); // as from a checkpoint
             vector<int> counts(at.size(), 0), rows(grid.n[0]*grid.n[1], 0);

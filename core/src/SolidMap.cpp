@@ -299,6 +299,8 @@ bool SolidMap::proposeMoves(const vector<LBSphere>& s) {
 }
 
 void SolidMap::commit() {
+    if (!pending)
+        return; // nothing proposed since the last commit (or since the map was assigned)
     pending = false;
     if (owner.empty())
         return;

@@ -67,7 +67,7 @@ public:
     const std::vector<long long>& propose(const std::vector<LBSphere>& spheres);
     /** The owner of a node in the proposed map (the current owner outside a proposal). */
     int proposedOwner(long long node) const {
-        return next[node];
+        return next.empty() ? -1 : next[node];
     }
     /** Make the proposed map the current one. (A proposal not committed is dropped by the next.) */
     void commit();
