@@ -88,17 +88,18 @@ void SolidMap::scan(const LBSphere& sphere, const double centre[3], vector<Insid
                     r2 += dx*dx;
                 }
                 const bool inBox = (i >= lo[0] && i <= hi[0] && j >= lo[1] && j <= hi[1] && k >= lo[2] && k <= hi[2]);
-                const bool within = (inBox && r2 < a2);
-                if (!within && !(track && r2 <= near2 && r2 >= deep2))
+                const bool within = (inBox && r2 < a2), inShell = (track && r2 <= near2 && r2 >= deep2);
+                if (!within && !inShell)
                     continue;
-                const long long node = grid.index(wrapInto(i, 0), wrapInto(j, 1), wrapInto(k, 2));
+                const int y[3] = {wrapInto(i, 0), wrapInto(j, 1), wrapInto(k, 2)};
+                const long long node = grid.index(y[0], y[1], y[2]);
                 if (within) {
                     __builtin_prefetch(&next[node], 1);
                     __builtin_prefetch(&owner[node]); // read below and by the caller
                     inside.push_back(Inside{node, r2});
                 }
-                if (track && r2 <= near2 && r2 >= deep2)
-                    track->shell.push_back(ShellNode{node, fabs(sqrt(r2) - sphere.radius), {wrapInto(i, 0), wrapInto(j, 1), wrapInto(k, 2)}, within});
+                if (inShell)
+                    track->shell.push_back(ShellNode{node, fabs(sqrt(r2) - sphere.radius), {y[0], y[1], y[2]}, within});
             }
     if (track)
         sort(track->shell.begin(), track->shell.end(), [](const ShellNode& a, const ShellNode& b) { return a.gap < b.gap; });

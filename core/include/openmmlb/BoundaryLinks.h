@@ -109,12 +109,12 @@ public:
     void countSphereLinks();
     /** The drag sum k J J^T over a sphere's links (eq. 14's part linear in its twist) at centre R. */
     static void drag(const LinkMoments& moments, const double centre[3], double drag[6][6]);
-private:
     /** The periodic image of the lattice nearest a sphere: its centre on the grid, and grid -> image shift. */
     struct Image {
         double centre[3], shift[3];
     };
     static Image imageOf(const LBGrid& grid, const SolidMap& map, const LBSphere& sphere);
+private:
     /** wallPairs from wall (every wall link has a partner). */
     void pairWalls();
     /** The link from fluid node x (coordinates) into inside along c_q. */

@@ -49,16 +49,8 @@ public:
     std::vector<std::pair<char*, size_t>> reserve(size_t count) {
         std::vector<std::pair<char*, size_t>> pieces;
         while (count > 0) {
-            if (writing == blocks.size() || used[writing] == blockSize) {
-                if (writing < blocks.size())
-                    writing++;
-                if (writing == blocks.size())
-                    addBlock();
-            }
-            const size_t n = std::min(blockSize - used[writing], count);
-            pieces.push_back(std::make_pair(blocks[writing].get() + used[writing], n));
-            used[writing] += n;
-            count -= n;
+            pieces.push_back(claim(count));
+            count -= pieces.back().second;
         }
         return pieces;
     }
@@ -71,18 +63,10 @@ public:
     }
 protected:
     std::streamsize xsputn(const char* data, std::streamsize count) {
-        std::streamsize done = 0;
-        while (done < count) {
-            if (writing == blocks.size() || used[writing] == blockSize) {
-                if (writing < blocks.size())
-                    writing++;
-                if (writing == blocks.size())
-                    addBlock();
-            }
-            const size_t n = std::min<size_t>(blockSize - used[writing], count - done);
-            std::copy(data + done, data + done + n, blocks[writing].get() + used[writing]);
-            used[writing] += n;
-            done += n;
+        for (std::streamsize done = 0; done < count; ) {
+            const std::pair<char*, size_t> piece = claim(count - done);
+            std::copy(data + done, data + done + piece.second, piece.first);
+            done += piece.second;
         }
         return count;
     }
@@ -101,6 +85,19 @@ protected:
         return gptr() == egptr() ? traits_type::eof() : traits_type::to_int_type(*gptr());
     }
 private:
+    /** The place for up to count more bytes, in the block being written (or a new one); the stream holds them. */
+    std::pair<char*, size_t> claim(size_t count) {
+        if (writing == blocks.size() || used[writing] == blockSize) {
+            if (writing < blocks.size())
+                writing++;
+            if (writing == blocks.size())
+                addBlock();
+        }
+        const size_t n = std::min(blockSize - used[writing], count);
+        char* place = blocks[writing].get() + used[writing];
+        used[writing] += n;
+        return std::make_pair(place, n);
+    }
     void addBlock() {
         // refuse before the machine runs out: Linux would hand out the memory and stop the process later
         const double available = availableMemory();

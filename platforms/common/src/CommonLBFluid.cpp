@@ -380,12 +380,10 @@ void CommonLBFluid<Real>::linkSpheres(bool all, const vector<long long>& changed
         linkCount[s] = r[0];
         if (r[0] == 0)
             continue;
-        for (int d = 0; d < 3; d++) {
-            // the first link's b in the image nearest the centre: on the grid plus whole boxes (BoundaryLinks::imageOf)
-            const int n = grid.n[d];
-            const double shift = (grid.walls[d] ? 0.0 : n*floor(this->spheres[s].centre[d]/n));
-            m.anchor[d] = 0.5*r[1+d] + shift;
-        }
+        // the first link's b in the image nearest the centre: on the grid plus whole boxes
+        const BoundaryLinks::Image image = BoundaryLinks::imageOf(grid, this->solid, this->spheres[s]);
+        for (int d = 0; d < 3; d++)
+            m.anchor[d] = 0.5*r[1+d] + image.shift[d];
         for (int speed = 0; speed < 2; speed++) {
             const long long* sums = r + 4 + 21*speed;
             int k = 0;
